@@ -34,6 +34,7 @@ pub mod bouc_wen;
 pub mod controller;
 pub mod error;
 pub mod filter;
+pub mod learn;
 pub mod linear;
 pub mod metrics;
 pub mod reference;

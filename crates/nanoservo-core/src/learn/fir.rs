@@ -1,0 +1,267 @@
+//! Non-causal FIR filters on stored signals: `y[k] = Σ_i c_i x[k + first + i]`.
+//!
+//! Learning runs on the error and feedforward of a stored period, so its filters may look
+//! ahead: a tap at a positive index reads a later sample (a phase lead, `e^{+jω n}`), which
+//! is how the learning filter covers the loop's delay and how the Q-filter is zero-phase
+//! (symmetric taps about index 0).
+
+use crate::error::{ParamError, finite};
+
+/// A fixed-capacity FIR with an index offset: `y[k] = Σ_{i<len} taps[i] · x[k + first + i]`.
+/// Plain data (no references), so a byte format can hold it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fir<const CAP: usize> {
+    taps: [f64; CAP],
+    len: usize,
+    first: i32,
+}
+
+impl<const CAP: usize> Fir<CAP> {
+    /// `taps` applied from index offset `first` (`first > 0`: every tap looks ahead).
+    ///
+    /// # Errors
+    /// No taps, more than `CAP`, a non-finite tap, or an offset beyond ±2^20 samples.
+    pub fn new(taps: &[f64], first: i32) -> Result<Self, ParamError> {
+        if taps.is_empty() || taps.len() > CAP {
+            return Err(ParamError::OutOfRange {
+                name: "fir_taps",
+                value: taps.len() as f64,
+                min: 1.0,
+                max: CAP as f64,
+            });
+        }
+        for &c in taps {
+            finite("fir_tap", c)?;
+        }
+        if first.unsigned_abs() > 1 << 20 {
+            return Err(ParamError::OutOfRange {
+                name: "fir_first",
+                value: first as f64,
+                min: -((1 << 20) as f64),
+                max: (1 << 20) as f64,
+            });
+        }
+        let mut t = [0.0; CAP];
+        t[..taps.len()].copy_from_slice(taps);
+        Ok(Self {
+            taps: t,
+            len: taps.len(),
+            first,
+        })
+    }
+
+    /// A zero-phase (symmetric) filter from its centre tap and one side:
+    /// `c_0 = half[0]`, `c_{±i} = half[i]`.
+    ///
+    /// # Errors
+    /// As [`Fir::new`], with `2 half.len() - 1` taps.
+    pub fn zero_phase(half: &[f64]) -> Result<Self, ParamError> {
+        let m = half.len();
+        if m == 0 || 2 * m - 1 > CAP {
+            return Err(ParamError::OutOfRange {
+                name: "fir_taps",
+                value: (2 * m.max(1) - 1) as f64,
+                min: 1.0,
+                max: CAP as f64,
+            });
+        }
+        let mut t = [0.0; CAP];
+        for i in 0..m {
+            t[m - 1 - i] = half[i];
+            t[m - 1 + i] = half[i];
+        }
+        Self::new(&t[..2 * m - 1], 1 - m as i32)
+    }
+
+    /// The identity (`y[k] = x[k]`): no Q-filtering.
+    pub fn identity() -> Self {
+        Self::new(&[1.0], 0).expect("one finite tap")
+    }
+
+    /// P-type learning, `y[k] = gain · x[k + lead]`.
+    ///
+    /// # Errors
+    /// A non-finite gain.
+    pub fn p_type(gain: f64, lead: i32) -> Result<Self, ParamError> {
+        Self::new(&[gain], lead)
+    }
+
+    /// PD-type learning, `y[k] = kp x[k + lead] + kd (x[k + lead] - x[k + lead - 1])`.
+    ///
+    /// # Errors
+    /// A non-finite gain.
+    pub fn pd_type(kp: f64, kd: f64, lead: i32) -> Result<Self, ParamError> {
+        Self::new(&[-kd, kp + kd], lead - 1)
+    }
+
+    /// The taps.
+    pub fn taps(&self) -> &[f64] {
+        &self.taps[..self.len]
+    }
+
+    /// Index offset of the first tap.
+    pub fn first(&self) -> i32 {
+        self.first
+    }
+
+    /// Index offset of the last tap.
+    pub fn last(&self) -> i32 {
+        self.first + self.len as i32 - 1
+    }
+
+    /// Frequency response at `omega` (rad/sample) as `(re, im)`:
+    /// `Σ_i c_i e^{+j ω (first + i)}` (a look-ahead tap leads).
+    pub fn response(&self, omega: f64) -> (f64, f64) {
+        let (mut re, mut im) = (0.0, 0.0);
+        for (i, &c) in self.taps().iter().enumerate() {
+            let a = omega * f64::from(self.first + i as i32);
+            re += c * libm::cos(a);
+            im += c * libm::sin(a);
+        }
+        (re, im)
+    }
+
+    /// `Σ_i c_i x[(start + i) mod x.len()]`, with `start` already reduced modulo `x.len()`:
+    /// the filter on a circular buffer, without a division per tap.
+    #[inline]
+    pub(crate) fn dot_circular(&self, x: &[f64], start: usize) -> f64 {
+        let n = x.len();
+        let mut acc = 0.0;
+        let mut j = start;
+        let mut taps = self.taps();
+        // in runs up to the end of the buffer: one bounds check per run, not per tap
+        while !taps.is_empty() {
+            let run = (n - j).min(taps.len());
+            for (c, v) in taps[..run].iter().zip(&x[j..j + run]) {
+                acc += c * v;
+            }
+            taps = &taps[run..];
+            j = 0;
+        }
+        acc
+    }
+}
+
+/// `a ∗ b` (linear convolution) into a filter of capacity `CAP`, offsets added.
+///
+/// # Errors
+/// The product has more than `CAP` taps.
+pub fn convolve<const A: usize, const B: usize, const CAP: usize>(
+    a: &Fir<A>,
+    b: &Fir<B>,
+) -> Result<Fir<CAP>, ParamError> {
+    let len = a.len + b.len - 1;
+    if len > CAP {
+        return Err(ParamError::OutOfRange {
+            name: "fir_taps",
+            value: len as f64,
+            min: 1.0,
+            max: CAP as f64,
+        });
+    }
+    let mut t = [0.0; CAP];
+    for (i, &x) in a.taps().iter().enumerate() {
+        for (j, &y) in b.taps().iter().enumerate() {
+            t[i + j] += x * y;
+        }
+    }
+    Fir::new(&t[..len], a.first + b.first)
+}
+
+/// `a ∗ b` folded onto a period of `n` samples (circular convolution): `n` taps from offset 0.
+///
+/// # Errors
+/// `n` is 0 or more than `CAP`.
+pub fn convolve_circular<const A: usize, const B: usize, const CAP: usize>(
+    a: &Fir<A>,
+    b: &Fir<B>,
+    n: usize,
+) -> Result<Fir<CAP>, ParamError> {
+    if n == 0 || n > CAP {
+        return Err(ParamError::OutOfRange {
+            name: "period_samples",
+            value: n as f64,
+            min: 1.0,
+            max: CAP as f64,
+        });
+    }
+    let mut t = [0.0; CAP];
+    let ni = n as i64;
+    for (i, &x) in a.taps().iter().enumerate() {
+        let base = i64::from(a.first) + i as i64 + i64::from(b.first);
+        let mut j = base.rem_euclid(ni) as usize;
+        for &y in b.taps() {
+            t[j] += x * y;
+            j += 1;
+            if j == n {
+                j = 0;
+            }
+        }
+    }
+    Fir::new(&t[..n], 0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn offsets_and_responses() {
+        let p = Fir::<4>::p_type(0.5, 2).unwrap();
+        let (re, im) = p.response(0.3);
+        assert!((re - 0.5 * libm::cos(0.6)).abs() < 1e-15);
+        assert!(
+            (im - 0.5 * libm::sin(0.6)).abs() < 1e-15,
+            "a lead has positive phase"
+        );
+        let q = Fir::<8>::zero_phase(&[0.5, 0.25]).unwrap();
+        assert_eq!(q.taps(), &[0.25, 0.5, 0.25]);
+        assert_eq!((q.first(), q.last()), (-1, 1));
+        let (_, im) = q.response(1.1);
+        assert!(im.abs() < 1e-15, "symmetric taps are zero-phase");
+        let pd = Fir::<4>::pd_type(1.0, 2.0, 1).unwrap();
+        assert_eq!((pd.taps(), pd.first()), (&[-2.0, 3.0][..], 0));
+    }
+
+    #[test]
+    fn rejects_what_it_cannot_hold() {
+        assert!(Fir::<2>::new(&[1.0, 2.0, 3.0], 0).is_err());
+        assert!(Fir::<2>::new(&[], 0).is_err());
+        assert!(Fir::<2>::new(&[f64::NAN], 0).is_err());
+        assert!(Fir::<4>::zero_phase(&[1.0, 1.0, 1.0]).is_err());
+    }
+
+    #[test]
+    fn circular_dot_wraps_any_number_of_times() {
+        let x = [1.0, 2.0, 3.0];
+        let f = Fir::<8>::new(&[1.0, 10.0, 100.0, 1000.0, 10000.0], 0).unwrap();
+        // start at 2: x[2], x[0], x[1], x[2], x[0]
+        assert_eq!(f.dot_circular(&x, 2), 3.0 + 10.0 + 200.0 + 3000.0 + 10000.0);
+    }
+
+    #[test]
+    fn convolutions_match_the_product_of_responses() {
+        let a = Fir::<4>::new(&[1.0, -0.5, 0.25], -1).unwrap();
+        let b = Fir::<4>::new(&[0.3, 0.7], 2).unwrap();
+        let c: Fir<8> = convolve(&a, &b).unwrap();
+        for w in [0.0, 0.4, 2.0] {
+            let (ar, ai) = a.response(w);
+            let (br, bi) = b.response(w);
+            let (cr, ci) = c.response(w);
+            assert!((cr - (ar * br - ai * bi)).abs() < 1e-14);
+            assert!((ci - (ar * bi + ai * br)).abs() < 1e-14);
+        }
+        // on a period of 5, the circular product agrees at the period's bins
+        let n = 5;
+        let cc: Fir<8> = convolve_circular(&a, &b, n).unwrap();
+        for k in 0..n {
+            let w = 2.0 * core::f64::consts::PI * k as f64 / n as f64;
+            let (cr, ci) = c.response(w);
+            let (dr, di) = cc.response(w);
+            assert!(
+                (cr - dr).abs() < 1e-13 && (ci - di).abs() < 1e-13,
+                "bin {k}"
+            );
+        }
+    }
+}

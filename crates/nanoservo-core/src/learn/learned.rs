@@ -1,0 +1,79 @@
+//! A feedback controller with a learned feedforward added to its command, composed outside
+//! it: the controller is stepped exactly as without learning.
+
+use super::MAX_PERIOD;
+use super::learner::{Learner, LearnerParams};
+use crate::controller::{
+    Controller, Fault, FaultLatch, OperatingPoint, OutputLimits, StepInput, position_input,
+};
+
+/// `u = clamp(C(input) + f)`, `f` from a [`Learner`] fed with `e = y - y_d`.
+///
+/// Fault contract: a fault of the controller or of the learner latches; the command is then
+/// held and neither the controller nor the learner is stepped again until
+/// [`Controller::reset`] (a learning loop that saw a bad sample must not learn from it, and a
+/// held controller must not be taught around). The step that faults leaves the learner's
+/// state untouched (its update is proposed first and committed only after the controller's
+/// step succeeded) and the controller keeps its own contract.
+#[derive(Clone, Debug)]
+pub struct Learned<C, const CAP: usize = MAX_PERIOD> {
+    controller: C,
+    learner: Learner<CAP>,
+    limits: OutputLimits,
+    latch: FaultLatch,
+}
+
+impl<C: Controller, const CAP: usize> Learned<C, CAP> {
+    /// `controller` (at rest) with a learner of parameters `p`, the sum clamped to `limits`
+    /// (the actuator's command range).
+    pub fn new(controller: C, p: LearnerParams<CAP>, limits: OutputLimits) -> Self {
+        Self {
+            controller,
+            learner: Learner::new(p),
+            limits,
+            latch: FaultLatch::new(limits.clamp(0.0)),
+        }
+    }
+
+    /// The feedback controller.
+    pub fn controller(&self) -> &C {
+        &self.controller
+    }
+
+    /// The learner (its iteration and the last period's statistics).
+    pub fn learner(&self) -> &Learner<CAP> {
+        &self.learner
+    }
+}
+
+impl<C: Controller, const CAP: usize> Controller for Learned<C, CAP> {
+    fn step(&mut self, input: &StepInput<'_>) -> f64 {
+        if let Some(f) = self.latch.fault() {
+            return self.latch.trip(f);
+        }
+        let Some((r, y)) = position_input(input) else {
+            return self.latch.trip(Fault::BadInput);
+        };
+        let e = y - r; // eq. (16)
+        let f = match self.learner.propose(e) {
+            Ok(f) => f,
+            Err(fault) => return self.latch.trip(fault),
+        };
+        let u_c = self.controller.step(input);
+        if let Some(fault) = self.controller.fault() {
+            return self.latch.trip(fault);
+        }
+        self.learner.commit(e, f);
+        self.latch.pass(self.limits.clamp(u_c + f))
+    }
+
+    fn reset(&mut self, op: OperatingPoint) {
+        self.controller.reset(op);
+        self.learner.reset();
+        self.latch = FaultLatch::new(self.limits.clamp(op.u));
+    }
+
+    fn fault(&self) -> Option<Fault> {
+        self.latch.fault()
+    }
+}

@@ -1,0 +1,47 @@
+//! Learned feedforward for periodic references: iterative learning control (ILC) and
+//! repetitive control (RC), added to the command of any feedback controller.
+//!
+//! ```text
+//!            ┌──────────── learner: f_{j+1} = Q (f_j - L e_j) ◀── e = y - y_d ───┐
+//!            │                                                                   │
+//! y_d ─▶ controller C (unchanged) ─▶ u_C ─▶ (+ f) ─▶ clamp ─▶ plant ─▶ y ────────┘
+//! ```
+//!
+//! - [`Fir`]: non-causal FIR filters on stored signals (look-ahead taps: phase lead; symmetric
+//!   taps: zero phase), with P-type and PD-type learning filters as special cases.
+//! - [`Learner`]: one sample per call; the period (at most `CAP` samples, default
+//!   [`MAX_PERIOD`] = 4096, 0.2 s at 20 kHz) is fixed at construction.
+//!   [`LearnForm::Ilc`] updates trial by trial, applying `Q` and `L` circularly to the previous
+//!   trial's stored feedforward and error (the update of sample `k` is computed when sample
+//!   `k` of the next trial is due, so no step does more than `len(Q) + len(QL)` multiply-adds)
+//!   and can freeze after a number of iterations; [`LearnForm::Rc`] is the internal model of
+//!   the period, sample by sample, for references that never stop.
+//! - [`Learned`]: a controller with a learner, `u = clamp(C + f)`, with the fault contract of
+//!   every controller.
+//!
+//! Monotone convergence: with `P_cl` the closed loop's process sensitivity (from the added
+//! feedforward to the measured position), the error of trial `j` evolves as
+//! `E_{j+1} = Q (1 - L P_cl) E_j` at each bin of the period (plus the part `Q` cuts), so
+//! `|Q (1 - L P_cl)| < 1` is the condition; the designer (`nanoservo::learn`) checks it.
+//!
+//! Memory: `4 CAP` stored samples (two banks of feedforward and error: 128 KiB at the default
+//! capacity) plus the update filter (`CAP` taps) and the Q-filter ([`MAX_Q_TAPS`] taps). Cost
+//! of one step: `len(Q) + len(QL)` multiply-adds, deterministic, `libm` only.
+
+mod fir;
+mod learned;
+mod learner;
+
+pub use fir::{Fir, convolve, convolve_circular};
+pub use learned::Learned;
+pub use learner::{LearnForm, Learner, LearnerParams, TrialStats};
+
+/// Default capacity: most samples per period (4096: 0.2 s at 20 kHz, so references of 5 Hz and
+/// faster).
+pub const MAX_PERIOD: usize = 4096;
+
+/// Most taps of a Q-filter.
+pub const MAX_Q_TAPS: usize = 255;
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,294 @@
+//! Learner tests against exact recurrences of simple plants.
+
+use super::*;
+use crate::controller::{Controller, Fault, OperatingPoint, OutputLimits, StepInput};
+
+const CAP: usize = 64;
+
+fn params(
+    n: usize,
+    start: u32,
+    form: LearnForm,
+    q: Fir<MAX_Q_TAPS>,
+    l: Fir<CAP>,
+) -> LearnerParams<CAP> {
+    LearnerParams::new(n, start, form, q, &l, 100.0).unwrap()
+}
+
+fn reference(k: usize, n: usize) -> f64 {
+    let x = (k % n) as f64 / n as f64;
+    (2.0 * core::f64::consts::PI * x).sin() + 0.3 * (6.0 * core::f64::consts::PI * x).cos()
+}
+
+/// Runs a learner on `y_k = b u_{k-d}` tracking `reference` for `periods`; the errors.
+fn run_delay_plant(l: &mut Learner<CAP>, b: f64, d: usize, periods: usize) -> std::vec::Vec<f64> {
+    let n = l.params().period();
+    let mut u_hist = std::vec![0.0; d];
+    let mut errors = std::vec::Vec::new();
+    for k in 0..periods * n {
+        let y = b * u_hist[0];
+        let e = y - reference(k, n);
+        errors.push(e);
+        let f = l.step(e);
+        u_hist.rotate_left(1);
+        u_hist[d - 1] = f;
+    }
+    errors
+}
+
+/// ILC, P-type with the lead equal to the delay, on `y_k = b u_{k-1}`: every sample but the
+/// first of a trial contracts by exactly `1 - b γ` per trial; the first one, whose command
+/// sits at the end of the previous trial, follows `x_{j+1} = x_j - b γ x_{j-1}`.
+#[test]
+fn ilc_contracts_at_the_analytic_rate() {
+    let (n, b, gamma) = (16, 2.0, 0.3);
+    let g = b * gamma;
+    let p = params(
+        n,
+        1,
+        LearnForm::Ilc { iterations: 0 },
+        Fir::identity(),
+        Fir::p_type(gamma, 1).unwrap(),
+    );
+    let mut l = Learner::new(p);
+    let e = run_delay_plant(&mut l, b, 1, 12);
+    let trial = |j: usize| &e[(1 + j) * n..(2 + j) * n];
+    for j in 1..10 {
+        for k in 1..n {
+            let want = (1.0 - g) * trial(j - 1)[k];
+            assert!(
+                (trial(j)[k] - want).abs() <= 1e-12 * want.abs().max(1e-9),
+                "j {j} k {k}"
+            );
+        }
+        if j >= 2 {
+            let want = trial(j - 1)[0] - g * trial(j - 2)[0];
+            assert!((trial(j)[0] - want).abs() < 1e-12, "first sample, j {j}");
+        }
+    }
+    assert!(trial(10).iter().all(|v| v.abs() < 1e-2 * 1.3));
+}
+
+/// Repetitive control with the lead equal to the delay: `e_k = (1 - b γ) e_{k-N}` exactly,
+/// once the internal model has a full period of history.
+#[test]
+fn rc_contracts_at_the_analytic_rate() {
+    let (n, b, gamma, d) = (20, 0.5, 1.2, 3);
+    let g = b * gamma;
+    let p = params(
+        n,
+        0,
+        LearnForm::Rc,
+        Fir::identity(),
+        Fir::p_type(gamma, d as i32).unwrap(),
+    );
+    let mut l = Learner::new(p);
+    let e = run_delay_plant(&mut l, b, d, 8);
+    for k in 2 * n..8 * n {
+        let want = (1.0 - g) * e[k - n];
+        assert!(
+            (e[k] - want).abs() <= 1e-12 * want.abs().max(1e-12),
+            "k {k}"
+        );
+    }
+}
+
+/// A zero-phase Q-filter and a look-ahead that does not match the delay: at each bin `m` of
+/// the period the repetitive loop's error settles to the ratio
+/// `(1 - Q) / (1 - Q + Q L P)` of the error without learning, `P = b e^{-jωd}`.
+#[test]
+fn rc_fixed_point_is_the_analytic_one() {
+    let (n, b, d) = (32, 1.0, 2usize);
+    let q = Fir::zero_phase(&[0.5, 0.25]).unwrap();
+    let lf = Fir::p_type(0.6, 3).unwrap();
+    let p = params(n, 0, LearnForm::Rc, q, lf);
+    let mut l = Learner::new(p);
+    let e = run_delay_plant(&mut l, b, d, 200);
+    let last = &e[199 * n..];
+    for m in [1usize, 3] {
+        let w = 2.0 * core::f64::consts::PI * m as f64 / n as f64;
+        let dft = |x: &[f64]| {
+            x.iter().enumerate().fold((0.0, 0.0), |(re, im), (k, v)| {
+                (
+                    re + v * libm::cos(w * k as f64),
+                    im - v * libm::sin(w * k as f64),
+                )
+            })
+        };
+        let (er, ei) = dft(last);
+        let r0: std::vec::Vec<f64> = (0..n).map(|k| -reference(k, n)).collect();
+        let (rr, ri) = dft(&r0);
+        // ratio = (1 - Q) / (1 - Q + Q L P): Q real, L P = 0.6 b e^{jω(3 - d)}
+        let qv = 0.5 + 0.5 * libm::cos(w);
+        let (lr, li) = (0.6 * b * libm::cos(w), 0.6 * b * libm::sin(w));
+        let (den_r, den_i) = (1.0 - qv + qv * lr, qv * li);
+        let den2 = den_r * den_r + den_i * den_i;
+        let (want_r, want_i) = ((1.0 - qv) * den_r / den2, -(1.0 - qv) * den_i / den2);
+        let (got_r, got_i) = {
+            let r2 = rr * rr + ri * ri;
+            ((er * rr + ei * ri) / r2, (ei * rr - er * ri) / r2)
+        };
+        assert!(
+            (got_r - want_r).abs() < 1e-9 && (got_i - want_i).abs() < 1e-9,
+            "bin {m}: {got_r} {got_i} vs {want_r} {want_i}"
+        );
+    }
+}
+
+/// After `iterations` updates the feedforward is replayed unchanged.
+#[test]
+fn ilc_freezes_after_its_iterations() {
+    let n = 10;
+    let p = params(
+        n,
+        0,
+        LearnForm::Ilc { iterations: 3 },
+        Fir::identity(),
+        Fir::p_type(0.4, 1).unwrap(),
+    );
+    let mut l = Learner::new(p);
+    let e = run_delay_plant(&mut l, 1.0, 1, 8);
+    // trials 0..=3 differ; trial 4 replays trial 3's feedforward (its first sample still
+    // carries trial 2's last command), and every later trial repeats trial 4
+    assert!((e[3 * n + 5] - e[2 * n + 5]).abs() > 1e-3);
+    for k in 1..n {
+        assert_eq!(e[4 * n + k], e[3 * n + k], "k {k}");
+    }
+    for j in 5..8 {
+        assert_eq!(e[j * n..(j + 1) * n], e[4 * n..5 * n], "j {j}");
+    }
+    assert_eq!(l.iteration(), Some(8));
+    let s = l.last_period().unwrap();
+    assert_eq!(s.period, 7);
+    let want = e[7 * n..].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert_eq!(s.max_abs_error_m, want);
+}
+
+/// A non-finite error holds the feedforward, latches, and leaves the state exactly as it
+/// was: the learner then continues as one that never saw the bad sample.
+#[test]
+fn bad_samples_leave_the_state_untouched() {
+    for form in [LearnForm::Ilc { iterations: 0 }, LearnForm::Rc] {
+        let p = params(
+            8,
+            0,
+            form,
+            Fir::zero_phase(&[0.5, 0.25]).unwrap(),
+            Fir::p_type(0.5, 1).unwrap(),
+        );
+        let (mut a, mut b) = (Learner::new(p), Learner::new(p));
+        let seq: std::vec::Vec<f64> = (0..60).map(|k| reference(k, 8) * 0.1).collect();
+        let mut out_a = std::vec::Vec::new();
+        let mut out_b = std::vec::Vec::new();
+        for (k, &e) in seq.iter().enumerate() {
+            if k == 30 {
+                let held = b.step(f64::NAN);
+                assert_eq!(held, *out_b.last().unwrap());
+                assert_eq!(b.fault(), Some(Fault::BadInput));
+            }
+            out_a.push(a.step(e));
+            out_b.push(b.step(e));
+        }
+        assert_eq!(out_a, out_b, "{form:?}");
+        assert_eq!(a.fault(), None);
+    }
+}
+
+#[test]
+fn overflow_is_a_fault_and_the_bound_holds() {
+    // f_k = f_{k-4} - 1e300 e_k: the tap at offset N reads the error measured now
+    let l = Fir::p_type(1e300, 4).unwrap();
+    let p = LearnerParams::<CAP>::new(4, 0, LearnForm::Rc, Fir::identity(), &l, 2.0).unwrap();
+    let mut l = Learner::new(p);
+    assert_eq!(l.step(3e-300), -2.0, "-3 V clipped to the 2 V bound");
+    assert_eq!(l.step(1e10), -2.0, "overflow: the last feedforward held");
+    assert_eq!(l.fault(), Some(Fault::NonFiniteLaw));
+    assert_eq!(l.step(0.0), 0.0, "the bad step left the state as it was");
+}
+
+#[test]
+fn parameters_are_checked() {
+    let q = Fir::identity();
+    let l = Fir::<CAP>::p_type(1.0, 1).unwrap();
+    let ilc = LearnForm::Ilc { iterations: 0 };
+    assert!(
+        LearnerParams::<CAP>::new(1, 0, ilc, q, &l, 1.0).is_err(),
+        "period 1"
+    );
+    assert!(
+        LearnerParams::<CAP>::new(CAP + 1, 0, ilc, q, &l, 1.0).is_err(),
+        "beyond capacity"
+    );
+    assert!(
+        LearnerParams::<CAP>::new(8, 0, ilc, q, &l, 0.0).is_err(),
+        "bound"
+    );
+    let far = Fir::<CAP>::p_type(1.0, 9).unwrap();
+    assert!(
+        LearnerParams::<CAP>::new(8, 0, LearnForm::Rc, q, &far, 1.0).is_err(),
+        "RC lead > N"
+    );
+    assert!(
+        LearnerParams::<CAP>::new(8, 0, ilc, q, &far, 1.0).is_ok(),
+        "ILC wraps"
+    );
+    let back = Fir::<CAP>::p_type(1.0, -(CAP as i32)).unwrap();
+    assert!(
+        LearnerParams::<CAP>::new(CAP, 0, LearnForm::Rc, q, &back, 1.0).is_err(),
+        "RC history"
+    );
+}
+
+/// A controller that adds nothing: `u = u_op`, faulting on a non-finite measurement.
+#[derive(Clone, Debug)]
+struct Hold(f64, Option<Fault>, u32);
+
+impl Controller for Hold {
+    fn step(&mut self, input: &StepInput<'_>) -> f64 {
+        if !input.y.is_finite() {
+            self.1.get_or_insert(Fault::BadInput);
+        } else {
+            self.2 += 1;
+        }
+        self.0
+    }
+    fn reset(&mut self, op: OperatingPoint) {
+        *self = Hold(op.u, None, 0);
+    }
+    fn fault(&self) -> Option<Fault> {
+        self.1
+    }
+}
+
+#[test]
+fn composition_adds_clamps_and_latches() {
+    let limits = OutputLimits::new(0.0, 10.0).unwrap();
+    let p = params(
+        4,
+        0,
+        LearnForm::Rc,
+        Fir::identity(),
+        Fir::p_type(-100.0, 4).unwrap(),
+    );
+    let mut c = Learned::new(Hold(0.0, None, 0), p, limits);
+    c.reset(OperatingPoint { y: 0.0, u: 5.0 });
+    let step = |c: &mut Learned<Hold, CAP>, r: f64, y: f64| c.step(&StepInput::new(&[r], y));
+    for _ in 0..4 {
+        assert_eq!(step(&mut c, 0.0, 0.0), 5.0);
+    }
+    // f = +100 e (L = -100 with e = y - r = 0.01): 5 + 1 = 6
+    assert_eq!(step(&mut c, 0.0, 0.01), 6.0);
+    assert_eq!(step(&mut c, 0.0, 1.0), 10.0, "clamped to the limits");
+    let before = c.learner().clone();
+    assert_eq!(step(&mut c, 0.0, f64::NAN), 10.0, "held");
+    assert_eq!(c.fault(), Some(Fault::BadInput));
+    assert_eq!(c.learner().iteration(), before.iteration());
+    assert_eq!(step(&mut c, 0.0, 0.0), 10.0, "latched until reset");
+    assert_eq!(
+        c.controller().2,
+        6,
+        "the controller is not stepped while latched"
+    );
+    c.reset(OperatingPoint { y: 0.0, u: 5.0 });
+    assert_eq!((c.fault(), step(&mut c, 0.0, 0.0)), (None, 5.0));
+}
