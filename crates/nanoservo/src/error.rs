@@ -136,6 +136,14 @@ pub enum Setting {
     CycleLevels,
     /// Segment length of a spectral estimate.
     SegmentLength,
+    /// Learning iterations before the metrics window.
+    LearnIterations,
+    /// Learning gain.
+    LearnGain,
+    /// Q-filter bandwidth of the learner.
+    QBandwidth,
+    /// The period a learner learns (the reference frequency at the loop rate).
+    LearnPeriod,
 }
 
 impl std::fmt::Display for Setting {
@@ -164,6 +172,10 @@ impl std::fmt::Display for Setting {
             Setting::CyclePeriod => "cycle period",
             Setting::CycleLevels => "cycle levels",
             Setting::SegmentLength => "segment length",
+            Setting::LearnIterations => "learning iterations",
+            Setting::LearnGain => "learning gain",
+            Setting::QBandwidth => "Q-filter bandwidth",
+            Setting::LearnPeriod => "learned period",
         })
     }
 }

@@ -7,7 +7,7 @@
 //! Layers run one way; a module uses only those on its left:
 //!
 //! ```text
-//! lti, optimize, model ─▶ stage ─▶ sim ─▶ control ─▶ analysis, tune, ident, bench ─▶ paper
+//! lti, optimize, model ─▶ stage ─▶ sim ─▶ control ─▶ analysis, tune, ident, bench ─▶ learn ─▶ paper
 //! ```
 //!
 //! (the `nanoservo` binary's `cli` sits on top and is the only place that knows flag names).
@@ -37,6 +37,7 @@ pub mod bench;
 pub mod control;
 pub mod error;
 pub mod ident;
+pub mod learn;
 pub mod lti;
 pub mod model;
 pub mod optimize;

@@ -21,6 +21,7 @@ pub struct Learned<C, const CAP: usize = MAX_PERIOD> {
     learner: Learner<CAP>,
     limits: OutputLimits,
     latch: FaultLatch,
+    last_u: f64,
 }
 
 impl<C: Controller, const CAP: usize> Learned<C, CAP> {
@@ -32,12 +33,18 @@ impl<C: Controller, const CAP: usize> Learned<C, CAP> {
             learner: Learner::new(p),
             limits,
             latch: FaultLatch::new(limits.clamp(0.0)),
+            last_u: limits.clamp(0.0),
         }
     }
 
     /// The feedback controller.
     pub fn controller(&self) -> &C {
         &self.controller
+    }
+
+    /// The last command (V).
+    pub fn command(&self) -> f64 {
+        self.last_u
     }
 
     /// The learner (its iteration and the last period's statistics).
@@ -64,13 +71,15 @@ impl<C: Controller, const CAP: usize> Controller for Learned<C, CAP> {
             return self.latch.trip(fault);
         }
         self.learner.commit(e, f);
-        self.latch.pass(self.limits.clamp(u_c + f))
+        self.last_u = self.latch.pass(self.limits.clamp(u_c + f));
+        self.last_u
     }
 
     fn reset(&mut self, op: OperatingPoint) {
         self.controller.reset(op);
         self.learner.reset();
-        self.latch = FaultLatch::new(self.limits.clamp(op.u));
+        self.last_u = self.limits.clamp(op.u);
+        self.latch = FaultLatch::new(self.last_u);
     }
 
     fn fault(&self) -> Option<Fault> {

@@ -55,6 +55,10 @@ pub fn flag(s: Setting) -> Option<&'static str> {
         Setting::CyclePeriod => "--period",
         Setting::CycleLevels => "--levels",
         Setting::SegmentLength => return None,
+        Setting::LearnIterations => "--iterations",
+        Setting::LearnGain => "--learn-gain",
+        Setting::QBandwidth => "--q-bandwidth",
+        Setting::LearnPeriod => "--freq",
     })
 }
 

@@ -5,6 +5,7 @@ use clap::Args;
 use nanoservo::analysis::{self, LoopReport};
 use nanoservo::control::{ControllerKind, LoopBuilder, SensingMode};
 use nanoservo::error::Result;
+use nanoservo::learn::{self, LearnKind, LearnOutcome, LearnSpec};
 use nanoservo::sim::{RunOutcome, RunSpec, Shape};
 use std::io::Write;
 use std::path::PathBuf;
@@ -46,6 +47,39 @@ pub struct TrackArgs {
     /// Write the time series (t, y_ref, y, e, u; SI units: s, m, m, m, V) to this CSV file.
     #[arg(long)]
     csv: Option<PathBuf>,
+    /// Learn a feedforward added to the controller's command: `ilc` (iterative learning, one
+    /// update per period, frozen after the iterations) or `rc` (repetitive control, never
+    /// stops). The metrics then cover the window after the last iteration.
+    #[arg(long, value_parser = choice(&LearnKind::ALL, LearnKind::name))]
+    learn: Option<LearnKind>,
+    /// Learning iterations (periods) before the metrics window [default: 30].
+    #[arg(long, requires = "learn")]
+    iterations: Option<u32>,
+    /// Learning gain: the learning filter is this times the (robust) inverse of the closed
+    /// loop [default: 0.5].
+    #[arg(long, requires = "learn", allow_negative_numbers = true)]
+    learn_gain: Option<f64>,
+    /// Q-filter bandwidth (Hz, where the zero-phase Q-filter is 1/2) [default: the highest
+    /// that keeps |Q (1 - L P_cl)| <= 0.95 on every model of the design].
+    #[arg(long, requires = "learn", allow_negative_numbers = true)]
+    q_bandwidth: Option<f64>,
+}
+
+impl TrackArgs {
+    /// The learning settings, if `--learn` was given.
+    fn learn_spec(&self) -> Option<LearnSpec> {
+        self.learn.map(|kind| {
+            let mut s = LearnSpec::new(kind);
+            if let Some(n) = self.iterations {
+                s.iterations = n;
+            }
+            if let Some(g) = self.learn_gain {
+                s.gain = g;
+            }
+            s.q_bandwidth_hz = self.q_bandwidth;
+            s
+        })
+    }
 }
 
 pub fn run(a: &TrackArgs) -> CliResult {
@@ -83,7 +117,23 @@ pub fn run(a: &TrackArgs) -> CliResult {
         .sensing(a.sensing)
         .design_source(&source)
         .build()?;
-    let out = lp.run(&spec)?;
+    let learned = match a.learn_spec() {
+        Some(ls) => Some(learn::run(
+            a.controller,
+            &params,
+            &stage,
+            &base,
+            &source,
+            a.sensing,
+            &spec,
+            &ls,
+        )?),
+        None => None,
+    };
+    let out = match &learned {
+        Some(l) => l.run.clone(),
+        None => lp.run(&spec)?,
+    };
     // the linearised loop on the simulated stage (measured sensing: the loop as deployed)
     let margins = match a.sensing {
         SensingMode::Measured => analysis::controller_margins(a.controller, &params, &stage)?,
@@ -93,7 +143,7 @@ pub fn run(a: &TrackArgs) -> CliResult {
         write_csv(path, &out)?;
     }
     if a.json {
-        let obj = serde_json::json!({
+        let mut obj = serde_json::json!({
             "controller": a.controller.name(),
             "freq_hz": a.freq,
             "rms_pct": out.metrics.rms_pct,
@@ -114,11 +164,108 @@ pub fn run(a: &TrackArgs) -> CliResult {
             "order": lp.order,
             "loop": margins,
         });
+        if let Some(l) = &learned {
+            obj["learning"] = learning_json(a, l);
+        }
         out!("{obj}");
     } else {
-        print_human(a, amplitude_um, &spec, &out, margins.as_ref(), lp.order);
+        print_human(
+            a,
+            amplitude_um,
+            &spec,
+            &out,
+            margins.as_ref(),
+            lp.order,
+            learned.as_ref(),
+        );
     }
     Ok(())
+}
+
+/// What `--json` says about the learner.
+fn learning_json(a: &TrackArgs, l: &LearnOutcome) -> serde_json::Value {
+    let d = &l.design;
+    let per =
+        |f: fn(&learn::IterationStats) -> f64| -> Vec<f64> { l.iterations.iter().map(f).collect() };
+    serde_json::json!({
+        "form": a.learn.map(LearnKind::name),
+        "iterations": l.iterations.len().saturating_sub(1),
+        "gain": d.gain,
+        "q_bandwidth_hz": d.q_bandwidth_hz,
+        "q_bandwidth_auto": d.q_bandwidth_auto,
+        "q_filter_taps": d.params.q_filter().taps().len(),
+        "learning_filter_taps": d.l.taps().len(),
+        "lead_samples": d.lead_samples,
+        "model_source": l.model_source,
+        "models": d.models,
+        "convergence": {
+            "condition": "|Q (1 - L P_cl)| < 1 at every bin of the period",
+            "max_nominal": d.convergence.max_nominal,
+            "max_worst": d.convergence.max_worst,
+            "worst_hz": d.convergence.worst_hz,
+            "worst_model": d.convergence.worst_model,
+        },
+        "max_pct_per_iteration": per(|s| s.max_pct),
+        "rms_pct_per_iteration": per(|s| s.rms_pct),
+        "feedforward_peak_v_per_iteration": per(|s| s.peak_feedforward_v),
+        "feedforward_peak_v": l.peak_feedforward_v,
+        "u_min_v": l.command_range_v.0,
+        "u_max_v": l.command_range_v.1,
+        "warnings": l.warnings(),
+    })
+}
+
+fn print_learning(l: &LearnOutcome) {
+    let d = &l.design;
+    let c = &d.convergence;
+    out!(
+        "  learning    {} iterations, gain {}, Q-bandwidth {:.0} Hz{}, learning filter {} taps \
+         looking ahead {} samples, Q-filter {} taps",
+        l.iterations.len().saturating_sub(1),
+        d.gain,
+        d.q_bandwidth_hz,
+        if d.q_bandwidth_auto {
+            " (automatic: the highest keeping |Q (1 - L P_cl)| <= 0.95 on every model)"
+        } else {
+            ""
+        },
+        d.l.taps().len(),
+        d.lead_samples,
+        d.params.q_filter().taps().len()
+    );
+    out!(
+        "  models      {} ({})",
+        match l.model_source {
+            learn::ModelSource::Analytic => "analytic P/(1+KP)",
+            learn::ModelSource::Simulated => "identified on a noise-free twin",
+        },
+        d.models.join(", ")
+    );
+    out!(
+        "  convergence max |Q (1 - L P_cl)| {:.3} nominal, {:.3} worst ({} at {:.0} Hz)",
+        c.max_nominal,
+        c.max_worst,
+        c.worst_model,
+        c.worst_hz
+    );
+    let per: Vec<String> = l
+        .iterations
+        .iter()
+        .map(|s| format!("{:.3}", s.max_pct))
+        .collect();
+    out!(
+        "  MAX per iteration (%, 0 = before learning): {}",
+        per.join(" ")
+    );
+    out!(
+        "  after the last iteration: command {:.3} .. {:.3} V, feedforward peak {:.3} V",
+        l.command_range_v.0,
+        l.command_range_v.1,
+        l.peak_feedforward_v
+    );
+    for w in l.warnings() {
+        out!("  warning: {w}");
+    }
 }
 
 fn write_csv(path: &PathBuf, out: &RunOutcome) -> Result<()> {
@@ -157,6 +304,7 @@ fn fmt_opt(v: Option<f64>, unit: &str, f: Option<f64>) -> String {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn print_human(
     a: &TrackArgs,
     amp_um: f64,
@@ -164,6 +312,7 @@ fn print_human(
     out: &RunOutcome,
     m: Option<&[LoopReport; 3]>,
     order: Option<usize>,
+    learned: Option<&LearnOutcome>,
 ) {
     out!(
         "nanoservo track: {} on {}",
@@ -196,16 +345,28 @@ fn print_human(
         );
     }
     out!(
-        "  window      {} periods after {} warm-up periods ({} samples in all), seed {}",
+        "  window      {} periods after {} warm-up periods{} ({} samples in all), seed {}",
         spec.measure_periods,
         spec.warmup_periods,
+        learned.map_or(String::new(), |l| format!(
+            " and {} learning iterations",
+            l.iterations.len().saturating_sub(1)
+        )),
         out.samples,
         a.seed
     );
+    if let Some(l) = learned {
+        print_learning(l);
+    }
     out!(
-        "  error       RMS {:.3} %   MAX {:.3} %   (eq. 57, 58; measured position)",
+        "  error       RMS {:.3} %   MAX {:.3} %   (eq. 57, 58; measured position{})",
         out.metrics.rms_pct,
-        out.metrics.max_pct
+        out.metrics.max_pct,
+        if learned.is_some() {
+            "; after the last iteration"
+        } else {
+            ""
+        }
     );
     out!(
         "              RMS {:.3} %   MAX {:.3} %   (true position)",

@@ -1,0 +1,132 @@
+//! Learned feedforward for periodic scans, designed from the model: iterative learning
+//! control (ILC) or repetitive control (RC) on top of any feedback controller (the core's
+//! [`nanoservo_core::learn`] runs it; this module designs it and runs it in closed loop).
+//!
+//! 1. [`process_sensitivity`]: the closed loop as the learner sees it, `P_cl`, at the bins of
+//!    the period: analytic for the linear controllers, identified on a twin for the others.
+//! 2. [`filters`] and [`design`]: a zero-phase Q-filter and the learning filter `γ / P_cl`
+//!    over the band the Q-filter passes, the convergence condition `|Q (1 - L P_cl)| < 1`
+//!    checked on a set of models (nominal, hysteresis extremes, first mode ±10 %), the
+//!    Q-bandwidth chosen as the highest that holds, refusal with the reason when none does.
+//! 3. [`run`](fn@run): the loop with the learner, error per iteration and after the last.
+//!
+//! # Export (issue 10)
+//! The learner's parameters are plain fixed-size data ([`nanoservo_core::learn::LearnerParams`]:
+//! period, start period, form and iterations, the Q-filter's taps and offset, the update
+//! filter `Q L`'s taps and offset, the feedforward bound), rebuilt exactly by
+//! `LearnerParams::with_update_filter`; its state is four banks of `f64` and a few counters.
+//! A byte format holds them as: `u32` period, `u32` start, `u8` form + `u32` iterations, then
+//! each filter as `u32` length, `i32` offset and `f64` taps (little endian), then `f64` bound.
+
+pub mod design;
+pub mod filters;
+pub mod process_sensitivity;
+mod run;
+
+pub use design::{CheckedModel, Convergence, LearnDesign, RHO_TARGET};
+pub use process_sensitivity::ProcessSensitivity;
+pub use run::{IterationStats, LearnOutcome, ModelSource, models, period_samples, run};
+
+use crate::error::{Error, Result, Setting};
+
+/// Iterative learning or repetitive control.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LearnKind {
+    /// Trial by trial, frozen after the iterations.
+    Ilc,
+    /// Internal model of the period, never stops.
+    Rc,
+}
+
+impl LearnKind {
+    /// Both.
+    pub const ALL: [LearnKind; 2] = [LearnKind::Ilc, LearnKind::Rc];
+
+    /// Name as on the command line and in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            LearnKind::Ilc => "ilc",
+            LearnKind::Rc => "rc",
+        }
+    }
+}
+
+/// How to learn.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct LearnSpec {
+    /// ILC or RC.
+    pub kind: LearnKind,
+    /// Learning iterations (periods) before the metrics window.
+    pub iterations: u32,
+    /// Learning gain `γ` (`L = γ / P_cl`; 1 would cancel the nominal error in one update).
+    pub gain: f64,
+    /// Q-filter bandwidth (Hz, `Q = 1/2`); `None`: the highest that meets the target.
+    pub q_bandwidth_hz: Option<f64>,
+    /// First-mode shift (%) the design must survive, both ways (0: nominal model only).
+    pub mode_uncertainty_pct: f64,
+}
+
+/// Most iterations of one run.
+pub const MAX_ITERATIONS: u32 = 5000;
+
+impl LearnSpec {
+    /// `kind` with 30 iterations, gain 0.5, automatic Q-bandwidth, ±10 % first-mode
+    /// uncertainty.
+    pub fn new(kind: LearnKind) -> Self {
+        Self {
+            kind,
+            iterations: 30,
+            gain: 0.5,
+            q_bandwidth_hz: None,
+            mode_uncertainty_pct: 10.0,
+        }
+    }
+
+    /// Each setting in its range.
+    ///
+    /// # Errors
+    /// [`Error::Argument`] naming the setting.
+    pub fn check(&self) -> Result<()> {
+        let arg = |setting, value: String, reason: &str| {
+            Err(Error::Argument {
+                setting,
+                value,
+                reason: reason.into(),
+            })
+        };
+        if self.iterations == 0 || self.iterations > MAX_ITERATIONS {
+            return arg(
+                Setting::LearnIterations,
+                self.iterations.to_string(),
+                &format!("must be in 1..={MAX_ITERATIONS}"),
+            );
+        }
+        if !(self.gain.is_finite() && self.gain > 0.0 && self.gain < 2.0) {
+            return arg(
+                Setting::LearnGain,
+                crate::error::show(self.gain),
+                "must be in (0, 2): with an exact model the error contracts by |1 - gain| per iteration",
+            );
+        }
+        if let Some(f) = self.q_bandwidth_hz {
+            if !(f.is_finite() && f > 0.0) {
+                return arg(
+                    Setting::QBandwidth,
+                    crate::error::show(f),
+                    "must be a finite frequency > 0 Hz",
+                );
+            }
+        }
+        if !(self.mode_uncertainty_pct.is_finite()
+            && (0.0..50.0).contains(&self.mode_uncertainty_pct))
+        {
+            return arg(
+                Setting::Mode1Shift,
+                crate::error::show(self.mode_uncertainty_pct),
+                "the design's first-mode uncertainty must be in [0, 50) %",
+            );
+        }
+        Ok(())
+    }
+}
