@@ -226,16 +226,16 @@ pub fn design(
     let (n, fs) = (nominal.period_samples, nominal.sample_rate_hz);
     let f0 = fs / n as f64;
     let bins = per_bin(models, gain);
-    // candidates: the given one, or every 50 Hz from the top down to 2 f0
+    // candidates: the given one, or every 100 Hz from the top down to 2 f0
     let top = MAX_Q_BANDWIDTH_FRACTION * fs;
     let auto_pick = || -> Result<f64> {
-        let mut f = (top / 50.0).floor() * 50.0;
+        let mut f = (top / 100.0).floor() * 100.0;
         while f >= 2.0 * f0 {
             let q = filters::q_filter(f, fs)?;
             if worst_full(&q, &bins, n) <= RHO_TARGET {
                 return Ok(f);
             }
-            f -= 50.0;
+            f -= 100.0;
         }
         Err(Error::NoSolution(format!(
             "no Q-filter bandwidth between {:.0} Hz and {top:.0} Hz keeps |Q (1 - L P_cl)| <= \

@@ -54,8 +54,8 @@ pub fn q_filter(bandwidth_hz: f64, sample_rate_hz: f64) -> Result<Fir<MAX_Q_TAPS
     let dc: f64 = half[0] + 2.0 * half[1..].iter().sum::<f64>();
     half.iter_mut().for_each(|c| *c /= dc);
     let q = Fir::zero_phase(&half).map_err(|e| Error::NoSolution(e.to_string()))?;
-    let peak = (0..=2000)
-        .map(|i| q.response(PI * i as f64 / 2000.0).0.abs())
+    let peak = (0..=2048)
+        .map(|i| zero_phase_response(&q, PI * i as f64 / 2048.0).abs())
         .fold(0.0, f64::max);
     if peak > 1.0 {
         half.iter_mut().for_each(|c| *c /= peak);
@@ -64,9 +64,24 @@ pub fn q_filter(bandwidth_hz: f64, sample_rate_hz: f64) -> Result<Fir<MAX_Q_TAPS
     Ok(q)
 }
 
+/// Real response of a zero-phase (symmetric) filter at `omega` (rad/sample):
+/// `c_0 + 2 Σ c_i cos(i ω)`, the cosines by the Chebyshev recurrence (one cosine in all).
+pub fn zero_phase_response(q: &Fir<MAX_Q_TAPS>, omega: f64) -> f64 {
+    let taps = q.taps();
+    let m = taps.len() / 2;
+    let c = omega.cos();
+    let (mut prev, mut cur) = (1.0, c);
+    let mut acc = taps[m];
+    for i in 1..=m {
+        acc += 2.0 * taps[m + i] * cur;
+        (prev, cur) = (cur, 2.0 * c * cur - prev);
+    }
+    acc
+}
+
 /// Real response of a zero-phase filter at bin `m` of `n`.
 pub fn q_at(q: &Fir<MAX_Q_TAPS>, m: usize, n: usize) -> f64 {
-    q.response(2.0 * PI * m as f64 / n as f64).0
+    zero_phase_response(q, 2.0 * PI * m as f64 / n as f64)
 }
 
 /// Response of any FIR at bin `m` of `n`.

@@ -23,7 +23,7 @@ pub enum ModelSource {
 }
 
 /// Highest frequency the models describe (Hz): the Q-filter passes nothing above it.
-const MODEL_TOP_FRACTION: f64 = 0.45;
+const MODEL_TOP_FRACTION: f64 = 0.4;
 
 /// One iteration's error and feedforward.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]

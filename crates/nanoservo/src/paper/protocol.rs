@@ -22,6 +22,10 @@ pub const INCREMENTS_PCT: [f64; 4] = [0.0, 5.0, 10.0, 20.0];
 /// nanoservo choice: enough for the differential evolution to converge on four knobs.
 pub const TUNE_BUDGET: usize = 240;
 
+/// Learning iterations of the learned-feedforward table and figure (beyond the paper): the
+/// budget the learning acceptance states ("after at most 30 iterations").
+pub const LEARN_ITERATIONS: u32 = 30;
+
 /// Seed of the runs' sensor noise and of the searches.
 pub const SEED: u64 = 1;
 

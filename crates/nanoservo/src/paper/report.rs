@@ -2,6 +2,7 @@
 //! computed. The template holds the prose; this file only formats numbers and tables into its
 //! `{{placeholders}}`, and refuses to leave one unfilled.
 
+use super::figures::learning::{self, LearningData};
 use super::figures::{FrfSummary, ReachingSummary, RobustnessPoint};
 use super::protocol::SHOWCASE_FREQ_HZ;
 use super::table1::{self, Cell, tuned_cells, tuned_title};
@@ -30,6 +31,8 @@ pub struct Outputs {
     pub robustness: Vec<RobustnessPoint>,
     /// Section 4 numbers.
     pub stability: Option<StabilityReport>,
+    /// The learned feedforward (beyond the paper).
+    pub learning: Option<LearningData>,
     /// Seconds per step.
     pub timings: Vec<(String, f64)>,
     /// Evaluations per controller in the auto-tuned row.
@@ -167,6 +170,18 @@ pub fn render(params: &Params, o: &Outputs) -> String {
             ("showcase_hz", SHOWCASE_FREQ_HZ.to_string()),
             ("robustness", robustness),
             ("stability", stability),
+            (
+                "learning_table",
+                o.learning
+                    .as_ref()
+                    .map_or(String::new(), |d| learning::markdown(d, &o.table_measured)),
+            ),
+            (
+                "learn_iterations",
+                o.learning
+                    .as_ref()
+                    .map_or(String::new(), |d| d.iterations.to_string()),
+            ),
             ("choices", CHOICES.trim_start().to_string()),
             ("timings", timings),
         ],

@@ -1,7 +1,7 @@
 //! `nanoservo reproduce`: every table and figure of the paper's evaluation, and a report.
 
 use super::figures;
-use super::protocol::{FREQUENCIES_HZ, INCREMENTS_PCT, SEED, SHOWCASE_FREQ_HZ};
+use super::protocol::{FREQUENCIES_HZ, INCREMENTS_PCT, LEARN_ITERATIONS, SEED, SHOWCASE_FREQ_HZ};
 use super::report::{self, Outputs};
 use super::table1::{self, Cell, tuned_cells, tuned_title};
 use crate::analysis;
@@ -29,7 +29,7 @@ fn write(path: &Path, text: &str) -> Result<PathBuf> {
 }
 
 /// Steps of [`run`], for a progress bar.
-pub const STEPS: usize = 10;
+pub const STEPS: usize = 11;
 
 /// Run everything into `out`.
 ///
@@ -137,6 +137,20 @@ pub fn run(
         o.files
             .extend(save(&figures::fig7::figure(&d), out, "fig7_robustness")?);
         o.robustness = d.points;
+    });
+    step!("Learned feedforward (beyond the paper)", {
+        let d = figures::learning::compute(params, stage, &FREQUENCIES_HZ, LEARN_ITERATIONS)?;
+        o.files
+            .extend(save(&figures::learning::figure(&d), out, "fig_learning")?);
+        o.files.push(write(
+            &out.join("learning.csv"),
+            &figures::learning::csv(&d, &o.table_measured),
+        )?);
+        o.files.push(write(
+            &out.join("learning.md"),
+            &figures::learning::markdown(&d, &o.table_measured),
+        )?);
+        o.learning = Some(d);
     });
     step!("Stability numbers", {
         o.stability = Some(analysis::stability_report(

@@ -1,4 +1,4 @@
-//! The paper's figures. Each file computes what its figure needs (`compute`: the runs, the
+//! The paper's figures, and one beyond it (the learned feedforward). Each file computes what its figure needs (`compute`: the runs, the
 //! numbers a report quotes) and, separately, lays it out as a declarative
 //! [`Figure`](super::plot::Figure) (`figure`); [`super::plot`] draws it.
 
@@ -7,6 +7,7 @@ pub mod fig4;
 pub mod fig5;
 pub mod fig6;
 pub mod fig7;
+pub mod learning;
 
 pub use fig1b::FrfSummary;
 pub use fig4::ReachingSummary;
