@@ -1,5 +1,5 @@
-//! Criterion benchmarks: one control step per controller on replayed closed-loop inputs, and
-//! the closed-loop simulation. `cargo bench -p nanoservo` (the same figures as
+//! Criterion benchmarks: one control step per controller on replayed closed-loop inputs, one
+//! step of the learned feedforward, and the closed-loop simulation. `cargo bench -p nanoservo` (the same figures as
 //! `nanoservo bench`, with criterion's statistics).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -28,6 +28,48 @@ fn steps(c: &mut Criterion) {
     g.finish();
 }
 
+/// One learner step (iterative learning and repetitive control designed for the PID at
+/// 50 Hz: 400 samples per period, the full-period learning filter) on a synthetic error.
+fn learner(c: &mut Criterion) {
+    use nanoservo::control::DesignSource;
+    use nanoservo::learn::{self, design};
+    use nanoservo_core::learn::{LearnForm, Learner};
+    let params = Params::paper();
+    let stage = StageConfig::reference();
+    let spec = RunSpec::triangle(&params.reference, 50.0);
+    let (models, _) = learn::models(
+        ControllerKind::Pid,
+        &params,
+        &stage,
+        &DesignSource::default(),
+        &spec,
+        400,
+        10.0,
+    )
+    .expect("models");
+    let mut g = c.benchmark_group("learner_step");
+    for (name, form) in [
+        ("ilc", LearnForm::Ilc { iterations: 0 }),
+        ("rc", LearnForm::Rc),
+    ] {
+        let d = design::design(&models, form, 0, 0.5, None, 10.0).expect("design");
+        let mut l = Box::new(Learner::new(d.params));
+        let mut k = 0u64;
+        g.throughput(Throughput::Elements(1000));
+        g.bench_function(format!("pid_50hz_{name}_x1000"), |b| {
+            b.iter(|| {
+                let mut acc = 0.0;
+                for _ in 0..1000 {
+                    k += 1;
+                    acc += l.step(1e-8 * ((k % 400) as f64 - 200.0));
+                }
+                acc
+            })
+        });
+    }
+    g.finish();
+}
+
 fn closed_loop(c: &mut Criterion) {
     let params = Params::paper();
     let stage = StageConfig::reference();
@@ -52,5 +94,5 @@ fn closed_loop(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, steps, closed_loop);
+criterion_group!(benches, steps, learner, closed_loop);
 criterion_main!(benches);

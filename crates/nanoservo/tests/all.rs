@@ -3,6 +3,7 @@
 mod cli;
 mod control;
 mod ident;
+mod learn;
 mod lti;
 mod sim;
 mod smc;

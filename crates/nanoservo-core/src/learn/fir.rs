@@ -122,23 +122,32 @@ impl<const CAP: usize> Fir<CAP> {
     }
 
     /// `Σ_i c_i x[(start + i) mod x.len()]`, with `start` already reduced modulo `x.len()`:
-    /// the filter on a circular buffer, without a division per tap.
+    /// the filter on a circular buffer, without a division per tap. Four partial sums (taps
+    /// `i mod 4`) hide the adder's latency; their order is fixed, so the result is the same
+    /// bit for bit on every IEEE target.
     #[inline]
     pub(crate) fn dot_circular(&self, x: &[f64], start: usize) -> f64 {
         let n = x.len();
-        let mut acc = 0.0;
+        let mut acc = [0.0f64; 4];
         let mut j = start;
         let mut taps = self.taps();
         // in runs up to the end of the buffer: one bounds check per run, not per tap
         while !taps.is_empty() {
             let run = (n - j).min(taps.len());
-            for (c, v) in taps[..run].iter().zip(&x[j..j + run]) {
-                acc += c * v;
+            let (c, v) = (&taps[..run], &x[j..j + run]);
+            let (c4, v4) = (c.chunks_exact(4), v.chunks_exact(4));
+            for (i, (cr, vr)) in c4.remainder().iter().zip(v4.remainder()).enumerate() {
+                acc[i] += cr * vr;
+            }
+            for (cq, vq) in c4.zip(v4) {
+                for i in 0..4 {
+                    acc[i] += cq[i] * vq[i];
+                }
             }
             taps = &taps[run..];
             j = 0;
         }
-        acc
+        (acc[0] + acc[1]) + (acc[2] + acc[3])
     }
 }
 

@@ -17,7 +17,8 @@ fn params(
 
 fn reference(k: usize, n: usize) -> f64 {
     let x = (k % n) as f64 / n as f64;
-    (2.0 * core::f64::consts::PI * x).sin() + 0.3 * (6.0 * core::f64::consts::PI * x).cos()
+    // libm, as on the target, so that the bit-exact digest below means the same there
+    libm::sin(2.0 * core::f64::consts::PI * x) + 0.3 * libm::cos(6.0 * core::f64::consts::PI * x)
 }
 
 /// Runs a learner on `y_k = b u_{k-d}` tracking `reference` for `periods`; the errors.
@@ -291,4 +292,44 @@ fn composition_adds_clamps_and_latches() {
     );
     c.reset(OperatingPoint { y: 0.0, u: 5.0 });
     assert_eq!((c.fault(), step(&mut c, 0.0, 0.0)), (None, 5.0));
+}
+
+/// What a byte format stores (period, start, form, the Q-filter's and the update filter's
+/// taps and offsets, the bound) rebuilds the parameters exactly.
+#[test]
+fn parameters_rebuild_from_their_plain_fields() {
+    let q = Fir::zero_phase(&[0.5, 0.2, 0.05]).unwrap();
+    let l = Fir::<CAP>::new(&[0.1, -0.7, 1.3, 0.2], -1).unwrap();
+    for form in [LearnForm::Ilc { iterations: 7 }, LearnForm::Rc] {
+        let p = LearnerParams::<CAP>::new(24, 3, form, q, &l, 4.5).unwrap();
+        let (qf, hf) = (p.q_filter(), p.update_filter());
+        let back = LearnerParams::<CAP>::with_update_filter(
+            p.period(),
+            p.start_period(),
+            p.form(),
+            Fir::new(qf.taps(), qf.first()).unwrap(),
+            Fir::new(hf.taps(), hf.first()).unwrap(),
+            p.f_max(),
+        )
+        .unwrap();
+        assert_eq!(back, p, "{form:?}");
+    }
+}
+
+/// A fixed learner on a fixed plant gives a fixed bit pattern: the reference value a target
+/// build (the QEMU Cortex-M7 replay) must reproduce bit for bit. `libm` only, no fused
+/// multiply-add, sums in a fixed order.
+#[test]
+fn learner_output_is_bit_exact() {
+    let q = Fir::zero_phase(&[0.5, 0.2, 0.05]).unwrap();
+    let l = Fir::<CAP>::new(&[0.1, -0.7, 1.3, 0.2], -1).unwrap();
+    let mut digest = 0u64;
+    for form in [LearnForm::Ilc { iterations: 0 }, LearnForm::Rc] {
+        let p = LearnerParams::<CAP>::new(24, 1, form, q, &l, 4.5).unwrap();
+        let mut lr = Learner::new(p);
+        for e in run_delay_plant(&mut lr, 0.8, 2, 20) {
+            digest = digest.rotate_left(7) ^ e.to_bits();
+        }
+    }
+    assert_eq!(digest, 0x55d0_4224_6b9c_91e3, "digest {digest:#x}");
 }

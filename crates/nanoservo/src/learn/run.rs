@@ -70,6 +70,14 @@ impl LearnOutcome {
                 ));
             }
         }
+        let c = &self.design.convergence;
+        if c.max_worst > super::RHO_TARGET {
+            w.push(format!(
+                "slow convergence: the slowest bin contracts only by {:.3} per iteration ({:.0} \
+                 Hz, model '{}'); a Q-filter bandwidth below it stops learning there",
+                c.max_worst, c.worst_hz, c.worst_model
+            ));
+        }
         if self.clipped_samples > 0 {
             w.push(format!(
                 "the feedforward reached its bound in {} samples",
@@ -116,9 +124,10 @@ pub fn period_samples(sample_rate_hz: f64, freq_hz: f64) -> Result<usize> {
     Ok(n as usize)
 }
 
-/// The closed-loop models the design is checked on: nominal (the design stage), then the
-/// hysteresis slope at both ends of its range (analytic models only: a simulated twin has
-/// the hysteresis itself), then the first mode shifted by `∓ uncertainty`.
+/// The closed-loop models the design is checked on: nominal (the design stage), the first
+/// mode shifted by `∓ uncertainty` and `∓ uncertainty / 2` (none for 0), then the hysteresis
+/// slope at both ends of its range where it differs from the nominal one by more than 0.1 %
+/// (analytic models only: a simulated twin has the hysteresis itself).
 ///
 /// # Errors
 /// A controller that cannot be built or a twin run that diverges.
@@ -176,7 +185,9 @@ pub fn models(
             ("lowest hysteresis slope", lo),
             ("highest hysteresis slope", hi),
         ] {
-            if (slope - design_stage.hysteresis_slopes().1).abs() > 1e-15 {
+            // a slope within 0.1 % of the nominal one is the nominal model again
+            let mid = design_stage.hysteresis_slopes().1;
+            if (slope - mid).abs() > 1e-3 * mid.abs() {
                 out.push(CheckedModel {
                     label: label.into(),
                     p: process_sensitivity::analytic(design_stage, k, slope, n, m_max)?,
