@@ -145,6 +145,50 @@ fn simulated_identification_matches_the_analytic_loop() {
     assert!(worst < 2e-3, "{worst}");
 }
 
+/// Why the nominal inverse survives the moving first mode with the PID: in closed loop the
+/// mode is flat, so `P_cl` at 700 Hz moves by at most 26 % and 0.2° for a ±10 % shift, while
+/// the open-loop stage drops to a quarter and turns by up to 155°; the loops disagree instead
+/// at the PID's own closed-loop resonance, where `P_cl` grows 3.9-fold at 1.5 kHz for +10 %.
+#[test]
+fn closed_loop_flattens_the_moving_mode() {
+    let (p, st) = (Params::paper(), StageConfig::reference());
+    let k = ControllerKind::Pid
+        .spec()
+        .feedback(&p, &st)
+        .unwrap()
+        .unwrap();
+    let at = |s: &StageConfig, f: f64| {
+        let w = 2.0 * PI * f / 20_000.0;
+        let z = C64::new(w.cos(), w.sin());
+        let pz = discrete_plant(s, s.hysteresis_slopes().1)
+            .unwrap()
+            .ss
+            .eval(z)
+            .unwrap();
+        (pz, pz / (1.0 + k.eval(z).unwrap() * pz))
+    };
+    let (open0, closed0) = at(&st, 700.0);
+    let mut worst_open_turn = 0.0f64;
+    for shift in [-10.0, 10.0] {
+        let (open, closed) = at(&st.with_mode1_shift(shift).unwrap(), 700.0);
+        let (ro, rc) = (open / open0, closed / closed0);
+        assert!(
+            (rc.norm() - 1.0).abs() < 0.26 && rc.arg().abs().to_degrees() < 0.25,
+            "{rc}"
+        );
+        assert!(ro.norm() < 0.26, "{ro}");
+        worst_open_turn = worst_open_turn.max(ro.arg().abs().to_degrees());
+    }
+    assert!(worst_open_turn > 150.0, "{worst_open_turn}");
+    let (_, c0) = at(&st, 1500.0);
+    let (_, c1) = at(&st.with_mode1_shift(10.0).unwrap(), 1500.0);
+    assert!(
+        ((c1 / c0).norm() - 3.89).abs() < 0.01,
+        "{}",
+        (c1 / c0).norm()
+    );
+}
+
 fn learned(kind: ControllerKind, f: f64, shift: f64, iterations: u32) -> learn::LearnOutcome {
     let (p, base) = (Params::paper(), StageConfig::reference());
     let spec = LearnSpec {

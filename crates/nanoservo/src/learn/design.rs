@@ -249,6 +249,16 @@ pub fn design(
         )))
     };
     let (fq, auto) = match q_bandwidth_hz {
+        Some(f) if f > top => {
+            return Err(Error::Argument {
+                setting: Setting::QBandwidth,
+                value: format!("{f} Hz"),
+                reason: format!(
+                    "must be <= {top:.0} Hz ({MAX_Q_BANDWIDTH_FRACTION} x the loop rate): the \
+                     Q-filter's transition must end inside the band the models cover"
+                ),
+            });
+        }
         Some(f) => (f, false),
         None => (auto_pick()?, true),
     };
