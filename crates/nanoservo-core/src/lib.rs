@@ -19,8 +19,10 @@
 //! | [`linear`] | section 5.3 benchmarks (PID, PPF+I) and the notch-PID |
 //! | [`smc`] | eq. (12), (19)-(33), (49)-(56): the proposed controller and the LSMC |
 //! | [`metrics`] | eq. (57), (58) |
+//! | [`learn`] | beyond the paper: learned feedforward (ILC, repetitive control) on any controller |
 //!
-//! Modules depend one way: `error` → `controller`, `filter`, `bouc_wen` → `linear`, `smc`.
+//! Modules depend one way: `error` → `controller`, `filter`, `bouc_wen` → `linear`, `smc`,
+//! `learn`.
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]

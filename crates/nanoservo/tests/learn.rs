@@ -189,23 +189,42 @@ fn closed_loop_flattens_the_moving_mode() {
     );
 }
 
-fn learned(kind: ControllerKind, f: f64, shift: f64, iterations: u32) -> learn::LearnOutcome {
+/// `kind` with learning `ls`, designed for the reference stage and run on it with its first
+/// mode shifted by `shift` %, tracking `spec`.
+fn learn_run(
+    kind: ControllerKind,
+    spec: &RunSpec,
+    ls: &LearnSpec,
+    shift: f64,
+) -> learn::LearnOutcome {
     let (p, base) = (Params::paper(), StageConfig::reference());
-    let spec = LearnSpec {
-        iterations,
-        ..LearnSpec::new(LearnKind::Ilc)
-    };
+    let plant = base.with_mode1_shift(shift).unwrap();
+    let source = DesignSource::default();
     learn::run(
         kind,
         &p,
-        &base.with_mode1_shift(shift).unwrap(),
+        &plant,
         &base,
-        &DesignSource::default(),
+        &source,
         SensingMode::Measured,
-        &RunSpec::triangle(&p.reference, f),
-        &spec,
+        spec,
+        ls,
     )
     .unwrap()
+}
+
+/// ILC with `iterations` on the paper's triangle at `f`.
+fn learned(kind: ControllerKind, f: f64, shift: f64, iterations: u32) -> learn::LearnOutcome {
+    let ls = LearnSpec {
+        iterations,
+        ..LearnSpec::new(LearnKind::Ilc)
+    };
+    learn_run(
+        kind,
+        &RunSpec::triangle(&Params::paper().reference, f),
+        &ls,
+        shift,
+    )
 }
 
 fn without_learning(kind: ControllerKind, f: f64, shift: f64) -> f64 {
@@ -282,49 +301,29 @@ fn nominal_design_survives_the_first_mode_moving() {
 /// Repetitive control learns the same scan without a trial structure.
 #[test]
 fn repetitive_control_learns_the_scan() {
-    let (p, st) = (Params::paper(), StageConfig::reference());
-    let spec = LearnSpec::new(LearnKind::Rc);
-    let o = learn::run(
+    let spec = RunSpec::triangle(&Params::paper().reference, 100.0);
+    let o = learn_run(
         ControllerKind::Pid,
-        &p,
-        &st,
-        &st,
-        &DesignSource::default(),
-        SensingMode::Measured,
-        &RunSpec::triangle(&p.reference, 100.0),
         &spec,
-    )
-    .unwrap();
-    assert!(
-        o.run.metrics.max_pct < 0.1 * o.iterations[0].max_pct,
-        "{:?}",
-        o.run.metrics
+        &LearnSpec::new(LearnKind::Rc),
+        0.0,
     );
+    let m = o.run.metrics;
+    assert!(m.max_pct < 0.1 * o.iterations[0].max_pct, "{m:?}");
 }
 
 /// The per-iteration figures are eq. (58) over each period of the run.
 #[test]
 fn per_iteration_errors_are_the_periods_of_the_run() {
-    let (p, st) = (Params::paper(), StageConfig::reference());
     let spec = RunSpec {
         record: true,
-        ..RunSpec::triangle(&p.reference, 100.0)
+        ..RunSpec::triangle(&Params::paper().reference, 100.0)
     };
     let ls = LearnSpec {
         iterations: 5,
         ..LearnSpec::new(LearnKind::Ilc)
     };
-    let o = learn::run(
-        ControllerKind::Pid,
-        &p,
-        &st,
-        &st,
-        &DesignSource::default(),
-        SensingMode::Measured,
-        &spec,
-        &ls,
-    )
-    .unwrap();
+    let o = learn_run(ControllerKind::Pid, &spec, &ls, 0.0);
     let tr = o.run.trace.as_ref().unwrap();
     let n = 200;
     for (j, s) in o.iterations.iter().enumerate() {
@@ -476,9 +475,9 @@ fn cli_reports_learning_and_refuses_what_cannot_hold() {
             "1..=",
         ),
         (
-            &["--freq", "100", "--q-bandwidth", "9500"],
+            &["--freq", "100", "--q-bandwidth", "6500"],
             "--q-bandwidth",
-            "9000",
+            "6000 Hz",
         ),
         (
             &[

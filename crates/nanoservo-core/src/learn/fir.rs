@@ -7,6 +7,16 @@
 
 use crate::error::{ParamError, finite};
 
+/// `value` (a count) outside `min..=max`.
+pub(crate) fn count_error(name: &'static str, value: usize, min: usize, max: usize) -> ParamError {
+    ParamError::OutOfRange {
+        name,
+        value: value as f64,
+        min: min as f64,
+        max: max as f64,
+    }
+}
+
 /// A fixed-capacity FIR with an index offset: `y[k] = Σ_{i<len} taps[i] · x[k + first + i]`.
 /// Plain data (no references), so a byte format can hold it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -23,12 +33,7 @@ impl<const CAP: usize> Fir<CAP> {
     /// No taps, more than `CAP`, a non-finite tap, or an offset beyond ±2^20 samples.
     pub fn new(taps: &[f64], first: i32) -> Result<Self, ParamError> {
         if taps.is_empty() || taps.len() > CAP {
-            return Err(ParamError::OutOfRange {
-                name: "fir_taps",
-                value: taps.len() as f64,
-                min: 1.0,
-                max: CAP as f64,
-            });
+            return Err(count_error("fir_taps", taps.len(), 1, CAP));
         }
         for &c in taps {
             finite("fir_tap", c)?;
@@ -58,12 +63,7 @@ impl<const CAP: usize> Fir<CAP> {
     pub fn zero_phase(half: &[f64]) -> Result<Self, ParamError> {
         let m = half.len();
         if m == 0 || 2 * m - 1 > CAP {
-            return Err(ParamError::OutOfRange {
-                name: "fir_taps",
-                value: (2 * m.max(1) - 1) as f64,
-                min: 1.0,
-                max: CAP as f64,
-            });
+            return Err(count_error("fir_taps", 2 * m.max(1) - 1, 1, CAP));
         }
         let mut t = [0.0; CAP];
         for i in 0..m {
@@ -161,12 +161,7 @@ pub fn convolve<const A: usize, const B: usize, const CAP: usize>(
 ) -> Result<Fir<CAP>, ParamError> {
     let len = a.len + b.len - 1;
     if len > CAP {
-        return Err(ParamError::OutOfRange {
-            name: "fir_taps",
-            value: len as f64,
-            min: 1.0,
-            max: CAP as f64,
-        });
+        return Err(count_error("fir_taps", len, 1, CAP));
     }
     let mut t = [0.0; CAP];
     for (i, &x) in a.taps().iter().enumerate() {
@@ -187,12 +182,7 @@ pub fn convolve_circular<const A: usize, const B: usize, const CAP: usize>(
     n: usize,
 ) -> Result<Fir<CAP>, ParamError> {
     if n == 0 || n > CAP {
-        return Err(ParamError::OutOfRange {
-            name: "period_samples",
-            value: n as f64,
-            min: 1.0,
-            max: CAP as f64,
-        });
+        return Err(count_error("period_samples", n, 1, CAP));
     }
     let mut t = [0.0; CAP];
     let ni = n as i64;

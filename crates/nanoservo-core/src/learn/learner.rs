@@ -1,7 +1,7 @@
 //! The periodic feedforward learner: iterative learning (trial by trial) or repetitive
 //! control (an internal model of the period), one sample per call.
 
-use super::fir::{Fir, convolve, convolve_circular};
+use super::fir::{Fir, convolve, convolve_circular, count_error};
 use super::{MAX_PERIOD, MAX_Q_TAPS};
 use crate::controller::Fault;
 use crate::error::{ParamError, positive};
@@ -149,12 +149,7 @@ fn check_period<const CAP: usize>(period: usize) -> Result<(), ParamError> {
     if (2..=CAP).contains(&period) {
         Ok(())
     } else {
-        Err(ParamError::OutOfRange {
-            name: "period_samples",
-            value: period as f64,
-            min: 2.0,
-            max: CAP as f64,
-        })
+        Err(count_error("period_samples", period, 2, CAP))
     }
 }
 

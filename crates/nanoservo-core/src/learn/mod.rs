@@ -24,6 +24,26 @@
 //! `E_{j+1} = Q (1 - L P_cl) E_j` at each bin of the period (plus the part `Q` cuts), so
 //! `|Q (1 - L P_cl)| < 1` is the condition; the designer (`nanoservo::learn`) checks it.
 //!
+//! ```
+//! use nanoservo_core::learn::{Fir, LearnForm, Learner, LearnerParams};
+//!
+//! // P-type learning with one sample of look-ahead on y_k = 2 u_{k-1}, a period of 8 samples
+//! let (q, l) = (Fir::identity(), Fir::<64>::p_type(0.25, 1)?);
+//! let p = LearnerParams::<64>::new(8, 0, LearnForm::Ilc { iterations: 0 }, q, &l, 10.0)?;
+//! let mut learner = Learner::new(p);
+//! let (mut u_prev, mut worst) = (0.0f64, 0.0f64);
+//! for k in 0..8 * 40 {
+//!     let r = if k % 8 < 4 { 1.0 } else { -1.0 };
+//!     let e = 2.0 * u_prev - r;
+//!     if k >= 8 * 39 {
+//!         worst = worst.max(e.abs());
+//!     }
+//!     u_prev = learner.step(e);
+//! }
+//! assert!(worst < 1e-6, "{worst}");
+//! # Ok::<(), nanoservo_core::ParamError>(())
+//! ```
+//!
 //! Memory: `4 CAP` stored samples (two banks of feedforward and error: 128 KiB at the default
 //! capacity) plus the update filter (`CAP` taps) and the Q-filter ([`MAX_Q_TAPS`] taps). Cost
 //! of one step: `len(Q) + len(QL)` multiply-adds, deterministic, `libm` only.

@@ -225,9 +225,12 @@ fn print_learning(l: &LearnOutcome) {
         d.gain,
         d.q_bandwidth_hz,
         if d.q_bandwidth_auto {
-            " (automatic: the highest keeping |Q (1 - L P_cl)| <= 0.95 on every model)"
+            format!(
+                " (automatic: the highest keeping |Q (1 - L P_cl)| <= {} on every model)",
+                learn::RHO_TARGET
+            )
         } else {
-            ""
+            String::new()
         },
         d.l.taps().len(),
         d.lead_samples,

@@ -10,6 +10,24 @@
 //!    Q-bandwidth chosen as the highest that holds, refusal with the reason when none does.
 //! 3. [`run`](fn@run): the loop with the learner, error per iteration and after the last.
 //!
+//! ```
+//! use nanoservo::control::{ControllerKind, DesignSource, Params, SensingMode};
+//! use nanoservo::learn::{self, LearnKind, LearnSpec};
+//! use nanoservo::sim::RunSpec;
+//! use nanoservo::stage::StageConfig;
+//!
+//! // the paper's PID at 100 Hz, 30 iterations of learning on top of it
+//! let (params, stage) = (Params::paper(), StageConfig::reference());
+//! let spec = RunSpec::triangle(&params.reference, 100.0);
+//! let o = learn::run(
+//!     ControllerKind::Pid, &params, &stage, &stage, &DesignSource::default(),
+//!     SensingMode::Measured, &spec, &LearnSpec::new(LearnKind::Ilc),
+//! )?;
+//! assert!(o.design.convergence.max_worst < 1.0);
+//! assert!(o.run.metrics.max_pct < 0.1 * o.iterations[0].max_pct);
+//! # Ok::<(), nanoservo::Error>(())
+//! ```
+//!
 //! # Export (issue 10)
 //! The learner's parameters are plain fixed-size data ([`nanoservo_core::learn::LearnerParams`]:
 //! period, start period, form and iterations, the Q-filter's taps and offset, the update
