@@ -521,3 +521,30 @@ fn cli_reports_learning_and_refuses_what_cannot_hold() {
     ]);
     assert_eq!(code, 2, "--iterations needs --learn");
 }
+
+/// The Q-filter is zero-phase, 1/2 at its bandwidth, never above 1, 1 at DC to 1e-3 and below
+/// 1e-3 past its transition (half the bandwidth wide, or what 255 taps allow).
+#[test]
+fn q_filter_is_what_it_says() {
+    use nanoservo::learn::filters::{q_filter, zero_phase_response};
+    for (fc, fs) in [(6000.0, 20_000.0), (1500.0, 20_000.0), (300.0, 20_000.0)] {
+        let q = q_filter(fc, fs).unwrap();
+        let at = |f: f64| zero_phase_response(&q, 2.0 * PI * f / fs);
+        let (_, im) = q.response(2.0 * PI * 0.37 * fc / fs);
+        assert!(im.abs() < 1e-12, "zero phase");
+        assert!((at(fc) - 0.5).abs() < 0.01, "{fc}: Q(fc) = {}", at(fc));
+        assert!((at(0.0) - 1.0).abs() < 1e-3, "{fc}");
+        let peak = (0..4000)
+            .map(|i| at(0.5 * fs * i as f64 / 4000.0))
+            .fold(0.0, f64::max);
+        assert!(peak <= 1.0 + 1e-12, "{fc}: {peak}");
+        // Blackman: the transition is 5.5 / taps cycles per sample wide, about fc; half the
+        // bandwidth unless the 255 taps cannot make it that narrow
+        let width = (0.5 * fc).max(5.5 * fs / 255.0);
+        let stop = (fc + 0.55 * width).min(0.5 * fs);
+        let beyond = (0..=100)
+            .map(|i| at(stop + (0.5 * fs - stop) * i as f64 / 100.0).abs())
+            .fold(0.0, f64::max);
+        assert!(beyond < 1e-3, "{fc}: {beyond} beyond {stop} Hz");
+    }
+}

@@ -3,14 +3,14 @@
 //! model of a set: the nominal loop, and the loops the design must survive (the hysteresis
 //! slope at both ends of its range, the first mode moved both ways).
 //!
-//! Why a set: the learning filter inverts the nominal `P_cl`, so on a true loop `P` the
-//! contraction is `|Q| |1 - γ P / P_nom|`; near a lightly damped mode that moves, `P / P_nom`
-//! swings in phase and the condition fails there first. Two things keep it: the filter inverts
-//! the *closed* loop, in which the feedback has already flattened the mode (for the paper's
-//! PID and the proposed controller `|P_cl|` varies by less than 2x across 300-1500 Hz where
-//! the open-loop stage varies 20x), and the Q-bandwidth is the highest for which every model
-//! of the set contracts by at least [`RHO_TARGET`] at every bin, so what the set covers cannot
-//! diverge and what it does not cover has a margin.
+//! Why a set: a filter that inverts the nominal `P_cl` contracts a true loop `P` by
+//! `|Q| |1 - γ P / P_nom|`; near a lightly damped mode that moves, `P / P_nom` swings in phase
+//! and the condition fails there first. Three things keep it: the filter inverts the *closed*
+//! loop, in which the feedback has flattened the stage's mode (what remains is the loop's own
+//! resonance); at each bin it is the minimax inverse over the set ([`robust_inverse`]), so a
+//! bin where the models disagree is learned less and at a compromise phase; and the
+//! Q-bandwidth is the highest for which every model contracts by [`RHO_TARGET`] or better at
+//! every bin, so what the set covers cannot diverge and what it does not cover has a margin.
 
 use super::filters::{self, TRUNCATION_SLACK, q_at};
 use super::process_sensitivity::ProcessSensitivity;

@@ -3,12 +3,13 @@
 //! - Q: zero-phase low-pass (Blackman-windowed sinc, symmetric taps), `Q = 1/2` at the
 //!   Q-bandwidth, scaled so that `|Q| <= 1` everywhere (an ILC with `|Q| > 1` anywhere
 //!   amplifies what it does not learn).
-//! - L: the model's inverse over the band where it is used, `L = γ / P_cl` at every bin of the
-//!   period where `Q` passes anything (`|Q| >= 1e-4`), zero elsewhere and at DC (the mean
-//!   error is the feedback's: integral action makes `P_cl(0) = 0`). Realised exactly on the
-//!   period (inverse DFT: `N` taps, circular), then shortened to the fewest taps about its
-//!   peak that keep the contraction within [`TRUNCATION_SLACK`] of the full filter's. The
-//!   peak sits at the loop's delay: the filter looks ahead (phase-ahead learning).
+//! - L: the model's inverse over the band where it is used: given at every bin of the period
+//!   where `Q` passes anything (`|Q| >= 1e-4`; [`super::design`] gives the values, `γ / P_cl`
+//!   for one model, the minimax inverse for a set), zero elsewhere and at DC (the mean error
+//!   is the feedback's: integral action makes `P_cl(0) = 0`). Realised exactly on the period
+//!   (inverse DFT: `N` taps, circular), then shortened to the fewest taps about its peak that
+//!   keep the contraction within [`TRUNCATION_SLACK`] of the full filter's. The peak sits at
+//!   the loop's delay: the filter looks ahead (phase-ahead learning).
 
 use crate::error::{Error, Result};
 use crate::lti::C64;
@@ -54,14 +55,14 @@ pub fn q_filter(bandwidth_hz: f64, sample_rate_hz: f64) -> Result<Fir<MAX_Q_TAPS
     let dc: f64 = half[0] + 2.0 * half[1..].iter().sum::<f64>();
     half.iter_mut().for_each(|c| *c /= dc);
     let q = Fir::zero_phase(&half).map_err(|e| Error::NoSolution(e.to_string()))?;
-    let peak = (0..=2048)
-        .map(|i| zero_phase_response(&q, PI * i as f64 / 2048.0).abs())
+    // |Q| <= 1 everywhere: the peak on a grid of 4096 points (16 or more per passband ripple),
+    // with a margin of 1e-5 for the peak between grid points
+    let peak = (0..=4096)
+        .map(|i| zero_phase_response(&q, PI * i as f64 / 4096.0).abs())
         .fold(0.0, f64::max);
-    if peak > 1.0 {
-        half.iter_mut().for_each(|c| *c /= peak);
-        return Fir::zero_phase(&half).map_err(|e| Error::NoSolution(e.to_string()));
-    }
-    Ok(q)
+    let scale = 1.0 / (peak.max(1.0) * (1.0 + 1e-5));
+    half.iter_mut().for_each(|c| *c *= scale);
+    Fir::zero_phase(&half).map_err(|e| Error::NoSolution(e.to_string()))
 }
 
 /// Real response of a zero-phase (symmetric) filter at `omega` (rad/sample):

@@ -4,10 +4,11 @@
 //!
 //! 1. [`process_sensitivity`]: the closed loop as the learner sees it, `P_cl`, at the bins of
 //!    the period: analytic for the linear controllers, identified on a twin for the others.
-//! 2. [`filters`] and [`design`]: a zero-phase Q-filter and the learning filter `γ / P_cl`
-//!    over the band the Q-filter passes, the convergence condition `|Q (1 - L P_cl)| < 1`
-//!    checked on a set of models (nominal, hysteresis extremes, first mode ±10 %), the
-//!    Q-bandwidth chosen as the highest that holds, refusal with the reason when none does.
+//! 2. [`filters`] and [`design`]: a zero-phase Q-filter and the learning filter, the model's
+//!    inverse over the band the Q-filter passes (at each bin the minimax inverse over a set of
+//!    models: nominal, hysteresis extremes, first mode ±5 and ±10 %; `γ / P_cl` for one), the
+//!    convergence condition `|Q (1 - L P_cl)| < 1` checked on the set, the Q-bandwidth chosen
+//!    as the highest that keeps [`RHO_TARGET`], refusal with the reason when it cannot hold.
 //! 3. [`run`](fn@run): the loop with the learner, error per iteration and after the last.
 //!
 //! ```
