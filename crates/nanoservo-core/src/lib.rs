@@ -21,9 +21,10 @@
 //! | [`metrics`] | eq. (57), (58) |
 //! | [`any_controller`], [`deploy`] | any controller by value; the export image and the loop around a deployed controller |
 //! | [`recorder`], [`chirp`] | on-target tools: a ring-buffer data recorder, a swept-sine generator |
+//! | [`learn`] | beyond the paper: learned feedforward (ILC, repetitive control) on any controller |
 //!
 //! Modules depend one way: `error` → `controller`, `filter`, `bouc_wen`, `reference`,
-//! `chirp` → `linear`, `smc` → `any_controller` → `deploy` → `recorder`.
+//! `chirp` → `linear`, `smc`, `learn` → `any_controller` → `deploy` → `recorder`.
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -40,6 +41,7 @@ pub mod controller;
 pub mod deploy;
 pub mod error;
 pub mod filter;
+pub mod learn;
 pub mod linear;
 pub mod metrics;
 pub mod recorder;

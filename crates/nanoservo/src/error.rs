@@ -156,6 +156,14 @@ pub enum Setting {
     EnsembleExtraDelay,
     /// Stages a robust tuning scores on.
     RobustSamples,
+    /// Learning iterations before the metrics window.
+    LearnIterations,
+    /// Learning gain.
+    LearnGain,
+    /// Q-filter bandwidth of the learner.
+    QBandwidth,
+    /// The period a learner learns (the reference frequency at the loop rate).
+    LearnPeriod,
 }
 
 impl std::fmt::Display for Setting {
@@ -190,6 +198,10 @@ impl std::fmt::Display for Setting {
             Setting::EnsembleSpread => "ensemble spread",
             Setting::EnsembleExtraDelay => "probability of one more sample of delay",
             Setting::RobustSamples => "stages of the robust tuning",
+            Setting::LearnIterations => "learning iterations",
+            Setting::LearnGain => "learning gain",
+            Setting::QBandwidth => "Q-filter bandwidth",
+            Setting::LearnPeriod => "learned period",
         })
     }
 }

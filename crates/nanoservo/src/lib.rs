@@ -7,7 +7,7 @@
 //! Layers run one way; a module uses only those on its left:
 //!
 //! ```text
-//! lti, optimize, model ─▶ stage ─▶ sim ─▶ control ─▶ analysis, tune, ident, bench, export ─▶ paper
+//! lti, optimize, model ─▶ stage ─▶ sim ─▶ control ─▶ analysis, tune, ident, bench, export ─▶ learn ─▶ paper
 //! ```
 //!
 //! (the `nanoservo` binary's `cli` sits on top and is the only place that knows flag names).
@@ -38,6 +38,7 @@ pub mod control;
 pub mod error;
 pub mod export;
 pub mod ident;
+pub mod learn;
 pub mod lti;
 pub mod model;
 pub mod optimize;

@@ -7,6 +7,7 @@ mod control;
 mod ensemble;
 mod export;
 mod ident;
+mod learn;
 mod lti;
 mod observer;
 mod precomputed;

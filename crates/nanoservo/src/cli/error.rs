@@ -61,6 +61,10 @@ pub fn flag(s: Setting) -> Option<&'static str> {
         Setting::RobustSamples => "--robust",
         Setting::SegmentLength => return None,
         Setting::VectorSteps => "--steps",
+        Setting::LearnIterations => "--iterations",
+        Setting::LearnGain => "--learn-gain",
+        Setting::QBandwidth => "--q-bandwidth",
+        Setting::LearnPeriod => "--freq",
     })
 }
 

@@ -3,6 +3,7 @@
 //! `{{placeholders}}`, and refuses to leave one unfilled.
 
 use super::ablations::{self, AblationCell};
+use super::figures::learning::{self, LearningData};
 use super::figures::{
     EnsemblePoint, FrfSummary, LoopSummary, ReachingSummary, RobustnessPoint, fig4, fig6,
 };
@@ -79,6 +80,8 @@ pub struct Outputs {
     pub ppfi_limit: Option<PpfiLimit>,
     /// Section 4 numbers.
     pub stability: Option<StabilityReport>,
+    /// The learned feedforward (beyond the paper).
+    pub learning: Option<LearningData>,
     /// Wall seconds per step (the steps run concurrently).
     pub timings: Vec<(String, f64)>,
     /// Wall seconds from the start to the report.
@@ -553,6 +556,18 @@ pub fn render(params: &Params, stage: &StageConfig, o: &Outputs, pre: &Precomput
     ));
     v.extend(fig7_values(&o.robustness));
     v.push(("loop_table", loop_table(&o.loops)));
+    v.push((
+        "learning_table",
+        o.learning
+            .as_ref()
+            .map_or(String::new(), |d| learning::markdown(d, &o.table_measured)),
+    ));
+    v.push((
+        "learn_iterations",
+        o.learning
+            .as_ref()
+            .map_or(String::new(), |d| d.iterations.to_string()),
+    ));
     v.push(("stability", stability(o.stability.as_ref())));
     let mut timings = String::new();
     for (name, t) in &o.timings {

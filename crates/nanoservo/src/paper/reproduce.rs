@@ -12,7 +12,7 @@ use super::figures;
 use super::ppfi_limit;
 use super::precomputed::{self, Precomputed, RetuneSettings, SetKind};
 use super::protocol::{
-    FREQUENCIES_HZ, INCREMENTS_PCT, INCREMENTS_SIGNED_PCT, SEED, SHOWCASE_FREQ_HZ,
+    FREQUENCIES_HZ, INCREMENTS_PCT, INCREMENTS_SIGNED_PCT, LEARN_ITERATIONS, SEED, SHOWCASE_FREQ_HZ,
 };
 use super::report::{self, Order10Run, Outputs};
 use super::table1::{self, Cell};
@@ -45,7 +45,7 @@ fn write(path: &Path, text: &str) -> Result<PathBuf> {
 }
 
 /// The steps of [`run`], in the order the report lists them.
-pub const STEP_NAMES: [&str; 14] = [
+pub const STEP_NAMES: [&str; 15] = [
     RESULTS_STEP,
     "Table 1, measured sensing",
     "Table 1, ideal sensing",
@@ -58,6 +58,7 @@ pub const STEP_NAMES: [&str; 14] = [
     "Fig. 7: robustness",
     "Loop of the linear controllers",
     "PPF+I limit",
+    "Learned feedforward (beyond the paper)",
     "Stability numbers",
     "Report",
 ];
@@ -193,6 +194,7 @@ pub fn run(
         s_7,
         s_loop,
         s_ppfi,
+        s_learn,
         s_stab,
         s_report,
     ] = STEP_NAMES;
@@ -226,7 +228,7 @@ pub fn run(
     let (mut measured, mut ideal, mut sets, mut sampled) = (None, None, None, None);
     let (mut f1b, mut f4, mut f5, mut f6, mut f7, mut floop, mut stab) =
         (None, None, None, None, None, None, None);
-    let mut ppfi = None;
+    let (mut ppfi, mut learning) = (None, None);
     let source = DesignSource::default();
     rayon::scope(|sc| {
         // longest first: the ideal-sensing runs at 1 MHz, then the rest
@@ -286,6 +288,14 @@ pub fn run(
             });
         });
         sc.spawn(|_| {
+            learning = timed(progress, s_learn, || {
+                let d =
+                    figures::learning::compute(params, stage, &FREQUENCIES_HZ, LEARN_ITERATIONS)?;
+                let files = save(&figures::learning::figure(&d), out, "fig_learning")?;
+                Ok((d, files))
+            });
+        });
+        sc.spawn(|_| {
             ppfi = timed(progress, s_ppfi, || {
                 ppfi_limit::compute(params, stage, FREQUENCIES_HZ[0])
             });
@@ -321,6 +331,7 @@ pub fn run(
     let (robustness, files_7) = take_step(&mut o.timings, s_7, f7)?;
     let (loops, files_loop) = take_step(&mut o.timings, s_loop, floop)?;
     o.ppfi_limit = Some(take_step(&mut o.timings, s_ppfi, ppfi)?);
+    let (learned, files_learn) = take_step(&mut o.timings, s_learn, learning)?;
     o.stability = Some(take_step(&mut o.timings, s_stab, stab)?);
     o.frf = Some(frf);
     o.reaching = Some(reaching);
@@ -368,10 +379,26 @@ pub fn run(
     o.ensemble_points = points;
     o.ablations = pre.ablations.cells()?;
     for files in [
-        files_1b, files_4, files_5, files_6, files_7, files_7e, files_loop,
+        files_1b,
+        files_4,
+        files_5,
+        files_6,
+        files_7,
+        files_7e,
+        files_loop,
+        files_learn,
     ] {
         o.files.extend(files);
     }
+    o.files.push(write(
+        &out.join("learning.csv"),
+        &figures::learning::csv(&learned, &o.table_measured),
+    )?);
+    o.files.push(write(
+        &out.join("learning.md"),
+        &figures::learning::markdown(&learned, &o.table_measured),
+    )?);
+    o.learning = Some(learned);
     o.files
         .push(write(&out.join("ensemble.csv"), &ensemble_csv(&pre))?);
     o.files.push(write(

@@ -1,4 +1,4 @@
-//! The paper's figures. Each file computes what its figure needs (`compute`: the runs, the
+//! The paper's figures, and one beyond it (the learned feedforward). Each file computes what its figure needs (`compute`: the runs, the
 //! numbers a report quotes) and, separately, lays it out as a declarative
 //! [`Figure`](super::plot::Figure) (`figure`); [`super::plot`] draws it.
 
@@ -9,6 +9,7 @@ pub mod fig6;
 pub mod fig7;
 pub mod fig7_ensemble;
 pub mod fig_loop;
+pub mod learning;
 
 pub use fig_loop::LoopSummary;
 pub use fig1b::FrfSummary;
