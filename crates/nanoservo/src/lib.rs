@@ -7,10 +7,11 @@
 //! Layers run one way; a module uses only those on its left:
 //!
 //! ```text
-//! lti, optimize, model ─▶ stage ─▶ sim ─▶ control ─▶ analysis, tune, ident, bench, export ─▶ learn ─▶ paper
+//! lti, optimize, model ─▶ stage ─▶ sim ─▶ control ─▶ analysis, tune, ident, bench, export ─▶ learn ─▶ track, paper ─▶ json
 //! ```
 //!
-//! (the `nanoservo` binary's `cli` sits on top and is the only place that knows flag names).
+//! (`json` builds the documents of `--json` for the CLI and the Python package; the
+//! `nanoservo` binary's `cli` sits on top and is the only place that knows flag names).
 //!
 //! ```
 //! use nanoservo::{ControllerKind, LoopBuilder, Params, RunSpec, StageConfig};
@@ -38,6 +39,7 @@ pub mod control;
 pub mod error;
 pub mod export;
 pub mod ident;
+pub mod json;
 pub mod learn;
 pub mod lti;
 pub mod model;
@@ -45,6 +47,7 @@ pub mod optimize;
 pub mod paper;
 pub mod sim;
 pub mod stage;
+pub mod track;
 pub mod tune;
 mod util;
 

@@ -212,7 +212,7 @@ pub fn draw_stages(nominal: &StageConfig, spec: &EnsembleSpec) -> Result<Vec<Dra
 }
 
 /// The outcome of one controller on one drawn stage at one frequency.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SampleOutcome {
     /// Stage index.
     pub index: usize,
@@ -368,6 +368,138 @@ impl NominalDesign {
     }
 }
 
+/// An ensemble ready to run: the controllers designed once for the nominal stage, the spec and
+/// the frequencies checked. Its runs are independent: [`EnsemblePlan::run_sample`] draws stage
+/// `i` from the seed and runs every controller at every frequency on it, so that the samples
+/// can be computed anywhere (threads here, processes or machines elsewhere) and
+/// [`EnsemblePlan::assemble`] gives the same ensemble from them.
+#[derive(Clone, Debug)]
+pub struct EnsemblePlan {
+    designs: Vec<NominalDesign>,
+    nominal: StageConfig,
+    spec: EnsembleSpec,
+    freqs_hz: Vec<f64>,
+}
+
+impl EnsemblePlan {
+    /// Each `(kind, params)` designed for `nominal`, to run on the stages of `spec` at every
+    /// frequency.
+    ///
+    /// # Errors
+    /// No controller, a bad spec or frequency, a controller that cannot be built for the
+    /// nominal stage.
+    pub fn new(
+        designs: &[(ControllerKind, &Params)],
+        nominal: &StageConfig,
+        spec: &EnsembleSpec,
+        freqs_hz: &[f64],
+    ) -> Result<Self> {
+        let Some((_, first)) = designs.first() else {
+            return Err(Error::Argument {
+                setting: Setting::Controller,
+                value: "none".into(),
+                reason: "an ensemble needs at least one controller".into(),
+            });
+        };
+        spec.check()?;
+        for &f in freqs_hz {
+            crate::sim::check_run(
+                nominal.timing.sample_rate_hz,
+                &RunSpec::triangle(&first.reference, f),
+            )?;
+        }
+        Ok(Self {
+            designs: designs
+                .iter()
+                .map(|(k, p)| NominalDesign::new(*k, p, nominal))
+                .collect::<Result<_>>()?,
+            nominal: nominal.clone(),
+            spec: *spec,
+            freqs_hz: freqs_hz.to_vec(),
+        })
+    }
+
+    /// How the stages are drawn.
+    pub fn spec(&self) -> &EnsembleSpec {
+        &self.spec
+    }
+
+    /// The `(design, frequency)` runs of every stage, in the order of the results.
+    fn runs(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
+        (0..self.designs.len()).flat_map(|d| self.freqs_hz.iter().map(move |&f| (d, f)))
+    }
+
+    /// Stage `index` drawn from the seed, and every controller at every frequency on it
+    /// (controller-major, as asked).
+    ///
+    /// # Errors
+    /// An index beyond the ensemble, a drawn stage that fails validation, a run refused
+    /// before it starts.
+    pub fn run_sample(&self, index: usize) -> Result<Vec<SampleOutcome>> {
+        if index >= self.spec.samples {
+            return Err(Error::Argument {
+                setting: Setting::EnsembleSamples,
+                value: self.spec.samples.to_string(),
+                reason: format!("has no stage {index}"),
+            });
+        }
+        let drawn = draw_stage(&self.nominal, &self.spec, index)?;
+        self.runs()
+            .map(|(d, f)| self.designs[d].run_on(&drawn, f))
+            .collect()
+    }
+
+    /// The ensemble from every stage's [`EnsemblePlan::run_sample`], in index order.
+    ///
+    /// # Errors
+    /// A stage missing, out of order or with the wrong number of runs (samples from another
+    /// plan).
+    pub fn assemble(&self, samples: &[Vec<SampleOutcome>]) -> Result<Ensemble> {
+        let runs = self.designs.len() * self.freqs_hz.len();
+        let bad = samples.len() != self.spec.samples
+            || samples
+                .iter()
+                .enumerate()
+                .any(|(i, s)| s.len() != runs || s.iter().any(|o| o.index != i));
+        if bad {
+            return Err(Error::Argument {
+                setting: Setting::EnsembleSamples,
+                value: samples.len().to_string(),
+                reason: format!(
+                    "the samples do not belong to this ensemble: expected stages 0..{} in \
+                     order, each with {runs} runs",
+                    self.spec.samples
+                ),
+            });
+        }
+        let mut stats = Vec::new();
+        let mut outcomes = Vec::new();
+        let mut warnings = Vec::new();
+        for (r, (d, f)) in self.runs().enumerate() {
+            let column: Vec<SampleOutcome> = samples.iter().map(|s| s[r]).collect();
+            let st = EnsembleStats::of(self.designs[d].lp.kind, f, &column);
+            if st.fraction_stable < 0.95 {
+                warnings.push(format!(
+                    "{} at {f} Hz holds on {} of {} stages ({:.0} %): its percentiles describe \
+                     the stages that hold only",
+                    st.controller.name(),
+                    st.stable,
+                    st.samples,
+                    100.0 * st.fraction_stable
+                ));
+            }
+            stats.push(st);
+            outcomes.push(column);
+        }
+        Ok(Ensemble {
+            spec: self.spec,
+            stats,
+            outcomes,
+            warnings,
+        })
+    }
+}
+
 /// Run each `(kind, params)` designed for `nominal` on every stage of `spec` at every frequency
 /// (in parallel; the result does not depend on the number of threads). `progress(done, total)`
 /// counts runs.
@@ -382,63 +514,27 @@ pub fn run_ensemble(
     freqs_hz: &[f64],
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Ensemble> {
-    let Some((_, first)) = designs.first() else {
-        return Err(Error::Argument {
-            setting: Setting::Controller,
-            value: "none".into(),
-            reason: "an ensemble needs at least one controller".into(),
-        });
-    };
+    let plan = EnsemblePlan::new(designs, nominal, spec, freqs_hz)?;
     let stages = draw_stages(nominal, spec)?;
-    for &f in freqs_hz {
-        crate::sim::check_run(
-            nominal.timing.sample_rate_hz,
-            &RunSpec::triangle(&first.reference, f),
-        )?;
-    }
-    let built: Vec<NominalDesign> = designs
-        .iter()
-        .map(|(k, p)| NominalDesign::new(*k, p, nominal))
-        .collect::<Result<_>>()?;
-    let jobs: Vec<(usize, f64, usize)> = (0..built.len())
-        .flat_map(|d| freqs_hz.iter().map(move |&f| (d, f)))
-        .flat_map(|(d, f)| (0..stages.len()).map(move |i| (d, f, i)))
+    let runs: Vec<(usize, f64)> = plan.runs().collect();
+    // every run its own job (a stage's runs differ in cost), results per stage
+    let jobs: Vec<(usize, usize)> = (0..stages.len())
+        .flat_map(|i| (0..runs.len()).map(move |r| (i, r)))
         .collect();
     let total = jobs.len();
     let done = AtomicUsize::new(0);
     let results: Vec<SampleOutcome> = jobs
         .par_iter()
-        .map(|&(d, f, i)| {
-            let r = built[d].run_on(&stages[i], f);
+        .map(|&(i, r)| {
+            let (d, f) = runs[r];
+            let o = plan.designs[d].run_on(&stages[i], f);
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-            r
+            o
         })
         .collect::<Result<_>>()?;
-    let mut stats = Vec::new();
-    let mut outcomes = Vec::new();
-    let mut warnings = Vec::new();
-    for (chunk, (d, f)) in results
-        .chunks(stages.len())
-        .zip((0..built.len()).flat_map(|d| freqs_hz.iter().map(move |&f| (d, f))))
-    {
-        let st = EnsembleStats::of(built[d].lp.kind, f, chunk);
-        if st.fraction_stable < 0.95 {
-            warnings.push(format!(
-                "{} at {f} Hz holds on {} of {} stages ({:.0} %): its percentiles describe the \
-                 stages that hold only",
-                st.controller.name(),
-                st.stable,
-                st.samples,
-                100.0 * st.fraction_stable
-            ));
-        }
-        stats.push(st);
-        outcomes.push(chunk.to_vec());
-    }
-    Ok(Ensemble {
-        spec: *spec,
-        stats,
-        outcomes,
-        warnings,
-    })
+    let r = runs.len();
+    let samples: Vec<Vec<SampleOutcome>> = (0..stages.len())
+        .map(|i| results[i * r..(i + 1) * r].to_vec())
+        .collect();
+    plan.assemble(&samples)
 }

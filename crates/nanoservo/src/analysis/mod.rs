@@ -9,7 +9,7 @@ pub mod loop_margins;
 pub mod sampled_law;
 pub mod smc_stability;
 
-pub use ensemble::{Ensemble, EnsembleSpec, EnsembleStats, run_ensemble};
+pub use ensemble::{Ensemble, EnsemblePlan, EnsembleSpec, EnsembleStats, run_ensemble};
 pub use loop_margins::{
     LoopReport, SlopePlants, analyse, analyse_over_hysteresis, analyse_plant,
     closed_loop_spectral_radius, controller_margins, discrete_plant, stable_over_hysteresis,

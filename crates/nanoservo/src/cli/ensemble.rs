@@ -82,19 +82,8 @@ pub fn run(a: &EnsembleArgs) -> CliResult {
     })?;
     bar.finish_and_clear();
     if a.json {
-        let obj = serde_json::json!({
-            "stage": a.setup.stage_name(),
-            "samples": a.samples,
-            "spread_pct": a.spread,
-            "seed": a.seed,
-            "extra_delay_pct": a.extra_delay,
-            "freqs_hz": a.freqs,
-            "sensing": "measured",
-            "distributions": spec.distributions(),
-            "statistics_over": "the stages on which the loop holds",
-            "controllers": e.stats,
-            "warnings": e.warnings,
-        });
+        let obj =
+            nanoservo::json::ensemble(&a.setup.stage_name(), &spec, a.extra_delay, &a.freqs, &e);
         out!("{obj}");
         return Ok(());
     }

@@ -77,34 +77,11 @@ pub fn run(a: &IdentifyArgs) -> CliResult {
     if let Some(out) = &a.out {
         m.to_file(&origin).write(out)?;
     }
-    let roots = |v: &[C64]| v.iter().map(|r| [r.re, r.im]).collect::<Vec<_>>();
-    let dc = m.zpk.eval(C64::new(0.0, 0.0)).re;
     if a.json {
-        let obj = serde_json::json!({
-            "poles": roots(m.zpk.poles()),
-            "zeros": roots(m.zpk.zeros()),
-            "gain": m.zpk.gain(),
-            "dc_gain": dc,
-            "delay_samples": m.delay_samples,
-            "sample_rate_hz": m.sample_rate_hz,
-            "fmin_hz": m.fmin_hz,
-            "fmax_hz": m.fmax_hz,
-            "median_rel_error": m.fit.median_rel_error,
-            "max_rel_error": m.fit.max_rel_error,
-            "bands": m.fit.bands,
-            "estimator": m.fit.estimator,
-            "points": m.fit.points,
-            "resolution_hz": m.fit.resolution_hz,
-            "segment_len": m.fit.segment_len,
-            "segments": m.fit.segments,
-            "iterations": m.fit.iterations,
-            "delay_candidates": m.fit.delay_candidates,
-            "cancelling_pairs": m.fit.cancelling_pairs,
-            "record": origin,
-        });
-        out!("{obj}");
+        out!("{}", nanoservo::json::identify(&m, &origin));
         return Ok(());
     }
+    let dc = m.zpk.eval(C64::new(0.0, 0.0)).re;
     out!(
         "nanoservo identify: {} poles, {} zeros on {}-{} Hz from {origin}",
         a.poles,

@@ -43,30 +43,11 @@ pub fn run(a: &IdentifyHysteresisArgs) -> CliResult {
     if let Some(out) = &a.out {
         m.to_file(&origin).write(out)?;
     }
-    let p = m.params;
     if a.json {
-        let obj = serde_json::json!({
-            "d": p.d(),
-            "alpha1": p.alpha1(),
-            "alpha2": p.alpha2(),
-            "alpha3": p.alpha3(),
-            "offset_v": m.offset_v,
-            "u0_v": m.u0_v,
-            "h0_v": m.h0_v,
-            "rms_error_pct": m.fit.rms_error_pct,
-            "max_error_pct": m.fit.max_error_pct,
-            "output_range_v": m.fit.output_range_v,
-            "input_range_v": m.fit.input_range_v,
-            "points_used": m.fit.points_used,
-            "evaluations": m.fit.evaluations,
-            "population": m.fit.population,
-            "generations": m.fit.generations,
-            "seed": m.fit.seed,
-            "record": origin,
-        });
-        out!("{obj}");
+        out!("{}", nanoservo::json::hysteresis(&m, &origin));
         return Ok(());
     }
+    let p = m.params;
     out!("nanoservo identify-hysteresis: Bouc-Wen (eq. 2) from {origin}");
     out!(
         "  element     y = c + d u - h, dh = a1 du - a2 |du| h - a3 du |h| (u amplifier-input V, y sensor V)"

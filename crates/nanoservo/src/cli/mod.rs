@@ -111,31 +111,25 @@ pub fn reference_run(
     seed: u64,
     record: bool,
 ) -> CliResult<(nanoservo::sim::RunSpec, f64)> {
-    if !(freq_hz.is_finite() && freq_hz > 0.0) {
-        return Err(CliError::Flag {
-            flag: "--freq",
-            value: nanoservo::error::show(freq_hz),
-            reason: "must be a finite frequency > 0 Hz".into(),
-        });
-    }
-    let amplitude_um = amplitude_um.unwrap_or(params.reference.amplitude_um);
-    if !(amplitude_um.is_finite() && amplitude_um > 0.0) {
-        return Err(CliError::Flag {
-            flag: "--amplitude",
-            value: nanoservo::error::show(amplitude_um),
-            reason: "must be a finite amplitude > 0 um".into(),
-        });
-    }
-    let spec = nanoservo::sim::RunSpec {
-        shape,
-        freq_hz,
-        amplitude_m: amplitude_um * 1e-6,
-        warmup_periods: params.reference.warmup_periods,
-        measure_periods: params.reference.measure_periods,
-        seed,
-        record,
-    };
-    Ok((spec, amplitude_um))
+    use nanoservo::{Error, Setting};
+    nanoservo::track::reference_run(freq_hz, amplitude_um, shape, params, seed, record).map_err(
+        |e| match e {
+            Error::Argument {
+                setting: setting @ (Setting::ReferenceFrequency | Setting::ReferenceAmplitude),
+                value,
+                reason,
+            } => CliError::Flag {
+                flag: if setting == Setting::ReferenceFrequency {
+                    "--freq"
+                } else {
+                    "--amplitude"
+                },
+                value,
+                reason,
+            },
+            e => CliError::Lib(e),
+        },
+    )
 }
 
 /// `--design-model` and `--hysteresis`: identified models for the sliding-mode controllers.

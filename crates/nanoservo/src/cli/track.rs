@@ -2,11 +2,13 @@
 
 use super::{CliResult, choice};
 use clap::Args;
-use nanoservo::analysis::{self, LoopReport};
-use nanoservo::control::{ControllerKind, LoopBuilder, SensingMode};
+use nanoservo::analysis::LoopReport;
+use nanoservo::control::{ControllerKind, SensingMode};
 use nanoservo::error::Result;
+use nanoservo::json;
 use nanoservo::learn::{self, LearnKind, LearnOutcome, LearnSpec};
 use nanoservo::sim::{RunOutcome, RunSpec, Shape};
+use nanoservo::track::{self, TrackSetup};
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -84,124 +86,41 @@ impl TrackArgs {
 
 pub fn run(a: &TrackArgs) -> CliResult {
     let params = a.setup.params()?;
-    let (spec, amplitude_um) = super::reference_run(
-        a.freq,
-        a.amplitude,
-        a.reference,
-        &params,
-        a.seed,
-        a.csv.is_some(),
-    )?;
+    // the reference first: its errors name the flags
+    super::reference_run(a.freq, a.amplitude, a.reference, &params, a.seed, false)?;
+    let setup = TrackSetup {
+        amplitude_um: a.amplitude,
+        shape: a.reference,
+        mode1_shift_pct: a.mode1_shift,
+        sensing: a.sensing,
+        seed: a.seed,
+        record: a.csv.is_some(),
+        learn: a.learn_spec(),
+        ..TrackSetup::new(a.controller, a.freq)
+    };
     let base = a.setup.stage()?;
-    let stage = base.with_mode1_shift(a.mode1_shift)?;
-    // designed for the stage as configured, run on the shifted one
-    let source = a.design.source()?;
-    let lp = LoopBuilder::new(a.controller, &params, &stage)
-        .design_stage(&base)
-        .sensing(a.sensing)
-        .design_source(&source)
-        .build()?;
-    let learned = match a.learn_spec() {
-        Some(ls) => Some(learn::run(
-            a.controller,
-            &params,
-            &stage,
-            &base,
-            &source,
-            a.sensing,
-            &spec,
-            &ls,
-        )?),
-        None => None,
-    };
-    let out = match &learned {
-        Some(l) => l.run.clone(),
-        None => lp.run(&spec)?,
-    };
-    // the linearised loop on the simulated stage (measured sensing: the loop as deployed)
-    let margins = match a.sensing {
-        SensingMode::Measured => analysis::controller_margins(a.controller, &params, &stage)?,
-        SensingMode::Ideal => None,
-    };
+    base.with_mode1_shift(a.mode1_shift)?;
+    let t = track::run(&setup, &params, &base, &a.design.source()?)?;
     if let Some(path) = &a.csv {
-        write_csv(path, &out)?;
+        write_csv(path, &t.outcome)?;
     }
-    let warnings = a.controller.spec().warnings(&params, &base);
     if a.json {
-        let mut obj = serde_json::json!({
-            "controller": a.controller.name(),
-            "freq_hz": a.freq,
-            "rms_pct": out.metrics.rms_pct,
-            "max_pct": out.metrics.max_pct,
-            "rms_pct_true_position": out.metrics_true.rms_pct,
-            "max_pct_true_position": out.metrics_true.max_pct,
-            "reference": a.reference.name(),
-            "amplitude_um": amplitude_um,
-            "mode1_shift_pct": a.mode1_shift,
-            "window_periods": spec.measure_periods,
-            "warmup_periods": spec.warmup_periods,
-            "samples": out.samples,
-            "seed": a.seed,
-            "u_mean_v": out.u_mean_v,
-            "u_pp_v": out.u_pp_v,
-            "faults": out.faults,
-            "sensing": a.sensing,
-            "order": lp.order,
-            "loop": margins,
-            "warnings": warnings,
-        });
-        if let Some(l) = &learned {
-            obj["learning"] = learning_json(a, l);
-        }
-        out!("{obj}");
+        out!("{}", json::track(&t));
     } else {
         print_human(
             a,
-            amplitude_um,
-            &spec,
-            &out,
-            margins.as_ref(),
-            lp.order,
-            learned.as_ref(),
+            t.amplitude_um,
+            &t.spec,
+            &t.outcome,
+            t.margins.as_ref(),
+            t.order,
+            t.learned.as_ref(),
         );
-        for w in &warnings {
+        for w in &t.warnings {
             out!("  warning     {w}");
         }
     }
     Ok(())
-}
-
-/// What `--json` says about the learner.
-fn learning_json(a: &TrackArgs, l: &LearnOutcome) -> serde_json::Value {
-    let d = &l.design;
-    let per =
-        |f: fn(&learn::IterationStats) -> f64| -> Vec<f64> { l.iterations.iter().map(f).collect() };
-    serde_json::json!({
-        "form": a.learn.map(LearnKind::name),
-        "iterations": l.iterations.len().saturating_sub(1),
-        "gain": d.gain,
-        "q_bandwidth_hz": d.q_bandwidth_hz,
-        "q_bandwidth_auto": d.q_bandwidth_auto,
-        "q_filter_taps": d.params.q_filter().taps().len(),
-        "learning_filter_taps": d.l.taps().len(),
-        "lead_samples": d.lead_samples,
-        "model_source": l.model_source,
-        "models": d.models,
-        "convergence": {
-            "condition": "|Q (1 - L P_cl)| < 1 at every bin of the period",
-            "max_nominal": d.convergence.max_nominal,
-            "max_worst": d.convergence.max_worst,
-            "worst_hz": d.convergence.worst_hz,
-            "worst_model": d.convergence.worst_model,
-        },
-        "max_pct_per_iteration": per(|s| s.max_pct),
-        "rms_pct_per_iteration": per(|s| s.rms_pct),
-        "feedforward_peak_v_per_iteration": per(|s| s.peak_feedforward_v),
-        "feedforward_peak_v": l.peak_feedforward_v,
-        "u_min_v": l.command_range_v.0,
-        "u_max_v": l.command_range_v.1,
-        "warnings": l.warnings(),
-    })
 }
 
 fn print_learning(l: &LearnOutcome) {

@@ -114,6 +114,67 @@ impl Record {
             y.push(vals[2]);
             line_of.push(no);
         }
+        Self::on_grid(&t, u, y, origin, &|k| {
+            (Some(line_of[k]), "column `t`".to_string())
+        })
+    }
+
+    /// A record of sampled arrays (`t` s, `u` V, `y` V, as in a record file), with the checks
+    /// of [`Record::from_csv_str`]; `origin` names the data in errors, which name the array
+    /// and index at fault.
+    ///
+    /// # Errors
+    /// [`Error::Record`]: arrays of different lengths, fewer than two samples, a value that is
+    /// not finite, time that does not increase or is not uniformly sampled.
+    ///
+    /// ```
+    /// use nanoservo::ident::Record;
+    /// let t = [0.0, 1e-4, 2e-4];
+    /// let r = Record::from_samples(&t, &[0.0, 0.1, 0.2], &[0.0, 0.0, 0.1], "arrays")?;
+    /// assert_eq!(r.len(), 3);
+    /// assert!((r.sample_rate_hz() - 1e4).abs() < 1e-6);
+    /// let bad = Record::from_samples(&[0.0, 1e-4, 1e-4], &[0.0; 3], &[0.0; 3], "arrays");
+    /// assert!(bad.unwrap_err().to_string().contains("t[2]"));
+    /// # Ok::<(), nanoservo::Error>(())
+    /// ```
+    pub fn from_samples(t: &[f64], u: &[f64], y: &[f64], origin: &str) -> Result<Self> {
+        let err = |message: String| Error::Record {
+            file: origin.to_string(),
+            line: None,
+            message,
+        };
+        if u.len() != t.len() || y.len() != t.len() {
+            return Err(err(format!(
+                "arrays of different lengths: t has {}, u {}, y {} samples",
+                t.len(),
+                u.len(),
+                y.len()
+            )));
+        }
+        for (name, v) in [("t", t), ("u", u), ("y", y)] {
+            if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+                return Err(err(format!("{name}[{k}] = {} is not finite", v[k])));
+            }
+        }
+        Self::on_grid(t, u.to_vec(), y.to_vec(), origin, &|k| {
+            (None, format!("t[{k}]"))
+        })
+    }
+
+    /// The record of finite samples `t, u, y` once `t` is checked to increase on a uniform
+    /// grid; `at(k)` locates sample `k` in errors (line, and how to name its time).
+    fn on_grid(
+        t: &[f64],
+        u: Vec<f64>,
+        y: Vec<f64>,
+        origin: &str,
+        at: &dyn Fn(usize) -> (Option<usize>, String),
+    ) -> Result<Self> {
+        let err = |line: Option<usize>, message: String| Error::Record {
+            file: origin.to_string(),
+            line,
+            message,
+        };
         if t.len() < 2 {
             return Err(err(
                 None,
@@ -122,10 +183,11 @@ impl Record {
         }
         for k in 1..t.len() {
             if t[k] <= t[k - 1] {
+                let (line, name) = at(k);
                 return Err(err(
-                    Some(line_of[k]),
+                    line,
                     format!(
-                        "column `t`: time {} s does not increase (previous {} s)",
+                        "{name}: time {} s does not increase (previous {} s)",
                         t[k],
                         t[k - 1]
                     ),
@@ -137,10 +199,11 @@ impl Record {
         for k in 0..n {
             let dev = t[k] - (t[0] + k as f64 * dt);
             if dev.abs() > TIME_JITTER_TOLERANCE * dt {
+                let (line, name) = at(k);
                 return Err(err(
-                    Some(line_of[k]),
+                    line,
                     format!(
-                        "column `t`: sampling is not uniform: {} s is {:.3e} s off the grid of \
+                        "{name}: sampling is not uniform: {} s is {:.3e} s off the grid of \
                          period {dt:.6e} s (tolerance {} of a period)",
                         t[k], dev, TIME_JITTER_TOLERANCE
                     ),
