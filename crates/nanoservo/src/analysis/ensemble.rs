@@ -212,7 +212,7 @@ pub fn draw_stages(nominal: &StageConfig, spec: &EnsembleSpec) -> Result<Vec<Dra
 }
 
 /// The outcome of one controller on one drawn stage at one frequency.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct SampleOutcome {
     /// Stage index.
     pub index: usize,

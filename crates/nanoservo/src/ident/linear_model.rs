@@ -23,7 +23,7 @@ use super::frf::{self, Estimator, FrfEstimate};
 use super::record::Record;
 use super::vector_fit::{self, VectorFitSettings};
 use crate::error::{Error, Result, Setting};
-use crate::lti::{C64, Zpk};
+use crate::lti::{C64, Discretised, StateSpace, Zpk, zoh};
 use crate::model::ModelFile;
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -198,6 +198,57 @@ pub fn sampling_factor(f_hz: f64, sample_rate_hz: f64, delay_samples: u32) -> C6
 }
 
 impl IdentifiedModel {
+    /// The continuous model with its delay, `G(jω) e^{-jωTd}` (`Td` = delay samples / rate),
+    /// at `f_hz`: what a continuous-time tool represents (with the delay as a Padé).
+    pub fn delayed_response_hz(&self, f_hz: f64) -> C64 {
+        let x = 2.0 * PI * f_hz / self.sample_rate_hz * f64::from(self.delay_samples);
+        self.zpk.freq_response_hz(f_hz) * C64::new(0.0, -x).exp()
+    }
+
+    /// The sampled model from the command column to the output, `z^-d ZOH{G}(z)`: `G`
+    /// discretised exactly (zero-order hold, matrix exponential of its modal realisation) at
+    /// the record's rate, then the delay's shift register.
+    ///
+    /// ```
+    /// # use nanoservo::ident::{Chirp, DelaySpec, LinearSettings, identify, run_chirp};
+    /// # use nanoservo::ident::{frf::Estimator, linear_model::DEFAULT_ITERATIONS};
+    /// # use nanoservo::stage::StageConfig;
+    /// let chirp = Chirp { duration_s: 2.0, ..Chirp::paper() };
+    /// let (record, _) = run_chirp(&StageConfig::reference(), 1, &chirp)?;
+    /// let s = LinearSettings {
+    ///     poles: 2,
+    ///     zeros: 0,
+    ///     fmin_hz: 10.0,
+    ///     fmax_hz: 1500.0,
+    ///     delay: DelaySpec::Samples(1),
+    ///     iterations: DEFAULT_ITERATIONS,
+    ///     estimator: Estimator::Auto,
+    /// };
+    /// let m = identify(&record, &s, "chirp")?;
+    /// // far below the rate, the hold is a half-sample delay, as the fit's approximation says
+    /// let d = m.sampled_model()?;
+    /// let exact = d.freq_response_hz(20.0).unwrap();
+    /// let approx = m.sampled_response_hz(20.0);
+    /// assert!((exact - approx).norm() < 1e-4 * exact.norm(), "{exact} vs {approx}");
+    /// # Ok::<(), nanoservo::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::Lti`]: the model cannot be realised (never for a model `identify` returns).
+    pub fn sampled_model(&self) -> Result<Discretised> {
+        let lti = |source| Error::Lti {
+            context: "identified model".into(),
+            source,
+        };
+        let d = zoh(&self.zpk.realise().map_err(lti)?, 1.0 / self.sample_rate_hz).map_err(lti)?;
+        Ok(Discretised {
+            ss: StateSpace::delay(self.delay_samples as usize)
+                .series(&d.ss)
+                .map_err(lti)?,
+            sample_period_s: d.sample_period_s,
+        })
+    }
+
     /// The model's response as the record sees it: `e^{-jωTd} Z(ω) G(jω)`.
     pub fn sampled_response_hz(&self, f_hz: f64) -> C64 {
         self.zpk.freq_response_hz(f_hz)
