@@ -13,7 +13,7 @@
 #![cfg(feature = "python")]
 
 use nanoservo::analysis::ensemble::SampleOutcome;
-use nanoservo::analysis::{EnsemblePlan as Plan, EnsembleSpec, run_ensemble};
+use nanoservo::analysis::{EnsemblePlan as Plan, EnsembleSpec};
 use nanoservo::control::{ControllerKind, DesignSource, Params as LibParams, SensingMode};
 use nanoservo::ident::frf::Estimator;
 use nanoservo::ident::linear_model::{self, DEFAULT_ITERATIONS};
@@ -897,40 +897,6 @@ impl EnsembleArgs {
     }
 }
 
-/// `nanoservo ensemble --json`, in this process (all cores).
-#[pyfunction]
-#[pyo3(signature = (samples = 200, spread = 10.0, seed = 1, controllers = None,
-    freqs_hz = None, extra_delay_pct = 0.0, stage = None, params = None))]
-#[allow(clippy::too_many_arguments)]
-fn ensemble<'py>(
-    py: Python<'py>,
-    samples: i64,
-    spread: f64,
-    seed: u64,
-    controllers: Option<Vec<String>>,
-    freqs_hz: Option<Vec<f64>>,
-    extra_delay_pct: f64,
-    stage: Option<PyRef<'py, Stage>>,
-    params: Option<PyRef<'py, Params>>,
-) -> PyResult<String> {
-    let a = EnsembleArgs::new(
-        samples,
-        spread,
-        seed,
-        controllers,
-        freqs_hz,
-        extra_delay_pct,
-        stage.as_deref(),
-        params.as_deref(),
-    )?;
-    detached(py, || {
-        let designs: Vec<(ControllerKind, &LibParams)> =
-            a.kinds.iter().map(|&k| (k, &a.params)).collect();
-        let e = run_ensemble(&designs, &a.stage.config, &a.spec, &a.freqs_hz, &|_, _| {})?;
-        Ok(a.document(&e))
-    })
-}
-
 /// An ensemble split into independent samples (stage `i` drawn from the seed and every
 /// controller run on it), for a distributed engine: `run(start, stop)` anywhere, `document`
 /// of all the blocks in order gives `ensemble`'s result.
@@ -975,6 +941,14 @@ impl EnsemblePlan {
     #[getter]
     fn samples(&self) -> usize {
         self.args.spec.samples
+    }
+
+    /// The `ensemble --json` document of every sample, in this process (all cores).
+    fn run_all(&self, py: Python<'_>) -> PyResult<String> {
+        detached(py, || {
+            let e = self.plan.run(&|_, _| {})?;
+            Ok(self.args.document(&e))
+        })
     }
 
     /// Samples `start..stop`: per stage, every controller and frequency's outcome as
@@ -1032,6 +1006,5 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(identify_hysteresis, m)?)?;
     m.add_function(wrap_pyfunction!(experiment, m)?)?;
     m.add_function(wrap_pyfunction!(table1, m)?)?;
-    m.add_function(wrap_pyfunction!(ensemble, m)?)?;
     Ok(())
 }

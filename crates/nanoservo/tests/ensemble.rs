@@ -145,3 +145,33 @@ fn ensemble_arguments_are_checked() {
         assert!(err.contains(flag), "{args:?}: {err}");
     }
 }
+
+/// The samples of a plan, computed one by one in any order (as a distributed engine would),
+/// assemble into the ensemble `run_ensemble` computes in parallel; samples from another plan,
+/// missing or out of order are refused.
+#[test]
+fn sharded_samples_assemble_into_the_same_ensemble() {
+    use nanoservo::analysis::{EnsemblePlan, run_ensemble};
+    use nanoservo::control::Params;
+    let p = Params::paper();
+    let nominal = StageConfig::reference();
+    let spec = EnsembleSpec::new(6, 15.0, 11);
+    let designs = [(ControllerKind::Pid, &p), (ControllerKind::Fotsmc, &p)];
+    let freqs = [25.0, 100.0];
+    let whole = run_ensemble(&designs, &nominal, &spec, &freqs, &|_, _| {}).unwrap();
+    let plan = EnsemblePlan::new(&designs, &nominal, &spec, &freqs).unwrap();
+    let mut samples: Vec<_> = (0..6).rev().map(|i| plan.run_sample(i).unwrap()).collect();
+    samples.reverse();
+    assert!(samples.iter().all(|s| s.len() == 4));
+    assert_eq!(plan.assemble(&samples).unwrap(), whole);
+    // a run of stage i is stage i's outcome in the whole ensemble
+    assert_eq!(samples[3][2], whole.outcomes[2][3]);
+    let mut swapped = samples.clone();
+    swapped.swap(1, 2);
+    for bad in [&samples[..5], &swapped[..]] {
+        let e = plan.assemble(bad).unwrap_err().to_string();
+        assert!(e.contains("do not belong to this ensemble"), "{e}");
+    }
+    let e = plan.run_sample(6).unwrap_err().to_string();
+    assert!(e.contains("has no stage 6"), "{e}");
+}

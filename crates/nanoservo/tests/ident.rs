@@ -741,3 +741,46 @@ fn automatic_delay_gives_a_sampled_model_that_matches_whatever_it_picks() {
         );
     }
 }
+
+/// Arrays make the record their CSV makes, with the same checks, errors naming array and index.
+#[test]
+fn arrays_make_the_record_their_csv_makes() {
+    let text = "t,u,y\n0,0.5,1\n0.25,0.75,1.5\n0.5,1,2\n";
+    let csv = Record::from_csv_str(text, "r.csv").unwrap();
+    let t = [0.0, 0.25, 0.5];
+    let arrays = Record::from_samples(&t, &[0.5, 0.75, 1.0], &[1.0, 1.5, 2.0], "arrays").unwrap();
+    assert_eq!(arrays, csv);
+    let cases: [(&[f64], &[f64], &[f64], &str); 5] = [
+        (&t, &[0.0; 3], &[0.0; 2], "t has 3, u 3, y 2 samples"),
+        (
+            &t,
+            &[0.0, f64::NAN, 0.0],
+            &[0.0; 3],
+            "u[1] = NaN is not finite",
+        ),
+        (
+            &[0.0, 0.25, 0.25],
+            &[0.0; 3],
+            &[0.0; 3],
+            "t[2]: time 0.25 s does not increase",
+        ),
+        (
+            &[0.0, 0.3, 0.5],
+            &[0.0; 3],
+            &[0.0; 3],
+            "t[1]: sampling is not uniform",
+        ),
+        (
+            &[0.0],
+            &[0.0],
+            &[0.0],
+            "1 samples: a record needs at least two",
+        ),
+    ];
+    for (t, u, y, needle) in cases {
+        let e = Record::from_samples(t, u, y, "arrays").unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.starts_with("arrays: ") && msg.contains(needle), "{msg}");
+        assert!(matches!(e, Error::Record { line: None, .. }));
+    }
+}

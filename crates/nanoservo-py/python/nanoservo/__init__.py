@@ -352,10 +352,10 @@ def ensemble(
         None if freqs_hz is None else [float(f) for f in freqs_hz],
         extra_delay_pct,
     )
-    if client is None:
-        return json.loads(_native.ensemble(*args, stage_obj, params_obj))
     # checked here, before any task is sent
     plan = _native.EnsemblePlan(*args, stage_obj, params_obj)
+    if client is None:
+        return json.loads(plan.run_all())
     key = (
         samples,
         float(spread),

@@ -514,27 +514,37 @@ pub fn run_ensemble(
     freqs_hz: &[f64],
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Ensemble> {
-    let plan = EnsemblePlan::new(designs, nominal, spec, freqs_hz)?;
-    let stages = draw_stages(nominal, spec)?;
-    let runs: Vec<(usize, f64)> = plan.runs().collect();
-    // every run its own job (a stage's runs differ in cost), results per stage
-    let jobs: Vec<(usize, usize)> = (0..stages.len())
-        .flat_map(|i| (0..runs.len()).map(move |r| (i, r)))
-        .collect();
-    let total = jobs.len();
-    let done = AtomicUsize::new(0);
-    let results: Vec<SampleOutcome> = jobs
-        .par_iter()
-        .map(|&(i, r)| {
-            let (d, f) = runs[r];
-            let o = plan.designs[d].run_on(&stages[i], f);
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-            o
-        })
-        .collect::<Result<_>>()?;
-    let r = runs.len();
-    let samples: Vec<Vec<SampleOutcome>> = (0..stages.len())
-        .map(|i| results[i * r..(i + 1) * r].to_vec())
-        .collect();
-    plan.assemble(&samples)
+    EnsemblePlan::new(designs, nominal, spec, freqs_hz)?.run(progress)
+}
+
+impl EnsemblePlan {
+    /// Every sample in this process, in parallel (the result does not depend on the number
+    /// of threads); `progress(done, total)` counts runs.
+    ///
+    /// # Errors
+    /// A drawn stage that fails validation, a run refused before it starts.
+    pub fn run(&self, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Ensemble> {
+        let stages = draw_stages(&self.nominal, &self.spec)?;
+        let runs: Vec<(usize, f64)> = self.runs().collect();
+        // every run its own job (a stage's runs differ in cost), results per stage
+        let jobs: Vec<(usize, usize)> = (0..stages.len())
+            .flat_map(|i| (0..runs.len()).map(move |r| (i, r)))
+            .collect();
+        let total = jobs.len();
+        let done = AtomicUsize::new(0);
+        let results: Vec<SampleOutcome> = jobs
+            .par_iter()
+            .map(|&(i, r)| {
+                let (d, f) = runs[r];
+                let o = self.designs[d].run_on(&stages[i], f);
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                o
+            })
+            .collect::<Result<_>>()?;
+        let r = runs.len();
+        let samples: Vec<Vec<SampleOutcome>> = (0..stages.len())
+            .map(|i| results[i * r..(i + 1) * r].to_vec())
+            .collect();
+        self.assemble(&samples)
+    }
 }
