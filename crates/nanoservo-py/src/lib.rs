@@ -381,34 +381,46 @@ fn unwrapped<'py>(obj: &Bound<'py, PyAny>) -> Bound<'py, PyAny> {
     obj.getattr("_native").unwrap_or_else(|_| obj.clone())
 }
 
-/// A model file from an `IdentifiedModel` or a path, and its name.
-fn model_file(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<(ModelFile, String)> {
+/// The file of an identified object `T` (`of` makes it) or of a path (`load` reads it), and
+/// its name; `expected` says what else was expected.
+fn file_of<T: pyo3::PyClass, F: Send>(
+    py: Python<'_>,
+    obj: &Bound<'_, PyAny>,
+    expected: &str,
+    of: fn(&T) -> (F, String),
+    load: fn(&std::path::Path) -> nanoservo::Result<F>,
+) -> PyResult<(F, String)> {
     let obj = &unwrapped(obj);
-    if let Ok(m) = obj.extract::<PyRef<'_, IdentifiedModel>>() {
-        return Ok((m.model.to_file(&m.origin), m.origin.clone()));
+    if let Ok(m) = obj.extract::<PyRef<'_, T>>() {
+        return Ok(of(&m));
     }
     let Ok(path) = obj.extract::<PathBuf>() else {
-        return Err(PyTypeError::new_err(
-            "design_model: expected a model from nanoservo.identify or a model file's path",
-        ));
+        return Err(PyTypeError::new_err(expected.to_string()));
     };
-    let f = detached(py, || ModelFile::from_file(&path))?;
+    let f = detached(py, || load(&path))?;
     Ok((f, path.display().to_string()))
+}
+
+/// A model file from an `IdentifiedModel` or a path, and its name.
+fn model_file(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<(ModelFile, String)> {
+    file_of(
+        py,
+        obj,
+        "design_model: expected a model from nanoservo.identify or a model file's path",
+        |m: &IdentifiedModel| (m.model.to_file(&m.origin), m.origin.clone()),
+        ModelFile::from_file,
+    )
 }
 
 /// A hysteresis file from a `HysteresisModel` or a path, and its name.
 fn hysteresis_file(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<(HysteresisFile, String)> {
-    let obj = &unwrapped(obj);
-    if let Ok(m) = obj.extract::<PyRef<'_, HysteresisModel>>() {
-        return Ok((m.model.to_file(&m.origin), m.origin.clone()));
-    }
-    let Ok(path) = obj.extract::<PathBuf>() else {
-        return Err(PyTypeError::new_err(
-            "hysteresis: expected an element from nanoservo.identify_hysteresis or a file's path",
-        ));
-    };
-    let f = detached(py, || HysteresisFile::from_file(&path))?;
-    Ok((f, path.display().to_string()))
+    file_of(
+        py,
+        obj,
+        "hysteresis: expected an element from nanoservo.identify_hysteresis or a file's path",
+        |m: &HysteresisModel| (m.model.to_file(&m.origin), m.origin.clone()),
+        HysteresisFile::from_file,
+    )
 }
 
 fn design_source(
