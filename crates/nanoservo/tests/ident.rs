@@ -750,7 +750,8 @@ fn arrays_make_the_record_their_csv_makes() {
     let t = [0.0, 0.25, 0.5];
     let arrays = Record::from_samples(&t, &[0.5, 0.75, 1.0], &[1.0, 1.5, 2.0], "arrays").unwrap();
     assert_eq!(arrays, csv);
-    let cases: [(&[f64], &[f64], &[f64], &str); 5] = [
+    type Case<'a> = (&'a [f64], &'a [f64], &'a [f64], &'a str);
+    let cases: [Case; 5] = [
         (&t, &[0.0; 3], &[0.0; 2], "t has 3, u 3, y 2 samples"),
         (
             &t,
