@@ -160,8 +160,8 @@ fn linear_stage_is_the_exact_zoh_of_its_chain() {
 }
 
 /// With hysteresis, the linear interpolation of `h` between sub-steps is the only
-/// approximation: the error against a 64-sub-step reference is small at M = 4 and falls at
-/// least ~M^-2.
+/// approximation: the error against a 64-sub-step reference is below a nanometre at M = 4
+/// and falls as M^-2 (between M^-1.85 and M^-2 measured).
 #[test]
 fn hysteretic_stage_converges_with_substeps() {
     let trace = |m: u32| {
@@ -185,12 +185,16 @@ fn hysteretic_stage_converges_with_substeps() {
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max)
     };
-    let swing = 0.5 * 20.0 * 0.15e-6; // ~1.5 um of motion
-    let (e4, e16) = (err(4), err(16));
-    assert!(e4 < 1e-3 * swing, "M = 4: {e4:e} m");
+    // measured: 0.78 nm at M = 4, 0.21 nm at 8, 0.052 nm at 16 (orders 1.87 and 1.95)
+    let (e4, e8, e16) = (err(4), err(8), err(16));
+    assert!(e4 < 0.9e-9, "M = 4: {e4:e} m");
     assert!(
-        e16 < e4 / 8.0,
-        "no second-order convergence: {e4:e} -> {e16:e}"
+        e8 < e4 / 3.3,
+        "not second order from 4 to 8: {e4:e} -> {e8:e}"
+    );
+    assert!(
+        e16 < e4 / 13.0,
+        "not second order from 4 to 16: {e4:e} -> {e16:e}"
     );
 }
 
@@ -253,4 +257,46 @@ fn sensor_noise_has_its_configured_rms() {
         "{} vs {want}",
         var.sqrt()
     );
+}
+
+/// The reference stage's major loop (a quasi-static 0-10 V command cycle at 1 Hz, the second
+/// cycle): its widest opening is 1.86 % of the stroke (README, "Calibration").
+#[test]
+fn reference_major_loop_opens_1_86_percent_of_the_stroke() {
+    let mut st = StageConfig::reference();
+    st.sensor.noise_rms_nm = 0.0;
+    let mut vs = VirtualStage::new(&st, 1).unwrap();
+    let (lo, hi) = vs.command_range_v();
+    vs.settle(lo);
+    let n = 20_000usize; // one cycle at 20 kHz
+    let command = |k: usize| {
+        let phase = (k % n) as f64 / n as f64;
+        lo + (hi - lo) * (1.0 - (2.0 * phase - 1.0).abs())
+    };
+    let mut up = vec![0.0; n / 2];
+    let mut down = vec![0.0; n / 2];
+    for k in 0..2 * n {
+        vs.step(command(k));
+        if k >= n {
+            let i = k - n;
+            if i < n / 2 {
+                up[i] = vs.position();
+            } else {
+                down[n - 1 - i] = vs.position();
+            }
+        }
+    }
+    let stroke = up.iter().chain(&down).fold(f64::MIN, |a, &b| a.max(b))
+        - up.iter().chain(&down).fold(f64::MAX, |a, &b| a.min(b));
+    let width = up
+        .iter()
+        .zip(&down)
+        .map(|(u, d)| (d - u).abs())
+        .fold(0.0, f64::max);
+    let pct = 100.0 * width / stroke;
+    assert!(
+        (1.845..1.88).contains(&pct),
+        "major loop {pct:.3} % of the stroke"
+    );
+    assert!((27.3e-6..27.8e-6).contains(&stroke), "stroke {stroke:e} m");
 }
