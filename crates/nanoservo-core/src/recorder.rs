@@ -3,7 +3,7 @@
 //! signals, one record every `every`-th sample; when full it overwrites the oldest record and
 //! counts what it dropped. Allocation-free: the storage is an array inside the value.
 
-use crate::deploy::{Deployment, Signal};
+use crate::deploy::{Deployable, DeployedLoop, Signal};
 use crate::error::ParamError;
 
 /// `LEN` records of `CH` signals.
@@ -57,7 +57,7 @@ impl<const CH: usize, const LEN: usize> Recorder<CH, LEN> {
     /// Called once per sample after the step: records the signals of `d` on every
     /// `every`-th call (the first call records).
     #[inline]
-    pub fn sample(&mut self, d: &Deployment) {
+    pub fn sample<C: Deployable>(&mut self, d: &DeployedLoop<C>) {
         if self.phase == 0 {
             let mut rec = [0.0; CH];
             for (r, s) in rec.iter_mut().zip(&self.signals) {

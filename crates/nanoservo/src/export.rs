@@ -7,17 +7,52 @@
 //! sensing, the true derivatives it was handed). A client replaying them through the loaded
 //! image from its reset state must get the same commands: the image holds the controller at
 //! rest and the reference generator, so the replay needs nothing else.
+//!
+//! A loop with a learned feedforward ([`LearnedLoop`], designed by [`crate::learn`]) exports
+//! as a [`LearnedDeployment`] (the image carries the learner's section) and its vectors are
+//! the host's run with the learner, the very run `track --learn` simulates.
 
 use crate::control::ClosedLoop;
 use crate::error::{Error, Result, Setting};
+use crate::learn::LearnedLoop;
 use crate::sim::{self, RunSpec};
 use crate::util::file_io::{io_error, read_text, write_text};
-use nanoservo_core::deploy::{Deployment, LoadError, LoopSpec};
+use nanoservo_core::Controller;
+use nanoservo_core::deploy::{
+    Deployable, DeployedLoop, Deployment, LearnedDeployment, LoadError, LoopSpec,
+};
 use std::fmt::Write as _;
 use std::path::Path;
 
 /// Most vector samples one export writes (a CSV of about 50 MB at ideal sensing).
 pub const MAX_VECTOR_STEPS: usize = 1_000_000;
+
+/// The loop of `lp` under `spec`: the plant's period, sensitivity and delay, its operating
+/// point, and the reference of `spec` about it.
+///
+/// # Errors
+/// The plant cannot be built or the run is refused.
+fn loop_spec(lp: &ClosedLoop, spec: &RunSpec) -> Result<LoopSpec> {
+    let mut plant = lp.plant.instantiate(spec.seed)?;
+    sim::check_run(1.0 / plant.sample_period_s(), spec)?;
+    let op = sim::operating_point(&mut plant);
+    let clock = sim::reference_clock(&plant, spec, op.y)?;
+    Ok(LoopSpec {
+        sample_period_s: plant.sample_period_s(),
+        sensor_v_per_m: plant.sensor_v_per_m(),
+        limits: lp.controller.limits(),
+        operating_point: op,
+        reference: *clock.wave(),
+        ahead_samples: plant.delay_samples(),
+    })
+}
+
+fn refused(lp: &ClosedLoop) -> impl FnOnce(LoadError) -> Error + '_ {
+    |source| Error::Image {
+        origin: format!("{} controller", lp.kind.name()),
+        source,
+    }
+}
 
 /// The controller of `lp` in the loop `spec` runs: the plant's period, sensitivity and delay,
 /// its operating point, and the reference of `spec` about it; at rest.
@@ -25,26 +60,22 @@ pub const MAX_VECTOR_STEPS: usize = 1_000_000;
 /// # Errors
 /// The plant cannot be built, or the core refuses the loop (see [`Deployment::new`]).
 pub fn deployment(lp: &ClosedLoop, spec: &RunSpec) -> Result<Deployment> {
-    let mut plant = lp.plant.instantiate(spec.seed)?;
-    sim::check_run(1.0 / plant.sample_period_s(), spec)?;
-    let op = sim::operating_point(&mut plant);
-    let clock = sim::reference_clock(&plant, spec, op.y)?;
-    let loop_spec = LoopSpec {
-        sample_period_s: plant.sample_period_s(),
-        sensor_v_per_m: plant.sensor_v_per_m(),
-        limits: lp.controller.limits(),
-        operating_point: op,
-        reference: *clock.wave(),
-        ahead_samples: plant.delay_samples(),
-    };
-    Deployment::new(lp.controller.clone(), loop_spec).map_err(|source| Error::Image {
-        origin: format!("{} controller", lp.kind.name()),
-        source,
-    })
+    Deployment::new(lp.controller.clone(), loop_spec(lp, spec)?).map_err(refused(lp))
+}
+
+/// [`deployment`] with the learner of `ll` on top of the controller (boxed: the learner's
+/// banks are large).
+///
+/// # Errors
+/// As [`deployment`].
+pub fn learned_deployment(ll: &LearnedLoop, spec: &RunSpec) -> Result<Box<LearnedDeployment>> {
+    let loop_spec = loop_spec(&ll.lp, spec)?;
+    let d = LearnedDeployment::new(*ll.controller(), loop_spec).map_err(refused(&ll.lp))?;
+    Ok(Box::new(d))
 }
 
 /// The export image of `d`.
-pub fn image(d: &Deployment) -> Vec<u8> {
+pub fn image<C: Deployable>(d: &DeployedLoop<C>) -> Vec<u8> {
     let mut buf = vec![0u8; d.encoded_len()];
     let n = d
         .to_bytes(&mut buf)
@@ -53,16 +84,29 @@ pub fn image(d: &Deployment) -> Vec<u8> {
     buf
 }
 
-/// Loads an export image from `path`.
-///
-/// # Errors
-/// The file cannot be read, or the image is refused (named with the file).
-pub fn load(path: &Path) -> Result<Deployment> {
+fn read_image<C: Deployable>(path: &Path) -> Result<DeployedLoop<C>> {
     let bytes = std::fs::read(path).map_err(io_error("read", path))?;
-    Deployment::from_bytes(&bytes).map_err(|source: LoadError| Error::Image {
+    DeployedLoop::<C>::from_bytes(&bytes).map_err(|source: LoadError| Error::Image {
         origin: path.display().to_string(),
         source,
     })
+}
+
+/// Loads an export image from `path`.
+///
+/// # Errors
+/// The file cannot be read, or the image is refused (named with the file; an image with a
+/// learner: [`LoadError::LearnerMismatch`], see [`load_learned`]).
+pub fn load(path: &Path) -> Result<Deployment> {
+    read_image(path)
+}
+
+/// Loads an export image with a learner from `path`.
+///
+/// # Errors
+/// As [`load`]; an image without a learner is [`LoadError::LearnerMismatch`].
+pub fn load_learned(path: &Path) -> Result<Box<LearnedDeployment>> {
+    read_image(path).map(Box::new)
 }
 
 /// A closed-loop run's inputs and outputs at the controller, from the reset.
@@ -95,6 +139,29 @@ impl Vectors {
 /// # Errors
 /// `steps` is 0 or above [`MAX_VECTOR_STEPS`], or the run fails.
 pub fn vectors(lp: &ClosedLoop, spec: &RunSpec, steps: usize) -> Result<Vectors> {
+    record(lp, &mut lp.controller.clone(), spec, steps)
+}
+
+/// [`vectors`] of the loop with its learner: the first `steps` samples of the run
+/// [`crate::learn::run`] simulates (the learner starting after the warm-up of `spec`).
+///
+/// # Errors
+/// As [`vectors`].
+pub fn learned_vectors(ll: &LearnedLoop, spec: &RunSpec, steps: usize) -> Result<Vectors> {
+    record(&ll.lp, ll.controller().as_mut(), spec, steps)
+}
+
+/// Samples of the whole run [`crate::learn::run`] simulates: warm-up, learning, window.
+pub fn learned_run_steps(ll: &LearnedLoop, spec: &RunSpec) -> usize {
+    ll.run_periods(spec) as usize * ll.design.params.period()
+}
+
+fn record<C: Controller + ?Sized>(
+    lp: &ClosedLoop,
+    controller: &mut C,
+    spec: &RunSpec,
+    steps: usize,
+) -> Result<Vectors> {
     if steps == 0 || steps > MAX_VECTOR_STEPS {
         return Err(Error::Argument {
             setting: Setting::VectorSteps,
@@ -117,7 +184,8 @@ pub fn vectors(lp: &ClosedLoop, spec: &RunSpec, steps: usize) -> Result<Vectors>
         record: true,
         ..spec.clone()
     };
-    let out = lp.run(&run)?;
+    let mut plant = lp.plant.instantiate(run.seed)?;
+    let out = sim::simulate(&mut plant, controller, &run, &mut |_, _| {})?;
     let trace = out.trace.unwrap_or_default();
     if trace.y_v.len() < steps {
         return Err(Error::Argument {
@@ -249,7 +317,7 @@ pub struct Replay {
 }
 
 /// Steps `d` (from its reset) through `v` and compares the commands.
-pub fn replay(d: &mut Deployment, v: &Vectors) -> Replay {
+pub fn replay<C: Deployable>(d: &mut DeployedLoop<C>, v: &Vectors) -> Replay {
     let mut worst = 0.0f64;
     let mut faulted = 0;
     let _ = d.reset();

@@ -64,6 +64,23 @@ pub enum LoadError {
     },
     /// The operating point is refused by the controller's reset.
     Reset(Fault),
+    /// The image holds more than this build has room for (a learner's period or filter
+    /// longer than the capacity the target was built with).
+    Capacity {
+        /// The field.
+        field: &'static str,
+        /// What the image needs.
+        needed: u32,
+        /// What this build holds.
+        capacity: usize,
+    },
+    /// The image carries a learned feedforward and was loaded as a plain
+    /// [`crate::deploy::Deployment`] (`image_has_learner`), or carries none and was loaded as a
+    /// [`crate::deploy::LearnedDeployment`].
+    LearnerMismatch {
+        /// Does the image carry a learner section?
+        image_has_learner: bool,
+    },
 }
 
 impl From<ParamError> for LoadError {
@@ -82,7 +99,7 @@ impl fmt::Display for LoadError {
             LoadError::BadMagic => f.write_str("not a nanoservo export (magic `NSVC` missing)"),
             LoadError::UnsupportedVersion { found, supported } => write!(
                 f,
-                "export format version {found}; this build reads version {supported} (re-export with this version of nanoservo)"
+                "export format version {found}; this build reads versions 1 to {supported} (re-export with this version of nanoservo)"
             ),
             LoadError::LengthMismatch { declared, actual } => write!(
                 f,
@@ -104,6 +121,24 @@ impl fmt::Display for LoadError {
             LoadError::Param(e) => write!(f, "invalid controller: {e}"),
             LoadError::Inconsistent { what } => write!(f, "inconsistent export: {what}"),
             LoadError::Reset(e) => write!(f, "the operating point is refused: {e}"),
+            LoadError::Capacity {
+                field,
+                needed,
+                capacity,
+            } => write!(
+                f,
+                "`{field}` needs {needed}; this build holds {capacity} (rebuild the target with a larger learner capacity, or export a faster reference)"
+            ),
+            LoadError::LearnerMismatch {
+                image_has_learner: true,
+            } => f.write_str(
+                "the image carries a learned feedforward: load it as a LearnedDeployment",
+            ),
+            LoadError::LearnerMismatch {
+                image_has_learner: false,
+            } => f.write_str(
+                "the image carries no learned feedforward: load it as a Deployment",
+            ),
         }
     }
 }
@@ -158,6 +193,9 @@ impl<'a> Writer<'a> {
         self.bytes(&v.to_le_bytes());
     }
     pub(crate) fn u32(&mut self, v: u32) {
+        self.bytes(&v.to_le_bytes());
+    }
+    pub(crate) fn i32(&mut self, v: i32) {
         self.bytes(&v.to_le_bytes());
     }
     pub(crate) fn f64(&mut self, v: f64) {
@@ -215,6 +253,22 @@ impl<'a> Reader<'a> {
     }
     pub(crate) fn u32(&mut self, field: &'static str) -> Result<u32, LoadError> {
         Ok(u32::from_le_bytes(self.take(field)?))
+    }
+    pub(crate) fn i32(&mut self, field: &'static str) -> Result<i32, LoadError> {
+        Ok(i32::from_le_bytes(self.take(field)?))
+    }
+    /// The next `len` bytes as a slice.
+    pub(crate) fn slice(&mut self, field: &'static str, len: usize) -> Result<&'a [u8], LoadError> {
+        let end = self
+            .pos
+            .checked_add(len)
+            .ok_or(LoadError::Truncated { field })?;
+        let b = self
+            .buf
+            .get(self.pos..end)
+            .ok_or(LoadError::Truncated { field })?;
+        self.pos = end;
+        Ok(b)
     }
     pub(crate) fn f64(&mut self, field: &'static str) -> Result<f64, LoadError> {
         Ok(f64::from_le_bytes(self.take(field)?))

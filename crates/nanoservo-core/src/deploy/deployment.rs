@@ -1,13 +1,15 @@
-//! [`Deployment`]: a designed controller with everything the loop around it needs: sample
-//! period, sensor sensitivity, limits, the operating point it starts from and the reference
-//! wave generator it tracks. What `nanoservo export` writes, what the firmware and the C ABI
-//! load and step with one sensor reading per sample.
+//! [`DeployedLoop`] ([`Deployment`], [`LearnedDeployment`]): a designed controller with
+//! everything the loop around it needs: sample period, sensor sensitivity, limits, the
+//! operating point it starts from and the reference wave generator it tracks. What `nanoservo
+//! export` writes, what the firmware and the C ABI load and step with one sensor reading per
+//! sample.
 
 use super::codec::{EncodeError, LoadError};
-use super::image;
+use super::deployable::Deployable;
 use super::loop_spec::LoopSpec;
 use crate::any_controller::AnyController;
-use crate::controller::{Controller, Fault, StepInput};
+use crate::controller::{Fault, StepInput};
+use crate::learn::{Learned, MAX_PERIOD};
 use crate::reference::{REFERENCE_DERIVATIVES, ReferenceClock};
 use crate::smc::MAX_DELAY;
 
@@ -35,7 +37,18 @@ pub enum Signal {
     ErrorM,
 }
 
-/// A controller deployed in its loop. Allocation-free, `no_std`; `step` never panics.
+/// A feedback controller deployed in its loop (export format version 1).
+pub type Deployment = DeployedLoop<AnyController>;
+
+/// A feedback controller with a learned feedforward (ILC or repetitive control, see
+/// [`crate::learn`]) deployed in its loop (export format version 2). `CAP`: the most samples
+/// per period the build holds; the learner's state is `4 CAP` doubles plus its `CAP`-tap
+/// update filter (about 160 KiB at the default 4096; a firmware picks its own).
+pub type LearnedDeployment<const CAP: usize = MAX_PERIOD> =
+    DeployedLoop<Learned<AnyController, CAP>>;
+
+/// A controller deployed in its loop ([`Deployment`] or [`LearnedDeployment`]).
+/// Allocation-free, `no_std`; `step` never panics.
 ///
 /// ```
 /// # use nanoservo_core::deploy::{Deployment, LoopSpec};
@@ -60,8 +73,8 @@ pub enum Signal {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 #[derive(Clone, Debug)]
-pub struct Deployment {
-    controller: AnyController,
+pub struct DeployedLoop<C: Deployable> {
+    controller: C,
     clock: ReferenceClock,
     spec: LoopSpec,
     k: u64,
@@ -71,15 +84,22 @@ pub struct Deployment {
     last_u_v: f64,
 }
 
-impl Deployment {
+impl<C: Deployable> DeployedLoop<C> {
     /// `controller` in the loop `spec`, reset at its operating point.
     ///
     /// # Errors
     /// [`LoadError::Inconsistent`] if the controller was discretised at another period, has
-    /// other limits or another sensor sensitivity than the loop, or needs more derivatives
-    /// than a reference holds; [`LoadError::Param`] for a non-positive period or sensitivity;
-    /// [`LoadError::Reset`] if the controller refuses the operating point.
-    pub fn new(controller: AnyController, spec: LoopSpec) -> Result<Self, LoadError> {
+    /// other limits (the feedback controller's or the learned sum's) or another sensor
+    /// sensitivity than the loop, or needs more derivatives than a reference holds;
+    /// [`LoadError::Param`] for a non-positive period or sensitivity; [`LoadError::Reset`] if
+    /// the controller refuses the operating point.
+    pub fn new(controller: C, spec: LoopSpec) -> Result<Self, LoadError> {
+        if controller.command_limits() != spec.limits {
+            return Err(LoadError::Inconsistent {
+                what: "the learned command's limits are not the loop's",
+            });
+        }
+        let feedback = controller.feedback();
         crate::error::positive("sample_period_s", spec.sample_period_s)?;
         crate::error::positive("sensor_v_per_m", spec.sensor_v_per_m)?;
         if spec.ahead_samples > MAX_DELAY {
@@ -87,24 +107,24 @@ impl Deployment {
                 what: "the reference looks ahead at most 3 samples",
             });
         }
-        let same_period = match &controller {
+        let same_period = match feedback {
             AnyController::Fotsmc(c) => {
                 c.reaching().sample_period_s() == spec.sample_period_s
-                    && controller.sample_period_s() == spec.sample_period_s
+                    && feedback.sample_period_s() == spec.sample_period_s
             }
-            _ => controller.sample_period_s() == spec.sample_period_s,
+            _ => feedback.sample_period_s() == spec.sample_period_s,
         };
         if !same_period {
             return Err(LoadError::Inconsistent {
                 what: "the controller is discretised at another sample period than the loop's",
             });
         }
-        if controller.limits() != spec.limits {
+        if feedback.limits() != spec.limits {
             return Err(LoadError::Inconsistent {
                 what: "the controller's command limits are not the loop's",
             });
         }
-        if controller
+        if feedback
             .sensor_v_per_m()
             .is_some_and(|s| s != spec.sensor_v_per_m)
         {
@@ -135,7 +155,7 @@ impl Deployment {
     /// checksum), a payload error (truncated, undefined tag, trailing bytes), or any check of
     /// the controllers' constructors and [`Deployment::new`].
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, LoadError> {
-        let (controller, spec) = image::decode(bytes)?;
+        let (controller, spec) = C::read_image(bytes)?;
         Self::new(controller, spec)
     }
 
@@ -144,17 +164,22 @@ impl Deployment {
     /// # Errors
     /// [`EncodeError::BufferTooSmall`] with the length needed.
     pub fn to_bytes(&self, out: &mut [u8]) -> Result<usize, EncodeError> {
-        image::encode(&self.controller, &self.spec, out)
+        self.controller.write_image(&self.spec, out)
     }
 
     /// Length of the export image (bytes).
     pub fn encoded_len(&self) -> usize {
-        image::encoded_len(&self.controller, &self.spec)
+        self.controller.image_len(&self.spec)
     }
 
-    /// The controller.
-    pub fn controller(&self) -> &AnyController {
+    /// The controller (for a [`LearnedDeployment`], with its learner).
+    pub fn controller(&self) -> &C {
         &self.controller
+    }
+
+    /// The feedback controller.
+    pub fn feedback(&self) -> &AnyController {
+        self.controller.feedback()
     }
 
     /// The loop.
@@ -170,7 +195,7 @@ impl Deployment {
     /// Highest derivative of the position the controller needs with each reading (ideal
     /// sensing: `y^(0..=n)` in m/s^k), or `None`.
     pub fn derivative_order(&self) -> Option<usize> {
-        self.controller.derivative_order()
+        self.controller.feedback().derivative_order()
     }
 
     /// Back to the operating point, time 0.

@@ -1,11 +1,19 @@
-//! The export image, format version 1: what [`Deployment::to_bytes`](super::Deployment::to_bytes)
-//! writes and [`Deployment::from_bytes`](super::Deployment::from_bytes) reads. Every number is little-endian; `f64` is IEEE 754 binary64
-//! (its bits, so a value round-trips exactly); counts and tags are `u8`.
+//! The export image, format versions 1 and 2: what
+//! [`DeployedLoop::to_bytes`](super::DeployedLoop::to_bytes) writes and
+//! [`DeployedLoop::from_bytes`](super::DeployedLoop::from_bytes) reads. Every number is
+//! little-endian; `f64` is IEEE 754 binary64 (its bits, so a value round-trips exactly); counts
+//! and tags are `u8`. Version 1 is a controller in its loop; version 2 appends optional
+//! sections (a learned feedforward, [`super::learner_section`]). A controller without sections
+//! is still written as version 1, byte for byte what earlier builds wrote and read.
 //!
 //! ```text
-//! header    magic "NSVC" (4 bytes) | version u16 = 1 | reserved u16 = 0 | payload length u32
+//! header    magic "NSVC" (4 bytes) | version u16 (1, 2) | reserved u16 = 0 | payload length u32
 //! payload   loop | reference | controller                  (the payload length in bytes)
+//!           [version 2: | sections u8 | sections x (tag u8 | length u32 | body)]
 //! checksum  CRC-32/ISO-HDLC (zlib's) of every byte before it, u32
+//!
+//! sections  each tag at most once; tag 1 learner (body: see `learner_section`); no other tag
+//!           is defined (a reader refuses one rather than run without what it says)
 //!
 //! loop        sample_period_s f64 | sensor_v_per_m f64 | u_min f64 | u_max f64
 //!             | operating point y_m f64, u_v f64 | reference ahead (samples) u8 (0..=3)
@@ -37,11 +45,13 @@
 
 use super::codec::{EncodeError, LoadError, Reader, Writer};
 use super::crc32::crc32;
+use super::learner_section;
 use super::loop_spec::LoopSpec;
 use crate::any_controller::AnyController;
 use crate::bouc_wen::BoucWenParams;
 use crate::controller::{OperatingPoint, OutputLimits};
 use crate::filter::fractional::{MAX_OUSTALOUP_N, OustaloupParams};
+use crate::learn::LearnerParams;
 use crate::linear::notch_pid::MAX_NOTCHES;
 use crate::linear::{
     Irc, IrcParams, Notch, NotchPid, NotchPidParams, Pid, PidParams, PpfI, PpfIParams,
@@ -58,8 +68,11 @@ use crate::smc::{
 
 /// The first four bytes of an export.
 pub const MAGIC: [u8; 4] = *b"NSVC";
-/// The format version this build writes and reads.
-pub const FORMAT_VERSION: u16 = 1;
+/// The highest format version this build reads (it reads 1 and 2), and the one it writes for
+/// an image with sections.
+pub const FORMAT_VERSION: u16 = 2;
+/// The version of an image without sections.
+pub const PLAIN_FORMAT_VERSION: u16 = 1;
 /// Header (magic, version, reserved, payload length) and checksum bytes around the payload.
 pub const FRAME_LEN: usize = HEADER_LEN + 4;
 const HEADER_LEN: usize = 12;
@@ -71,22 +84,37 @@ const KIND_FOTSMC: u8 = 4;
 const KIND_NOTCH_PID: u8 = 5;
 const KIND_IRC: u8 = 6;
 
-/// Writes `controller` in its loop `spec` into `out`; the bytes written.
-pub(crate) fn encode(
+/// Section tag of a learned feedforward.
+const SECTION_LEARNER: u8 = 1;
+
+/// The format version of an image (its bytes 4 and 5), if it has a header.
+pub fn version_of(bytes: &[u8]) -> Option<u16> {
+    Some(u16::from_le_bytes([*bytes.get(4)?, *bytes.get(5)?]))
+}
+
+/// Writes `controller` in its loop `spec` (with a learner section if `learner`) into `out`;
+/// the bytes written.
+pub(crate) fn encode<const CAP: usize>(
     controller: &AnyController,
     spec: &LoopSpec,
+    learner: Option<&LearnerParams<CAP>>,
     out: &mut [u8],
 ) -> Result<usize, EncodeError> {
-    let needed = encoded_len(controller, spec);
+    let needed = encoded_len(controller, spec, learner);
     if out.len() < needed {
         return Err(EncodeError::BufferTooSmall { needed });
     }
     let mut w = Writer::new(&mut out[..needed]);
     w.bytes(&MAGIC);
-    w.u16(FORMAT_VERSION);
+    w.u16(if learner.is_some() {
+        FORMAT_VERSION
+    } else {
+        PLAIN_FORMAT_VERSION
+    });
     w.u16(0);
     w.u32((needed - FRAME_LEN) as u32);
     payload(&mut w, controller, spec);
+    sections(&mut w, learner);
     debug_assert!(w.fits() && w.len() == needed - 4);
     let crc = crc32(w.written());
     w.u32(crc);
@@ -94,15 +122,41 @@ pub(crate) fn encode(
 }
 
 /// Bytes [`encode`] writes.
-pub(crate) fn encoded_len(controller: &AnyController, spec: &LoopSpec) -> usize {
+pub(crate) fn encoded_len<const CAP: usize>(
+    controller: &AnyController,
+    spec: &LoopSpec,
+    learner: Option<&LearnerParams<CAP>>,
+) -> usize {
     let mut w = Writer::new(&mut []);
     payload(&mut w, controller, spec);
+    sections(&mut w, learner);
     w.len() + FRAME_LEN
 }
 
+/// Version 2's sections (none for version 1).
+fn sections<const CAP: usize>(w: &mut Writer<'_>, learner: Option<&LearnerParams<CAP>>) {
+    if let Some(p) = learner {
+        w.u8(1);
+        w.u8(SECTION_LEARNER);
+        let mut measure = Writer::new(&mut []);
+        learner_section::write(&mut measure, p);
+        w.u32(measure.len() as u32);
+        learner_section::write(w, p);
+    }
+}
+
+/// What an image holds, the sections still as bytes (their readers depend on the build's
+/// capacities).
+pub(crate) struct Decoded<'a> {
+    pub(crate) controller: AnyController,
+    pub(crate) spec: LoopSpec,
+    /// The learner section's body, if present.
+    pub(crate) learner: Option<&'a [u8]>,
+}
+
 /// Reads an image: frame checks first (length, magic, version, length, checksum), then the
-/// payload through the constructors.
-pub(crate) fn decode(bytes: &[u8]) -> Result<(AnyController, LoopSpec), LoadError> {
+/// payload through the constructors, then the sections' frames.
+pub(crate) fn decode(bytes: &[u8]) -> Result<Decoded<'_>, LoadError> {
     let len = bytes.len();
     if len < FRAME_LEN {
         return Err(LoadError::TooShort { len });
@@ -111,7 +165,7 @@ pub(crate) fn decode(bytes: &[u8]) -> Result<(AnyController, LoopSpec), LoadErro
         return Err(LoadError::BadMagic);
     }
     let version = u16::from_le_bytes([bytes[4], bytes[5]]);
-    if version != FORMAT_VERSION {
+    if !(PLAIN_FORMAT_VERSION..=FORMAT_VERSION).contains(&version) {
         return Err(LoadError::UnsupportedVersion {
             found: version,
             supported: FORMAT_VERSION,
@@ -144,9 +198,31 @@ pub(crate) fn decode(bytes: &[u8]) -> Result<(AnyController, LoopSpec), LoadErro
         return Err(LoadError::BadChecksum { stored, computed });
     }
     let mut r = Reader::new(&body[HEADER_LEN..]);
-    let d = read_payload(&mut r)?;
+    let (controller, spec) = read_payload(&mut r)?;
+    let mut learner = None;
+    if version >= 2 {
+        let count = r.u8("sections")?;
+        for _ in 0..count {
+            let tag = r.u8("section.tag")?;
+            let n = r.u32("section.length")? as usize;
+            let section = r.slice("section", n)?;
+            match tag {
+                SECTION_LEARNER if learner.is_none() => learner = Some(section),
+                other => {
+                    return Err(LoadError::BadValue {
+                        field: "section.tag",
+                        value: u32::from(other),
+                    });
+                }
+            }
+        }
+    }
     match r.remaining() {
-        0 => Ok(d),
+        0 => Ok(Decoded {
+            controller,
+            spec,
+            learner,
+        }),
         count => Err(LoadError::TrailingBytes { count }),
     }
 }

@@ -6,15 +6,20 @@
 //! allocation, running the same validation as on the host ([`image`] has the byte layout:
 //! versioned, little-endian, length and CRC-32 checked). Stepping it with sensor volts is the
 //! same code, to the last bit, as the host's closed-loop simulation (both take their
-//! references from [`crate::reference::ReferenceClock`]).
+//! references from [`crate::reference::ReferenceClock`]). A [`LearnedDeployment`] adds a
+//! learned feedforward ([`crate::learn::Learned`]) on top of the controller; its image
+//! (format version 2) carries the learner as a section ([`learner_section`]).
 
 mod codec;
 mod crc32;
+mod deployable;
 mod deployment;
 pub mod image;
+pub mod learner_section;
 mod loop_spec;
 
 pub use codec::{EncodeError, LoadError};
 pub use crc32::crc32;
-pub use deployment::{Deployment, Signal, StepOutcome};
+pub use deployable::Deployable;
+pub use deployment::{DeployedLoop, Deployment, LearnedDeployment, Signal, StepOutcome};
 pub use loop_spec::LoopSpec;

@@ -42,6 +42,11 @@ impl<C: Controller, const CAP: usize> Learned<C, CAP> {
         &self.controller
     }
 
+    /// The limits of the command (V).
+    pub fn limits(&self) -> OutputLimits {
+        self.limits
+    }
+
     /// The last command (V).
     pub fn command(&self) -> f64 {
         self.last_u

@@ -44,6 +44,7 @@ use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand};
 pub use error::{CliError, CliResult};
 use nanoservo::control::{DesignSource, Params};
+use nanoservo::learn::{LearnKind, LearnSpec};
 use nanoservo::model::{HysteresisFile, ModelFile};
 use nanoservo::stage::StageConfig;
 
@@ -59,6 +60,45 @@ pub fn choice<T: Copy + Send + Sync + 'static>(
             .find(|&v| name(v) == s)
             .ok_or_else(|| format!("unknown value `{s}`"))
     })
+}
+
+/// `--learn`, `--iterations`, `--learn-gain`, `--q-bandwidth`: a learned feedforward
+/// (`track` runs it, `export` carries it to the target).
+#[derive(clap::Args, Debug, Default)]
+pub struct LearnArgs {
+    /// Learn a feedforward added to the controller's command: `ilc` (iterative learning, one
+    /// update per period, frozen after the iterations) or `rc` (repetitive control, never
+    /// stops). The metrics then cover the window after the last iteration.
+    #[arg(long, value_parser = choice(&LearnKind::ALL, LearnKind::name))]
+    pub learn: Option<LearnKind>,
+    /// Learning iterations (periods) before the metrics window [default: 30].
+    #[arg(long, requires = "learn")]
+    iterations: Option<u32>,
+    /// Learning gain: the learning filter is this times the (robust) inverse of the closed
+    /// loop [default: 0.5].
+    #[arg(long, requires = "learn", allow_negative_numbers = true)]
+    learn_gain: Option<f64>,
+    /// Q-filter bandwidth (Hz, where the zero-phase Q-filter is 1/2) [default: the highest
+    /// that keeps |Q (1 - L P_cl)| <= 0.95 on every model of the design].
+    #[arg(long, requires = "learn", allow_negative_numbers = true)]
+    q_bandwidth: Option<f64>,
+}
+
+impl LearnArgs {
+    /// The learning settings, if `--learn` was given.
+    pub fn spec(&self) -> Option<LearnSpec> {
+        self.learn.map(|kind| {
+            let mut s = LearnSpec::new(kind);
+            if let Some(n) = self.iterations {
+                s.iterations = n;
+            }
+            if let Some(g) = self.learn_gain {
+                s.gain = g;
+            }
+            s.q_bandwidth_hz = self.q_bandwidth;
+            s
+        })
+    }
 }
 
 /// `--stage` and `--params`: the stage simulated and the controller parameters.

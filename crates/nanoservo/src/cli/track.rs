@@ -5,7 +5,7 @@ use clap::Args;
 use nanoservo::analysis::{self, LoopReport};
 use nanoservo::control::{ControllerKind, LoopBuilder, SensingMode};
 use nanoservo::error::Result;
-use nanoservo::learn::{self, LearnKind, LearnOutcome, LearnSpec};
+use nanoservo::learn::{self, LearnKind, LearnOutcome};
 use nanoservo::sim::{RunOutcome, RunSpec, Shape};
 use std::io::Write;
 use std::path::PathBuf;
@@ -47,39 +47,9 @@ pub struct TrackArgs {
     /// Write the time series (t, y_ref, y, e, u; SI units: s, m, m, m, V) to this CSV file.
     #[arg(long)]
     csv: Option<PathBuf>,
-    /// Learn a feedforward added to the controller's command: `ilc` (iterative learning, one
-    /// update per period, frozen after the iterations) or `rc` (repetitive control, never
-    /// stops). The metrics then cover the window after the last iteration.
-    #[arg(long, value_parser = choice(&LearnKind::ALL, LearnKind::name))]
-    learn: Option<LearnKind>,
-    /// Learning iterations (periods) before the metrics window [default: 30].
-    #[arg(long, requires = "learn")]
-    iterations: Option<u32>,
-    /// Learning gain: the learning filter is this times the (robust) inverse of the closed
-    /// loop [default: 0.5].
-    #[arg(long, requires = "learn", allow_negative_numbers = true)]
-    learn_gain: Option<f64>,
-    /// Q-filter bandwidth (Hz, where the zero-phase Q-filter is 1/2) [default: the highest
-    /// that keeps |Q (1 - L P_cl)| <= 0.95 on every model of the design].
-    #[arg(long, requires = "learn", allow_negative_numbers = true)]
-    q_bandwidth: Option<f64>,
-}
-
-impl TrackArgs {
-    /// The learning settings, if `--learn` was given.
-    fn learn_spec(&self) -> Option<LearnSpec> {
-        self.learn.map(|kind| {
-            let mut s = LearnSpec::new(kind);
-            if let Some(n) = self.iterations {
-                s.iterations = n;
-            }
-            if let Some(g) = self.learn_gain {
-                s.gain = g;
-            }
-            s.q_bandwidth_hz = self.q_bandwidth;
-            s
-        })
-    }
+    /// Learned feedforward.
+    #[command(flatten)]
+    learning: super::LearnArgs,
 }
 
 pub fn run(a: &TrackArgs) -> CliResult {
@@ -101,7 +71,7 @@ pub fn run(a: &TrackArgs) -> CliResult {
         .sensing(a.sensing)
         .design_source(&source)
         .build()?;
-    let learned = match a.learn_spec() {
+    let learned = match a.learning.spec() {
         Some(ls) => Some(learn::run(
             a.controller,
             &params,
@@ -177,7 +147,7 @@ fn learning_json(a: &TrackArgs, l: &LearnOutcome) -> serde_json::Value {
     let per =
         |f: fn(&learn::IterationStats) -> f64| -> Vec<f64> { l.iterations.iter().map(f).collect() };
     serde_json::json!({
-        "form": a.learn.map(LearnKind::name),
+        "form": a.learning.learn.map(LearnKind::name),
         "iterations": l.iterations.len().saturating_sub(1),
         "gain": d.gain,
         "q_bandwidth_hz": d.q_bandwidth_hz,

@@ -4,12 +4,13 @@ use super::design::{self, CheckedModel, LearnDesign};
 use super::process_sensitivity::{self, ProcessSensitivity};
 use super::{LearnKind, LearnSpec};
 use crate::control::{
-    ControllerKind, DesignSource, LoopBuilder, Params, SensingMode, output_limits,
+    ClosedLoop, ControllerKind, DesignSource, LoopBuilder, Params, SensingMode, output_limits,
 };
 use crate::error::{Error, Result, Setting};
 use crate::sim::{self, RunOutcome, RunSpec};
 use crate::stage::StageConfig;
 use nanoservo_core::learn::{LearnForm, Learned, MAX_PERIOD};
+use nanoservo_core::{AnyController, OutputLimits};
 use rayon::prelude::*;
 
 /// Where the design's closed-loop models came from.
@@ -203,16 +204,49 @@ pub fn models(
     Ok((out, src))
 }
 
-/// Design a learner for `kind` (designed for `design_stage`), run it on `stage` tracking
-/// `spec`: `spec.warmup_periods` without learning, then `learn.iterations` iterations, then
-/// the usual metrics window (iterative learning frozen, repetitive control still learning).
+/// A designed loop with its learner: the feedback loop as [`LoopBuilder`] builds it (at rest)
+/// and the learner designed for it, ready to run ([`run`](fn@run)) or export
+/// ([`crate::export`]).
+#[derive(Clone, Debug)]
+pub struct LearnedLoop {
+    /// The feedback loop (controller at rest, plant).
+    pub lp: ClosedLoop,
+    /// The learner's design (its parameters in `design.params`).
+    pub design: LearnDesign,
+    /// Where the design's models came from.
+    pub model_source: ModelSource,
+    /// The limits of the learned command (the actuator's range).
+    pub limits: OutputLimits,
+    /// The learning settings.
+    pub learn: LearnSpec,
+}
+
+impl LearnedLoop {
+    /// Periods of the run [`run`](fn@run) simulates for `spec`: the warm-up, the learning
+    /// iterations, the metrics window.
+    pub fn run_periods(&self, spec: &RunSpec) -> u32 {
+        spec.warmup_periods + self.learn.iterations + spec.measure_periods
+    }
+
+    /// The controller with its learner, at rest (boxed: the learner's banks are large).
+    pub fn controller(&self) -> Box<Learned<AnyController>> {
+        Box::new(Learned::new(
+            self.lp.controller.clone(),
+            self.design.params,
+            self.limits,
+        ))
+    }
+}
+
+/// Design a learner for `kind` (designed for `design_stage`) on the loop that runs on
+/// `stage` tracking `spec`, the learner starting after `spec.warmup_periods`.
 ///
 /// # Errors
 /// Ideal sensing (its 1 MHz loop exceeds the learner's period capacity at these
 /// frequencies; [`Setting::Sensing`]), a period that is not a whole number of samples, a
-/// design that cannot meet the convergence condition, or the run's own errors.
+/// design that cannot meet the convergence condition, or the loop's own errors.
 #[allow(clippy::too_many_arguments)]
-pub fn run(
+pub fn design_loop(
     kind: ControllerKind,
     params: &Params,
     stage: &StageConfig,
@@ -221,7 +255,7 @@ pub fn run(
     sensing: SensingMode,
     spec: &RunSpec,
     learn: &LearnSpec,
-) -> Result<LearnOutcome> {
+) -> Result<LearnedLoop> {
     learn.check()?;
     if sensing == SensingMode::Ideal {
         return Err(Error::Argument {
@@ -263,8 +297,46 @@ pub fn run(
         .design_stage(design_stage)
         .design_source(source)
         .build()?;
+    Ok(LearnedLoop {
+        lp,
+        design,
+        model_source,
+        limits,
+        learn: learn.clone(),
+    })
+}
+
+/// Design a learner for `kind` (designed for `design_stage`), run it on `stage` tracking
+/// `spec`: `spec.warmup_periods` without learning, then `learn.iterations` iterations, then
+/// the usual metrics window (iterative learning frozen, repetitive control still learning).
+///
+/// # Errors
+/// [`design_loop`]'s, and the run's own.
+#[allow(clippy::too_many_arguments)]
+pub fn run(
+    kind: ControllerKind,
+    params: &Params,
+    stage: &StageConfig,
+    design_stage: &StageConfig,
+    source: &DesignSource,
+    sensing: SensingMode,
+    spec: &RunSpec,
+    learn: &LearnSpec,
+) -> Result<LearnOutcome> {
+    let ll = design_loop(
+        kind,
+        params,
+        stage,
+        design_stage,
+        source,
+        sensing,
+        spec,
+        learn,
+    )?;
+    let n = ll.design.params.period();
+    let (lp, design, model_source) = (&ll.lp, ll.design.clone(), ll.model_source);
     let mut plant = lp.plant.instantiate(spec.seed)?;
-    let mut c = Box::new(Learned::new(lp.controller.clone(), design.params, limits));
+    let mut c = ll.controller();
     let run_spec = RunSpec {
         warmup_periods: spec.warmup_periods + learn.iterations,
         ..spec.clone()
