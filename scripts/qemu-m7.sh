@@ -6,10 +6,18 @@
 # and prints one JSON line per controller and sensing mode:
 #
 #   {"controller": ..., "sensing": ..., "steps": N, "max_abs_diff_v": x,
-#    "insns_per_step": y, "insns_reference_per_step": z, "faulted_steps": 0}
+#    "insns_per_step": y, "insns_max_step": m, "insns_reference_per_step": z,
+#    "faulted_steps": 0, "state_bytes": b}
+#
+# Then the learned cases (controller `K+ilc`, `K+rc`): `export --learn ilc|rc --freq 50` of the
+# PID and the proposed controller under measured sensing, whose vectors are the whole run
+# `track --learn` simulates from the reset (6 periods without the learner, trial 0, 30
+# learning iterations, then for ILC 3 periods with the feedforward frozen: 16,000 samples),
+# replayed by the firmware's LearnedDeployment (learner capacity 1024 samples per period).
 #
 # It fails (exit 1) on a case that does not load, replays fewer than 2000 steps, differs from
-# the host by more than 1e-12 V, or exceeds its instruction budget (BUDGETS below).
+# the host by more than 1e-12 V, or exceeds its instruction budget (BUDGETS below: the mean
+# step; LEARNED_BUDGETS: the costliest single step, the learner's update included).
 # Needs qemu-system-arm (Debian: apt-get install qemu-system-arm) and the rustup target
 # thumbv7em-none-eabihf (added here if missing).
 #
@@ -39,6 +47,10 @@ BUDGETS="pid:measured:150 pid:ideal:150 ppfi:measured:150 ppfi:ideal:150
 notch-pid:measured:250 notch-pid:ideal:250 irc:measured:250 irc:ideal:250
 lsmc:measured:1500 lsmc:ideal:2000
 fotsmc:measured:3000 fotsmc:ideal:3500"
+# worst-case step of the learned cases (the control law plus the learner: len(Q) + len(QL)
+# multiply-adds while learning; 37 + 400 for ILC, 37 + 436 for RC at 50 Hz here)
+LEARNED_BUDGETS="pid+ilc:measured:2400 pid+rc:measured:2500
+fotsmc+ilc:measured:5000 fotsmc+rc:measured:5000"
 
 if ! command -v qemu-system-arm >/dev/null; then
     echo "error: qemu-system-arm not found (Debian: apt-get install qemu-system-arm)" >&2
@@ -58,6 +70,13 @@ for c in pid ppfi lsmc fotsmc notch-pid irc; do
         "$nanoservo" export --controller "$c" --sensing "$s" --steps "$steps" \
             --out "$work/$c-$s.nsv" --vectors "$work/$c-$s.csv" > /dev/null
         echo "$c $s $c-$s.nsv $c-$s.csv" >> "$work/manifest.txt"
+    done
+done
+for c in pid fotsmc; do
+    for l in ilc rc; do
+        "$nanoservo" export --controller "$c" --learn "$l" --freq 50 \
+            --out "$work/$c-$l-measured.nsv" --vectors "$work/$c-$l-measured.csv" > /dev/null
+        echo "$c+$l measured $c-$l-measured.nsv $c-$l-measured.csv" >> "$work/manifest.txt"
     done
 done
 
@@ -83,23 +102,32 @@ if [ "$single" -eq 1 ]; then
     exit 0
 fi
 
-# every case present, exact, long enough and within its budget
+# every case present, exact, long enough and within its budget (on the mean step for BUDGETS,
+# on the costliest step for LEARNED_BUDGETS)
 failed=0
-for b in $BUDGETS; do
-    IFS=: read -r c s limit <<< "$b"
-    line=$(grep -F "\"controller\": \"$c\", \"sensing\": \"$s\"," "$work/results.jsonl" || true)
-    field() { sed -n "s/.*\"$1\": \([^,}]*\).*/\1/p" <<< "$line"; }
-    if [ -z "$line" ] || [ -z "$(field insns_per_step)" ]; then
-        echo "FAIL $c $s: no result" >&2; failed=1; continue
-    fi
-    if ! awk -v d="$(field max_abs_diff_v)" -v n="$(field steps)" -v i="$(field insns_per_step)" \
-        -v l="$limit" 'BEGIN { exit !(d <= 1e-12 && n >= 2000 && i <= l) }'; then
-        echo "FAIL $c $s: max_abs_diff_v $(field max_abs_diff_v), steps $(field steps), insns_per_step $(field insns_per_step) (budget $limit)" >&2
-        failed=1
-    fi
-done
+check() {
+    local measure="$1" b
+    shift
+    for b in "$@"; do
+        IFS=: read -r c s limit <<< "$b"
+        line=$(grep -F "\"controller\": \"$c\", \"sensing\": \"$s\"," "$work/results.jsonl" || true)
+        field() { sed -n "s/.*\"$1\": \([^,}]*\).*/\1/p" <<< "$line"; }
+        if [ -z "$line" ] || [ -z "$(field "$measure")" ]; then
+            echo "FAIL $c $s: no result" >&2; failed=1; continue
+        fi
+        if ! awk -v d="$(field max_abs_diff_v)" -v n="$(field steps)" -v i="$(field "$measure")" \
+            -v l="$limit" 'BEGIN { exit !(d <= 1e-12 && n >= 2000 && i <= l) }'; then
+            echo "FAIL $c $s: max_abs_diff_v $(field max_abs_diff_v), steps $(field steps), $measure $(field "$measure") (budget $limit)" >&2
+            failed=1
+        fi
+    done
+}
+# shellcheck disable=SC2086 # the budget lists split on whitespace
+check insns_per_step $BUDGETS
+# shellcheck disable=SC2086
+check insns_max_step $LEARNED_BUDGETS
 if [ "$qemu_status" -ne 0 ] || [ "$failed" -ne 0 ]; then
     echo "qemu-m7: FAILED (firmware exit status $qemu_status)" >&2
     exit 1
 fi
-echo "qemu-m7: every controller bit-exact with the host and within its instruction budget" >&2
+echo "qemu-m7: every controller, with and without a learner, bit-exact with the host and within its instruction budget" >&2

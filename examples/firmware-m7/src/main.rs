@@ -4,19 +4,27 @@
 //! Run by `scripts/qemu-m7.sh` under `qemu-system-arm -M mps2-an500 -icount shift=0` from a
 //! folder holding `manifest.txt`: one line per case, `controller sensing image.nsv
 //! vectors.csv` (the files `nanoservo export --out --vectors` writes). For each case it loads
-//! the image with `Deployment::from_bytes` (no allocation), feeds it the vectors' sensor volts
-//! (and, under ideal sensing, the true derivatives), compares each command with the host's and
-//! prints one JSON line:
+//! the image with `Deployment::from_bytes` (no allocation), or, for an image that carries a
+//! learned feedforward (`export --learn`), with `LearnedDeployment::<LEARNER_CAPACITY>`, feeds
+//! it the vectors' sensor volts (and, under ideal sensing, the true derivatives), compares each
+//! command with the host's and prints one JSON line:
 //!
 //! ```text
 //! {"controller": "fotsmc", "sensing": "measured", "steps": 4000, "max_abs_diff_v": 0e0,
-//!  "insns_per_step": ..., "insns_reference_per_step": ..., "faulted_steps": 0}
+//!  "insns_per_step": ..., "insns_max_step": ..., "insns_reference_per_step": ...,
+//!  "faulted_steps": 0, "state_bytes": ...}
 //! ```
 //!
 //! `insns_per_step` is the controller's step (the law, from the sensor reading to the
-//! command); `insns_reference_per_step` the reference generator's evaluation beside it. The
-//! exit status is a failure if a case cannot be loaded, replays fewer than 2000 steps or
-//! differs from the host by more than 1e-12 V.
+//! command; with a learner, its update included) averaged over the replay, `insns_max_step`
+//! the costliest single step (to a SysTick tick, 40 instructions);
+//! `insns_reference_per_step` the reference generator's evaluation beside it; `state_bytes`
+//! the size of the loaded deployment (parameters and state). The exit status is a failure if a
+//! case cannot be loaded, replays fewer than 2000 steps or differs from the host by more than
+//! 1e-12 V.
+//!
+//! The learner's capacity is a const generic; this firmware builds it for [`LEARNER_CAPACITY`]
+//! samples per period.
 #![no_std]
 #![no_main]
 
@@ -27,7 +35,15 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use host_file::HostFile;
 use insn_counter::InsnCounter;
-use nanoservo_core::deploy::Deployment;
+use nanoservo_core::deploy::{Deployable, DeployedLoop, Deployment, LearnedDeployment, LoadError};
+
+/// Most samples per period of a learned feedforward this firmware holds: 1024, a scan of
+/// 19.5 Hz and faster at 20 kHz (every frequency of Table 1: 25 Hz is 800 samples). The
+/// learner keeps `4 x 1024` doubles of state and a 1024-tap update filter: a learned
+/// deployment is 52,680 bytes with the controller (`state_bytes` in the output, 9,496
+/// without a learner), so it fits the 128 KiB DTCM of a Cortex-M7 such as the STM32H7's with
+/// room for the stack, where the host's 4096 (about 170 KiB) would not; QEMU's board has 4 MB.
+const LEARNER_CAPACITY: usize = 1024;
 
 /// Largest |u - u_host| accepted (V).
 const TOLERANCE_V: f64 = 1e-12;
@@ -57,11 +73,16 @@ struct Replay {
     steps: u64,
     max_abs_diff_v: f64,
     law_ticks: u64,
+    max_law_ticks: u32,
     reference_ticks: u64,
     faulted: u64,
+    state_bytes: usize,
 }
 
-fn replay(d: &mut Deployment, vectors: &mut HostFile) -> Result<Replay, &'static str> {
+fn replay<C: Deployable>(
+    d: &mut DeployedLoop<C>,
+    vectors: &mut HostFile,
+) -> Result<Replay, &'static str> {
     let header = vectors.line().ok_or("empty vectors file")?;
     if !header.starts_with("k,y_v,u_v") {
         return Err("vectors header is not k,y_v,u_v");
@@ -74,8 +95,10 @@ fn replay(d: &mut Deployment, vectors: &mut HostFile) -> Result<Replay, &'static
         steps: 0,
         max_abs_diff_v: 0.0,
         law_ticks: 0,
+        max_law_ticks: 0,
         reference_ticks: 0,
         faulted: 0,
+        state_bytes: core::mem::size_of::<DeployedLoop<C>>(),
     };
     let mut deriv = [0.0f64; 11];
     d.reset().map_err(|_| "reset refused")?;
@@ -104,7 +127,9 @@ fn replay(d: &mut Deployment, vectors: &mut HostFile) -> Result<Replay, &'static
         let out = d.step_prepared(y_v, derivatives);
         let t2 = InsnCounter::now();
         r.reference_ticks += InsnCounter::elapsed(t0, t1) as u64;
-        r.law_ticks += InsnCounter::elapsed(t1, t2) as u64;
+        let law = InsnCounter::elapsed(t1, t2);
+        r.law_ticks += law as u64;
+        r.max_law_ticks = r.max_law_ticks.max(law);
         r.steps += 1;
         r.faulted += u64::from(out.fault.is_some());
         let diff = libm_abs(out.u_v - u_host);
@@ -168,37 +193,44 @@ fn main() -> ! {
             ok = false;
             continue;
         };
-        let mut d = match Deployment::from_bytes(&image[..n]) {
-            Ok(d) => d,
-            Err(e) => {
-                let mut msg = heapless_msg::Msg::new();
-                let _ = core::fmt::write(&mut msg, format_args!("{e}"));
-                fail(msg.as_str());
-                ok = false;
-                continue;
-            }
-        };
+        let bytes = &image[..n];
         let Some(mut vectors) = HostFile::open(vectors_path) else {
             fail("cannot open the vectors");
             ok = false;
             continue;
         };
-        match replay(&mut d, &mut vectors) {
-            Ok(r) => {
+        let result = match Deployment::from_bytes(bytes) {
+            Ok(mut d) => Ok(replay(&mut d, &mut vectors)),
+            Err(LoadError::LearnerMismatch {
+                image_has_learner: true,
+            }) => LearnedDeployment::<LEARNER_CAPACITY>::from_bytes(bytes)
+                .map(|mut d| replay(&mut d, &mut vectors)),
+            Err(e) => Err(e),
+        };
+        match result {
+            Ok(Ok(r)) => {
                 hprintln!(
-                    "{{\"controller\": \"{}\", \"sensing\": \"{}\", \"steps\": {}, \"max_abs_diff_v\": {:e}, \"insns_per_step\": {:.1}, \"insns_reference_per_step\": {:.1}, \"faulted_steps\": {}}}",
+                    "{{\"controller\": \"{}\", \"sensing\": \"{}\", \"steps\": {}, \"max_abs_diff_v\": {:e}, \"insns_per_step\": {:.1}, \"insns_max_step\": {:.0}, \"insns_reference_per_step\": {:.1}, \"faulted_steps\": {}, \"state_bytes\": {}}}",
                     name,
                     sensing,
                     r.steps,
                     r.max_abs_diff_v,
                     counter.insns(r.law_ticks, r.steps),
+                    counter.insns(u64::from(r.max_law_ticks), 1),
                     counter.insns(r.reference_ticks, r.steps),
-                    r.faulted
+                    r.faulted,
+                    r.state_bytes
                 );
                 ok &= r.steps >= MIN_STEPS && r.max_abs_diff_v <= TOLERANCE_V && r.faulted == 0;
             }
-            Err(why) => {
+            Ok(Err(why)) => {
                 fail(why);
+                ok = false;
+            }
+            Err(e) => {
+                let mut msg = heapless_msg::Msg::new();
+                let _ = core::fmt::write(&mut msg, format_args!("{e}"));
+                fail(msg.as_str());
                 ok = false;
             }
         }
