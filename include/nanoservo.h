@@ -21,6 +21,9 @@
 // An internal error was caught (see `nsv_last_error`); please report it.
 #define NSV_ERR_INTERNAL -2
 
+// `nsv_learner_iteration`: no learning iteration (no learner, or before its first period).
+#define NSV_NOT_LEARNING -3
+
 // A loaded controller with its loop (opaque).
 typedef struct nsv_controller nsv_controller;
 
@@ -96,6 +99,23 @@ double nsv_sample_period_s(const nsv_controller *c);
 // # Safety
 // `c` is NULL or a live pointer from `nsv_load`.
 int nsv_derivatives_needed(const nsv_controller *c);
+
+// Samples per period of the learned feedforward (0 for an export without one), or
+// `NSV_ERR_NULL`.
+//
+// # Safety
+// `c` is NULL or a live pointer from `nsv_load`.
+int nsv_learner_period(const nsv_controller *c);
+
+// The learning iteration of the current period `j`: periods since learning started (0: trial
+// 0, which records the error with no feedforward yet; under iterative learning the
+// feedforward of period `j` has `min(j, iterations)` updates behind it, frozen after), or
+// `NSV_NOT_LEARNING` (-3) before the learner's first period or for an export without a
+// learner, or `NSV_ERR_NULL`.
+//
+// # Safety
+// `c` is NULL or a live pointer from `nsv_load`.
+int64_t nsv_learner_iteration(const nsv_controller *c);
 
 // Frees a controller from `nsv_load` (NULL is ignored).
 //

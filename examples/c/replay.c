@@ -11,7 +11,9 @@
  *      target/release/libnanoservo_ffi.a -lpthread -ldl -lm -o replay
  *
  * The vectors CSV (nanoservo export --vectors) has the header k,y_v,u_v, then d0,...,dn
- * (the true derivatives, m/s^k) for a controller exported with ideal sensing.
+ * (the true derivatives, m/s^k) for a controller exported with ideal sensing. An export with
+ * a learned feedforward (nanoservo export --learn ilc|rc) replays the same way: the learner
+ * runs inside nsv_step.
  */
 #include "nanoservo.h"
 
@@ -100,8 +102,10 @@ int main(int argc, char **argv) {
     }
     fclose(f);
     printf("{\"controller\": \"%s\", \"steps\": %ld, \"max_abs_diff_v\": %.3e, "
-           "\"faulted_steps\": %ld, \"sample_period_s\": %g}\n",
-           argv[1], steps, worst, faulted, nsv_sample_period_s(c));
+           "\"faulted_steps\": %ld, \"sample_period_s\": %g, \"learner_period\": %d, "
+           "\"learner_iteration\": %lld}\n",
+           argv[1], steps, worst, faulted, nsv_sample_period_s(c), nsv_learner_period(c),
+           (long long)nsv_learner_iteration(c));
     nsv_free(c);
     if (steps < 1 || faulted > 0 || !(worst <= TOLERANCE_V)) {
         fprintf(stderr, "FAIL: replay differs from the host\n");

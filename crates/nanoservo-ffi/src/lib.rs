@@ -11,14 +11,20 @@
 //!
 //! The controller tracks the reference wave generator stored in the export, starting from the
 //! operating point it was exported at (a freshly loaded controller is at rest there, sample
-//! 0); `nsv_reset` goes back to that state. No call panics or aborts: a null pointer, an
+//! 0); `nsv_reset` goes back to that state. An export with a learned feedforward (`nanoservo
+//! export --learn ilc|rc`, format version 2) loads and steps the same way, the learner adding
+//! to the command (`nsv_learner_period`, `nsv_learner_iteration` describe it); its period may
+//! be up to 4096 samples. No call panics or aborts: a null pointer, an
 //! unreadable, corrupted, truncated or otherwise invalid file gives an error code or NULL and
 //! a message from `nsv_last_error`. A controller is not thread-safe: one thread steps it.
-//! Loading allocates (the controller lives on the heap); stepping allocates nothing.
+//! Loading allocates (the controller lives on the heap; about 170 KiB with a learner);
+//! stepping allocates nothing.
 #![allow(clippy::missing_safety_doc)] // every function documents its pointer contract
 
-use nanoservo_core::deploy::{Deployment, LoadError};
-use nanoservo_core::{Controller, Fault};
+use nanoservo_core::deploy::{
+    Deployable, DeployedLoop, Deployment, LearnedDeployment, LoadError, StepOutcome,
+};
+use nanoservo_core::Fault;
 use std::cell::RefCell;
 use std::ffi::{c_char, c_int, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -33,10 +39,50 @@ pub const NSV_FAULT_NON_FINITE_LAW: c_int = 2;
 pub const NSV_ERR_NULL: c_int = -1;
 /// An internal error was caught (see `nsv_last_error`); please report it.
 pub const NSV_ERR_INTERNAL: c_int = -2;
+/// `nsv_learner_iteration`: no learning iteration (no learner, or before its first period).
+pub const NSV_NOT_LEARNING: i64 = -3;
 
 /// A loaded controller with its loop (opaque).
 pub struct NsvController {
-    d: Deployment,
+    d: Loaded,
+}
+
+/// A plain or a learned deployment (the latter boxed: its learner's banks are large).
+enum Loaded {
+    Plain(Deployment),
+    Learned(Box<LearnedDeployment>),
+}
+
+/// `$body` on the deployment inside `$loaded`, whichever kind it is.
+macro_rules! with_loop {
+    ($loaded:expr, |$d:ident| $body:expr) => {
+        match $loaded {
+            Loaded::Plain($d) => $body,
+            Loaded::Learned($d) => $body,
+        }
+    };
+}
+
+impl Loaded {
+    fn step(&mut self, y_v: f64, derivatives: Option<&[f64]>) -> StepOutcome {
+        with_loop!(self, |d| d.step(y_v, derivatives))
+    }
+    fn reset(&mut self) -> Result<(), Fault> {
+        with_loop!(self, |d| d.reset())
+    }
+    fn fault(&self) -> Option<Fault> {
+        with_loop!(self, |d| d.fault())
+    }
+    fn sample_period_s(&self) -> f64 {
+        with_loop!(self, |d| d.loop_spec().sample_period_s)
+    }
+    fn derivative_order(&self) -> Option<usize> {
+        with_loop!(self, |d| d.derivative_order())
+    }
+}
+
+fn boxed<C: Deployable>(d: DeployedLoop<C>) -> Box<DeployedLoop<C>> {
+    Box::new(d)
 }
 
 thread_local! {
@@ -61,7 +107,14 @@ fn guarded<T>(on_panic: T, f: impl FnOnce() -> T) -> T {
 }
 
 fn load(bytes: &[u8], origin: &str) -> *mut NsvController {
-    match Deployment::from_bytes(bytes) {
+    let loaded = match Deployment::from_bytes(bytes) {
+        Ok(d) => Ok(Loaded::Plain(d)),
+        Err(LoadError::LearnerMismatch {
+            image_has_learner: true,
+        }) => LearnedDeployment::from_bytes(bytes).map(|d| Loaded::Learned(boxed(d))),
+        Err(e) => Err(e),
+    };
+    match loaded {
         Ok(d) => Box::into_raw(Box::new(NsvController { d })),
         Err(e) => {
             set_error(&format!("{origin}: {e}{}", hint(&e)));
@@ -217,7 +270,7 @@ pub unsafe extern "C" fn nsv_reset(c: *mut NsvController) -> c_int {
 pub unsafe extern "C" fn nsv_fault(c: *const NsvController) -> c_int {
     // SAFETY: as documented.
     match unsafe { c.as_ref() } {
-        Some(c) => fault_code(c.d.controller().fault()),
+        Some(c) => fault_code(c.d.fault()),
         None => NSV_ERR_NULL,
     }
 }
@@ -229,7 +282,7 @@ pub unsafe extern "C" fn nsv_fault(c: *const NsvController) -> c_int {
 #[no_mangle]
 pub unsafe extern "C" fn nsv_sample_period_s(c: *const NsvController) -> f64 {
     // SAFETY: as documented.
-    unsafe { c.as_ref() }.map_or(0.0, |c| c.d.loop_spec().sample_period_s)
+    unsafe { c.as_ref() }.map_or(0.0, |c| c.d.sample_period_s())
 }
 
 /// How many derivatives `y^(0..=n)` each step needs (`n + 1` under ideal sensing, 0 when the
@@ -243,6 +296,43 @@ pub unsafe extern "C" fn nsv_derivatives_needed(c: *const NsvController) -> c_in
     match unsafe { c.as_ref() } {
         Some(c) => c.d.derivative_order().map_or(0, |n| (n + 1) as c_int),
         None => NSV_ERR_NULL,
+    }
+}
+
+/// Samples per period of the learned feedforward (0 for an export without one), or
+/// `NSV_ERR_NULL`.
+///
+/// # Safety
+/// `c` is NULL or a live pointer from `nsv_load`.
+#[no_mangle]
+pub unsafe extern "C" fn nsv_learner_period(c: *const NsvController) -> c_int {
+    // SAFETY: as documented.
+    match unsafe { c.as_ref() }.map(|c| &c.d) {
+        Some(Loaded::Learned(d)) => d.controller().learner().params().period() as c_int,
+        Some(Loaded::Plain(_)) => 0,
+        None => NSV_ERR_NULL,
+    }
+}
+
+/// The learning iteration of the current period `j`: periods since learning started (0: trial
+/// 0, which records the error with no feedforward yet; under iterative learning the
+/// feedforward of period `j` has `min(j, iterations)` updates behind it, frozen after), or
+/// `NSV_NOT_LEARNING` (-3) before the learner's first period or for an export without a
+/// learner, or `NSV_ERR_NULL`.
+///
+/// # Safety
+/// `c` is NULL or a live pointer from `nsv_load`.
+#[no_mangle]
+pub unsafe extern "C" fn nsv_learner_iteration(c: *const NsvController) -> i64 {
+    // SAFETY: as documented.
+    match unsafe { c.as_ref() }.map(|c| &c.d) {
+        Some(Loaded::Learned(d)) => d
+            .controller()
+            .learner()
+            .iteration()
+            .map_or(NSV_NOT_LEARNING, i64::from),
+        Some(Loaded::Plain(_)) => NSV_NOT_LEARNING,
+        None => i64::from(NSV_ERR_NULL),
     }
 }
 

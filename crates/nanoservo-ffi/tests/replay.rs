@@ -1,9 +1,10 @@
-//! The C ABI against the host: an exported fotsmc (and a PID) replay the host's closed-loop
-//! commands exactly through `nsv_load`/`nsv_step`; corrupted and truncated files are refused
-//! with a message.
+//! The C ABI against the host: an exported fotsmc (and a PID, and a PID with a learned
+//! feedforward) replay the host's closed-loop commands exactly through `nsv_load`/`nsv_step`;
+//! corrupted and truncated files are refused with a message.
 
-use nanoservo::control::{ControllerKind, LoopBuilder, Params, SensingMode};
+use nanoservo::control::{ControllerKind, DesignSource, LoopBuilder, Params, SensingMode};
 use nanoservo::export;
+use nanoservo::learn::{self, LearnKind, LearnSpec};
 use nanoservo::sim::RunSpec;
 use nanoservo::stage::StageConfig;
 use nanoservo_ffi::*;
@@ -28,6 +29,31 @@ fn exported(kind: ControllerKind, sensing: SensingMode) -> (Vec<u8>, export::Vec
     (
         export::image(&d),
         export::vectors(&lp, &spec, 2500).unwrap(),
+    )
+}
+
+/// The PID at 50 Hz with iterative learning, as `export --learn ilc` writes it.
+fn exported_learned() -> (Vec<u8>, export::Vectors, usize) {
+    let params = Params::paper();
+    let stage = StageConfig::reference();
+    let spec = RunSpec::triangle(&params.reference, 50.0);
+    let ll = learn::design_loop(
+        ControllerKind::Pid,
+        &params,
+        &stage,
+        &stage,
+        &DesignSource::default(),
+        SensingMode::Measured,
+        &spec,
+        &LearnSpec::new(LearnKind::Ilc),
+    )
+    .unwrap();
+    let d = export::learned_deployment(&ll, &spec).unwrap();
+    let steps = export::learned_run_steps(&ll, &spec);
+    (
+        export::image(d.as_ref()),
+        export::learned_vectors(&ll, &spec, steps).unwrap(),
+        ll.design.params.period(),
     )
 }
 
@@ -105,6 +131,62 @@ fn corrupted_and_truncated_exports_are_refused_with_a_message() {
         ),
     ];
     for (name, bytes, expect) in cases {
+        let path = scratch(name, &bytes);
+        // SAFETY: a valid path.
+        let c = unsafe { nsv_load(path.as_ptr()) };
+        assert!(c.is_null(), "{name} accepted");
+        assert!(error().contains(expect), "{name}: {}", error());
+    }
+}
+
+#[test]
+fn a_learned_export_replays_the_host_exactly_through_the_abi() {
+    let (image, v, n) = exported_learned();
+    assert_eq!(n, 400);
+    let path = scratch("pid-ilc.nsv", &image);
+    // SAFETY: a valid path; the controller is used, then freed once.
+    unsafe {
+        let c = nsv_load(path.as_ptr());
+        assert!(!c.is_null(), "{}", error());
+        assert_eq!(nsv_learner_period(c), 400);
+        assert_eq!(nsv_learner_iteration(c), NSV_NOT_LEARNING);
+        let mut worst = 0.0f64;
+        for k in 0..v.len() {
+            let mut u = f64::NAN;
+            assert_eq!(nsv_step(c, v.y_v[k], &mut u), NSV_OK, "step {k}");
+            worst = worst.max((u - v.u_v[k]).abs());
+        }
+        assert_eq!(worst, 0.0);
+        // 40 periods stepped, the learner started after 6: the 41st period is iteration 34
+        assert_eq!(v.len(), 40 * 400);
+        assert_eq!(nsv_learner_iteration(c), 34);
+        assert_eq!(nsv_reset(c), NSV_OK);
+        assert_eq!(nsv_learner_iteration(c), NSV_NOT_LEARNING);
+        nsv_free(c);
+    }
+    // a plain export has no learner
+    let (plain, _) = exported(ControllerKind::Pid, SensingMode::Measured);
+    let path = scratch("pid-plain.nsv", &plain);
+    // SAFETY: a valid path.
+    unsafe {
+        let c = nsv_load(path.as_ptr());
+        assert_eq!(nsv_learner_period(c), 0);
+        assert_eq!(nsv_learner_iteration(c), NSV_NOT_LEARNING);
+        assert_eq!(nsv_learner_period(std::ptr::null()), NSV_ERR_NULL);
+        nsv_free(c);
+    }
+    // the learner section corrupted or cut: refused with a message
+    let mut flipped = image.clone();
+    let at = image.len() - 100; // inside the update filter's taps
+    flipped[at] ^= 0x01;
+    for (name, bytes, expect) in [
+        ("learned-flipped.nsv", flipped, "checksum"),
+        (
+            "learned-cut.nsv",
+            image[..image.len() - 1].to_vec(),
+            "truncated",
+        ),
+    ] {
         let path = scratch(name, &bytes);
         // SAFETY: a valid path.
         let c = unsafe { nsv_load(path.as_ptr()) };

@@ -1,13 +1,16 @@
 //! Export images and vectors: a loaded image is the host's controller to the bit and replays
 //! the host's closed loop exactly; every corruption, truncation and random byte string is
-//! refused with a typed error, never a panic; the CLI writes both files.
+//! refused with a typed error, never a panic; the CLI writes both files. A learned export
+//! (`export --learn`) carries every field of the learner and replays `track --learn`'s run to
+//! the bit.
 
-use nanoservo::control::{ControllerKind, LoopBuilder, Params, SensingMode};
+use nanoservo::control::{ControllerKind, DesignSource, LoopBuilder, Params, SensingMode};
 use nanoservo::export;
+use nanoservo::learn::{self, LearnKind, LearnSpec};
 use nanoservo::sim::{RunSpec, Shape};
 use nanoservo::stage::StageConfig;
 use nanoservo_core::Controller;
-use nanoservo_core::deploy::{Deployment, LoadError, Signal};
+use nanoservo_core::deploy::{Deployment, LearnedDeployment, LoadError, Signal, image};
 use nanoservo_core::recorder::Recorder;
 
 fn deployments() -> Vec<(ControllerKind, SensingMode, Deployment, export::Vectors)> {
@@ -88,19 +91,24 @@ fn every_corruption_and_truncation_is_refused_and_random_bytes_never_panic() {
         Deployment::from_bytes(&padded),
         Err(LoadError::LengthMismatch { .. })
     ));
-    // another version, with a valid checksum: refused by version
-    let mut v2 = image.clone();
-    v2[4] = 2;
-    let n = v2.len();
-    let crc = nanoservo_core::deploy::crc32(&v2[..n - 4]);
-    v2[n - 4..].copy_from_slice(&crc.to_le_bytes());
+    // another version, with a valid checksum: refused by version; version 2 on a version 1
+    // payload lacks its sections count
+    let with_version = |v: u8| {
+        let mut b = image.clone();
+        b[4] = v;
+        let n = b.len();
+        let crc = nanoservo_core::deploy::crc32(&b[..n - 4]);
+        b[n - 4..].copy_from_slice(&crc.to_le_bytes());
+        Deployment::from_bytes(&b).unwrap_err()
+    };
     assert_eq!(
-        Deployment::from_bytes(&v2).unwrap_err(),
+        with_version(3),
         LoadError::UnsupportedVersion {
-            found: 2,
-            supported: 1
+            found: 3,
+            supported: 2
         }
     );
+    assert_eq!(with_version(2), LoadError::Truncated { field: "sections" });
     // payload changes behind a fixed checksum: whatever the value, an error or a controller,
     // never a panic (a cheap fuzz of the parser and the constructors behind it)
     let mut x = 0x1234_5678_9abc_def0u64;
@@ -225,4 +233,159 @@ fn export_cli_writes_the_image_and_the_vectors() {
     let bad = super::scratch_file("bad-vectors.csv", "k,y_v,u_v\n0,1.0,2.0\n1,x,2.0\n");
     let e = export::read_vectors(&bad).unwrap_err().to_string();
     assert!(e.contains("line 3") && e.contains("y_v"), "{e}");
+}
+
+/// A learned image at the host's capacity.
+fn from_bytes(b: &[u8]) -> Result<LearnedDeployment, LoadError> {
+    LearnedDeployment::from_bytes(b)
+}
+
+#[test]
+fn a_learned_export_carries_every_field_and_replays_the_track_learn_run_to_the_bit() {
+    let params = Params::paper();
+    let stage = StageConfig::reference();
+    let spec = RunSpec {
+        record: true,
+        ..RunSpec::triangle(&params.reference, 50.0)
+    };
+    let source = DesignSource::default();
+    for (kind, form) in [
+        (ControllerKind::Pid, LearnKind::Ilc),
+        (ControllerKind::Fotsmc, LearnKind::Rc),
+    ] {
+        let ls = LearnSpec::new(form);
+        let (sensing, what) = (SensingMode::Measured, format!("{kind:?} {form:?}"));
+        let ll = learn::design_loop(kind, &params, &stage, &stage, &source, sensing, &spec, &ls)
+            .unwrap();
+        let d = export::learned_deployment(&ll, &spec).unwrap();
+        let bytes = export::image(d.as_ref());
+        assert_eq!(image::version_of(&bytes), Some(2), "{what}");
+        let mut loaded: Box<LearnedDeployment> = Box::new(from_bytes(&bytes).unwrap());
+        // every field: the learner's parameters, the controller, the loop, the bytes again
+        assert_eq!(
+            loaded.controller().learner().params(),
+            &ll.design.params,
+            "{what}"
+        );
+        assert_eq!(
+            format!("{:?}", loaded.feedback()),
+            format!("{:?}", d.feedback())
+        );
+        assert_eq!(loaded.loop_spec(), d.loop_spec());
+        assert_eq!(export::image(loaded.as_ref()), bytes, "{what}");
+        // the run `track --learn` simulates: its commands are the vectors' and the image's
+        let o = learn::run(kind, &params, &stage, &stage, &source, sensing, &spec, &ls).unwrap();
+        let trace = o.run.trace.unwrap();
+        let steps = export::learned_run_steps(&ll, &spec);
+        assert_eq!((trace.u.len(), steps), (40 * 400, 40 * 400), "{what}");
+        let v = export::learned_vectors(&ll, &spec, steps).unwrap();
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&v.u_v), bits(&trace.u), "{what}");
+        assert_eq!(bits(&v.y_v), bits(&trace.y_v), "{what}");
+        for _ in 0..2 {
+            let r = export::replay(loaded.as_mut(), &v);
+            assert_eq!((r.steps, r.faulted_steps), (steps, 0), "{what}");
+            assert_eq!(r.max_abs_diff_v, 0.0, "{what}");
+        }
+        // and the run did learn (so the replay exercised the learner)
+        let its = &o.iterations;
+        assert!(
+            its.last().unwrap().max_pct < 0.3 * its[0].max_pct,
+            "{what}: {its:?}"
+        );
+        // a plain loader refuses it by kind
+        assert_eq!(
+            Deployment::from_bytes(&bytes).unwrap_err(),
+            LoadError::LearnerMismatch {
+                image_has_learner: true
+            }
+        );
+        // every truncation, and one flipped bit in every byte of the learner section
+        let section =
+            d.encoded_len() - export::image(&export::deployment(&ll.lp, &spec).unwrap()).len();
+        for n in 0..bytes.len() {
+            assert!(from_bytes(&bytes[..n]).is_err(), "{what} cut at {n}");
+        }
+        for i in bytes.len() - 4 - section..bytes.len() {
+            let mut b = bytes.clone();
+            b[i] ^= 1 << (i % 8);
+            assert!(
+                matches!(from_bytes(&b), Err(LoadError::BadChecksum { .. })),
+                "{what} byte {i}"
+            );
+        }
+    }
+}
+
+#[test]
+fn export_cli_carries_the_learner() {
+    let dir = super::scratch_dir();
+    let image = dir.join("export-pid-ilc.nsv");
+    let vectors = dir.join("export-pid-ilc.csv");
+    let (code, out, err) = super::run_cli(&[
+        "export",
+        "--controller",
+        "pid",
+        "--learn",
+        "ilc",
+        "--iterations",
+        "10",
+        "--out",
+        image.to_str().unwrap(),
+        "--vectors",
+        vectors.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(j["format_version"], 2);
+    assert_eq!(j["learning"]["form"], "ilc");
+    assert_eq!(j["learning"]["period_samples"], 400);
+    assert_eq!(j["learning"]["iterations"], 10);
+    assert_eq!(j["learning"]["start_period"], 6);
+    // 6 periods without, trial 0 and 10 iterations, the window of 4: 20 periods of 400
+    assert_eq!(j["steps"], 8000);
+    assert_eq!(j["host_replay_max_abs_diff_v"], 0.0);
+    assert_eq!(j["warnings"], serde_json::json!([]));
+    let mut d = export::load_learned(&image).unwrap();
+    let v = export::read_vectors(&vectors).unwrap();
+    assert_eq!(export::replay(d.as_mut(), &v).max_abs_diff_v, 0.0);
+    let e = export::load(&image).unwrap_err().to_string();
+    assert!(e.contains("learned feedforward"), "{e}");
+    // vectors that stop before the feedforward freezes are said to
+    let (code, out, err) = super::run_cli(&[
+        "export",
+        "--controller",
+        "pid",
+        "--learn",
+        "ilc",
+        "--iterations",
+        "10",
+        "--out",
+        image.to_str().unwrap(),
+        "--vectors",
+        vectors.to_str().unwrap(),
+        "--steps",
+        "5000",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(
+        j["warnings"][0].as_str().unwrap().contains("frozen phase"),
+        "{j}"
+    );
+    // what cannot be learned is refused by flag
+    for (args, flag) in [
+        (vec!["--learn", "ilc", "--sensing", "ideal"], "--sensing"),
+        (vec!["--learn", "rc", "--freq", "30.7"], "--freq"),
+        (vec!["--learn", "ilc", "--learn-gain", "3"], "--learn-gain"),
+        (vec!["--iterations", "5"], "--learn"),
+    ] {
+        let mut a = vec!["export", "--controller", "pid", "--out", "/tmp/x.nsv"];
+        a.extend(args);
+        let (code, _, err) = super::run_cli(&a);
+        assert_ne!(code, 0);
+        assert!(err.contains(flag), "{err}");
+    }
 }

@@ -136,9 +136,7 @@ impl fmt::Display for LoadError {
             ),
             LoadError::LearnerMismatch {
                 image_has_learner: false,
-            } => f.write_str(
-                "the image carries no learned feedforward: load it as a Deployment",
-            ),
+            } => f.write_str("the image carries no learned feedforward: load it as a Deployment"),
         }
     }
 }

@@ -43,7 +43,10 @@ pub type Deployment = DeployedLoop<AnyController>;
 /// A feedback controller with a learned feedforward (ILC or repetitive control, see
 /// [`crate::learn`]) deployed in its loop (export format version 2). `CAP`: the most samples
 /// per period the build holds; the learner's state is `4 CAP` doubles plus its `CAP`-tap
-/// update filter (about 160 KiB at the default 4096; a firmware picks its own).
+/// update filter (about 160 KiB at the default 4096; a firmware picks its own). In an
+/// expression name the capacity, `LearnedDeployment::<1024>::from_bytes(image)`, or the type
+/// (`let d: LearnedDeployment = LearnedDeployment::from_bytes(image)?`): Rust does not apply
+/// an alias's default there.
 pub type LearnedDeployment<const CAP: usize = MAX_PERIOD> =
     DeployedLoop<Learned<AnyController, CAP>>;
 

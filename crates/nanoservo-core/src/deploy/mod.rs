@@ -23,3 +23,6 @@ pub use crc32::crc32;
 pub use deployable::Deployable;
 pub use deployment::{DeployedLoop, Deployment, LearnedDeployment, Signal, StepOutcome};
 pub use loop_spec::LoopSpec;
+
+#[cfg(test)]
+mod tests;

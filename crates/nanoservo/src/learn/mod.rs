@@ -45,7 +45,8 @@ mod run;
 pub use design::{CheckedModel, Convergence, LearnDesign, RHO_TARGET};
 pub use process_sensitivity::ProcessSensitivity;
 pub use run::{
-    IterationStats, LearnOutcome, LearnedLoop, ModelSource, design_loop, models, period_samples, run,
+    IterationStats, LearnOutcome, LearnedLoop, ModelSource, design_loop, models, period_samples,
+    run,
 };
 
 use crate::error::{Error, Result, Setting};
