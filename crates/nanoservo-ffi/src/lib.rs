@@ -47,9 +47,9 @@ pub struct NsvController {
     d: Loaded,
 }
 
-/// A plain or a learned deployment (the latter boxed: its learner's banks are large).
+/// A plain or a learned deployment (both boxed: the learned one is about 170 KiB).
 enum Loaded {
-    Plain(Deployment),
+    Plain(Box<Deployment>),
     Learned(Box<LearnedDeployment>),
 }
 
@@ -108,7 +108,7 @@ fn guarded<T>(on_panic: T, f: impl FnOnce() -> T) -> T {
 
 fn load(bytes: &[u8], origin: &str) -> *mut NsvController {
     let loaded = match Deployment::from_bytes(bytes) {
-        Ok(d) => Ok(Loaded::Plain(d)),
+        Ok(d) => Ok(Loaded::Plain(boxed(d))),
         Err(LoadError::LearnerMismatch {
             image_has_learner: true,
         }) => LearnedDeployment::from_bytes(bytes).map(|d| Loaded::Learned(boxed(d))),

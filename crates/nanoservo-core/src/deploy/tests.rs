@@ -62,7 +62,7 @@ fn run<C: Deployable>(d: &mut DeployedLoop<C>, steps: usize) -> Vec<f64> {
 }
 
 /// Rewrites the length header and the checksum after an edit.
-fn refit(b: &mut Vec<u8>) {
+fn refit(b: &mut [u8]) {
     let n = b.len();
     b[8..12].copy_from_slice(&((n - image::FRAME_LEN) as u32).to_le_bytes());
     let crc = crc32(&b[..n - 4]);
