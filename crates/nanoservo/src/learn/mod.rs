@@ -29,13 +29,13 @@
 //! # Ok::<(), nanoservo::Error>(())
 //! ```
 //!
-//! # Export (issue 10)
-//! The learner's parameters are plain fixed-size data ([`nanoservo_core::learn::LearnerParams`]:
-//! period, start period, form and iterations, the Q-filter's taps and offset, the update
-//! filter `Q L`'s taps and offset, the feedforward bound), rebuilt exactly by
-//! `LearnerParams::with_update_filter`; its state is four banks of `f64` and a few counters.
-//! A byte format holds them as: `u32` period, `u32` start, `u8` form + `u32` iterations, then
-//! each filter as `u32` length, `i32` offset and `f64` taps (little endian), then `f64` bound.
+//! # Export
+//! [`design_loop`] is the design [`run`](fn@run) uses; [`crate::export::learned_deployment`]
+//! takes the same [`LearnedLoop`] to the target: the image (format version 2) carries the
+//! learner's [`nanoservo_core::learn::LearnerParams`] as a section
+//! ([`nanoservo_core::deploy::learner_section`]) that the core reads back exactly into a
+//! [`nanoservo_core::deploy::LearnedDeployment`], and
+//! [`crate::export::learned_vectors`] records the run [`run`](fn@run) simulates.
 
 pub mod design;
 pub mod filters;
