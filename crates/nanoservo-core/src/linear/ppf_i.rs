@@ -244,6 +244,153 @@ mod tests {
         PpfI::new(p)
     }
 
+    /// The paper's PPF+I at 20 kHz, `sensor_v_per_m` V/m, command range +-1000 V (never
+    /// reached by the tests' small signals).
+    fn wide(sensor_v_per_m: f64) -> PpfI {
+        let l = OutputLimits::new(-1e3, 1e3).unwrap();
+        let p = PpfIParams::new(
+            [0.0, 0.0, 6.320e7],
+            [1.0, 11740.0, 4.855e7],
+            1494.0,
+            5e-5,
+            sensor_v_per_m,
+            l,
+        )
+        .unwrap();
+        PpfI::new(p)
+    }
+
+    /// `(re, im)` of `a / b`.
+    fn cdiv(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+        let m = b.0 * b.0 + b.1 * b.1;
+        ((a.0 * b.0 + a.1 * b.1) / m, (a.1 * b.0 - a.0 * b.1) / m)
+    }
+
+    /// `(b, a, c)` of the least-squares fit `u_k = a cos(theta k) + b sin(theta k) + c` over
+    /// whole periods (the basis is orthogonal there): for `y_k = sin(theta k)` through `H`,
+    /// `b = Re H`, `a = Im H`; `c` takes the integrator's constant.
+    fn sine_fit(u: &[f64], theta: f64, k0: usize) -> (f64, f64, f64) {
+        let n = u.len() as f64;
+        let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
+        for (i, v) in u.iter().enumerate() {
+            let k = (k0 + i) as f64;
+            a += v * (theta * k).cos();
+            b += v * (theta * k).sin();
+            c += v;
+        }
+        (2.0 * b / n, 2.0 * a / n, c / n)
+    }
+
+    /// `u/y` of the whole controller (r = 0) against the transfer function written out from
+    /// section 5.3, `s (C_PPF - K_I/s)` with `s` the sensor sensitivity, mapped by Tustin:
+    /// `C_PPF` at the analog frequency `c tan(wT/2)`, `c = w0/tan(w0 T/2)` (prewarped at its
+    /// natural frequency `w0`), the integral at `(2/T) tan(wT/2)` (the plain trapezoid).
+    #[test]
+    fn the_step_realises_the_ppf_i_transfer_function() {
+        let (t, ki, sv): (f64, f64, f64) = (5e-5, 1494.0, 2e5);
+        let (num, den): ([f64; 3], [f64; 3]) = ([0.0, 0.0, 6.320e7], [1.0, 11740.0, 4.855e7]);
+        let w0 = (den[2] / den[0]).sqrt();
+        let c = w0 / (0.5 * w0 * t).tan();
+        // periods of 200, 20, 16, 8 and 5 samples; one of them at w0 itself is not possible
+        // with whole periods, the 1 kHz one is within 10 %
+        for f in [100.0, 1000.0, 1250.0, 2500.0, 4000.0] {
+            let w = 2.0 * core::f64::consts::PI * f;
+            let theta = w * t;
+            let period = (1.0 / (f * t)).round() as usize;
+            let mut ctl = wide(sv);
+            let amp = 1e-6; // m: 0.2 V of sensor signal
+            let u: std::vec::Vec<f64> = (0..40 * period)
+                .map(|k| ctl.step(&StepInput::new(&[0.0], amp * (theta * k as f64).sin())))
+                .collect();
+            // the PPF's poles (|z| ~ 0.75) have died out after the first 20 periods
+            let (re, im, _) = sine_fit(&u[20 * period..], theta, 20 * period);
+            let wa = c * (0.5 * theta).tan();
+            let ppf = cdiv(
+                (num[2] - num[0] * wa * wa, num[1] * wa),
+                (den[2] - den[0] * wa * wa, den[1] * wa),
+            );
+            let wi = (2.0 / t) * (0.5 * theta).tan();
+            let expect = (sv * ppf.0, sv * (ppf.1 + ki / wi)); // - K_I/(j wi) = +j K_I/wi
+            let err = ((re / amp - expect.0).powi(2) + (im / amp - expect.1).powi(2)).sqrt();
+            let mag = (expect.0.powi(2) + expect.1.powi(2)).sqrt();
+            assert!(
+                err <= 1e-11 * mag,
+                "{f} Hz: u/y = ({}, {}) against ({}, {})",
+                re / amp,
+                im / amp,
+                expect.0,
+                expect.1
+            );
+        }
+    }
+
+    /// A constant error `e` (y = 0) through the trapezoid from rest: `u_k = K_I T (k + 1/2) s e`.
+    #[test]
+    fn a_constant_error_ramps_the_command_by_the_trapezoid() {
+        let (t, ki, sv): (f64, f64, f64) = (5e-5, 1494.0, 2e5);
+        let mut ctl = wide(sv);
+        let r = 1e-6;
+        for k in 0..50 {
+            let u = ctl.step(&StepInput::new(&[r], 0.0));
+            let expect = ki * t * (k as f64 + 0.5) * sv * r;
+            assert!(
+                (u - expect).abs() <= 1e-12 * expect,
+                "k = {k}: {u} against {expect}"
+            );
+        }
+    }
+
+    /// Reset at an operating point `(y, u)` and held there (r = y): the command stays `u`, the
+    /// integral `u - C_PPF(0) s y` with `C_PPF(0) = 6.32e7 / 4.855e7`; a non-finite point is
+    /// refused and latched.
+    #[test]
+    fn reset_starts_bumpless_at_the_operating_point() {
+        let sv = 2e5;
+        let mut ctl = wide(sv);
+        let (y, u0) = (2e-5, 3.0);
+        ctl.reset(OperatingPoint { y, u: u0 }).unwrap();
+        let dc = 6.32e7 / 4.855e7;
+        assert!((ctl.integral() - (u0 - dc * sv * y)).abs() < 1e-12);
+        for _ in 0..20 {
+            let u = ctl.step(&StepInput::new(&[y], y));
+            assert!((u - u0).abs() < 1e-12, "{u}");
+        }
+        assert_eq!(ctl.fault(), None);
+        let before = ctl.integral();
+        assert_eq!(
+            ctl.reset(OperatingPoint {
+                y: f64::NAN,
+                u: 0.0
+            }),
+            Err(Fault::BadInput)
+        );
+        assert_eq!(ctl.fault(), Some(Fault::BadInput));
+        assert_eq!(ctl.integral(), before);
+    }
+
+    #[test]
+    fn parameters_keep_the_values_they_were_built_from() {
+        let c = wide(2e5);
+        let p = c.params();
+        assert_eq!(p.ppf_num(), [0.0, 0.0, 6.320e7]);
+        assert_eq!(p.ppf_den(), [1.0, 11740.0, 4.855e7]);
+        assert_eq!(p.ki(), 1494.0);
+        assert_eq!(p.sample_period_s(), 5e-5);
+        assert_eq!(p.sensor_v_per_m(), 2e5);
+        assert_eq!((p.limits().min(), p.limits().max()), (-1e3, 1e3));
+        let l = OutputLimits::new(-1e3, 1e3).unwrap();
+        let bad = |den: [f64; 3], ki: f64, t: f64, sv: f64| {
+            PpfIParams::new([0.0, 0.0, 1.0], den, ki, t, sv, l).is_err()
+        };
+        assert!(bad([1.0, 11740.0, 0.0], 1494.0, 5e-5, 2e5));
+        assert!(bad([1.0, 0.0, 4.855e7], 1494.0, 5e-5, 2e5));
+        assert!(bad([0.0, 11740.0, 4.855e7], 1494.0, 5e-5, 2e5));
+        assert!(bad([1.0, 11740.0, 4.855e7], -1.0, 5e-5, 2e5));
+        assert!(bad([1.0, 11740.0, 4.855e7], 1494.0, 0.0, 2e5));
+        assert!(bad([1.0, 11740.0, 4.855e7], 1494.0, 5e-5, 0.0));
+        assert!(!bad([1.0, 11740.0, 4.855e7], 0.0, 5e-5, 2e5));
+    }
+
     #[test]
     fn an_increment_beyond_the_headroom_reaches_the_limit_instead_of_freezing() {
         // at rest at 9.9 V, then increments of 0.25 V against the 0.1 V left (ki T/2 = 2.5)

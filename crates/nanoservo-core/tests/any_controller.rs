@@ -1,0 +1,74 @@
+//! [`AnyController`]: what it reports about each controller, and that it steps, resets and
+//! latches exactly as the controller it holds.
+
+mod common;
+
+use common::{OP, SENSOR_V_PER_M, T, controllers, limits, triangle_at, wobble};
+use nanoservo_core::AnyController;
+use nanoservo_core::controller::{Controller, Fault, OperatingPoint, StepInput};
+
+#[test]
+fn it_reports_the_period_limits_sensor_and_derivative_order_it_was_built_with() {
+    for (name, c) in controllers() {
+        assert_eq!(c.sample_period_s(), T, "{name}");
+        assert_eq!(c.limits(), limits(), "{name}");
+        let smc = matches!(c, AnyController::Lsmc(_) | AnyController::Fotsmc(_));
+        // the sliding-mode controllers work in position units and, under ideal sensing, take
+        // y, y' and y'' of their order-2 design
+        let (sensor, order) = if smc {
+            (None, Some(2))
+        } else {
+            (Some(SENSOR_V_PER_M), None)
+        };
+        assert_eq!(c.sensor_v_per_m(), sensor, "{name}");
+        assert_eq!(c.derivative_order(), order, "{name}");
+    }
+}
+
+/// Step by step, bit for bit, the enum against the controller it holds, through a bad input
+/// (held, latched) and a refused reset.
+#[test]
+fn it_steps_resets_and_latches_as_the_controller_it_holds() {
+    for ((name, mut any), (_, inner)) in controllers().into_iter().zip(controllers()) {
+        let mut inner: Box<dyn Controller> = match inner {
+            AnyController::Pid(c) => Box::new(c),
+            AnyController::PpfI(c) => Box::new(c),
+            AnyController::Lsmc(c) => Box::new(c),
+            AnyController::Fotsmc(c) => Box::new(c),
+            AnyController::NotchPid(c) => Box::new(c),
+            AnyController::Irc(c) => Box::new(c),
+        };
+        assert_eq!(any.reset(OP), Ok(()), "{name}");
+        inner.reset(OP).unwrap();
+        let mut moved = false;
+        for k in 0..60 {
+            let r = triangle_at(k);
+            let y = if k == 40 { f64::NAN } else { wobble(k) };
+            let d = [y, 1e-4 * (0.2 * k as f64).cos(), 0.3];
+            let input = StepInput {
+                reference: &r,
+                y,
+                reference_ahead: Some(&r),
+                derivatives: Some(&d),
+            };
+            let u = any.step(&input);
+            assert_eq!(u.to_bits(), inner.step(&input).to_bits(), "{name} k = {k}");
+            moved |= u != OP.u;
+            assert_eq!(
+                any.last_step_fault(),
+                inner.last_step_fault(),
+                "{name} k = {k}"
+            );
+            assert_eq!(any.fault(), inner.fault(), "{name} k = {k}");
+        }
+        assert!(moved, "{name}: the command never left the operating point");
+        assert_eq!(any.fault(), Some(Fault::BadInput), "{name}");
+        assert_eq!(any.last_step_fault(), None, "{name}");
+        let bad = OperatingPoint {
+            y: f64::INFINITY,
+            u: 1.0,
+        };
+        assert_eq!(any.reset(bad), Err(Fault::BadInput), "{name}");
+        assert_eq!(any.reset(bad), inner.reset(bad), "{name}");
+    }
+}

@@ -1,0 +1,256 @@
+//! The deployment and its export image: the documented byte layout written out here, every
+//! controller through bytes and back stepping bit-identically with the controller stepped by
+//! hand on the triangle, corrupted images and inconsistent loops refused, the signals.
+
+mod common;
+
+use common::{OP, SENSOR_V_PER_M, T, controllers, loop_spec, pid_params, triangle_at, wobble};
+use nanoservo_core::AnyController;
+use nanoservo_core::controller::{Controller, Fault, OperatingPoint, StepInput};
+use nanoservo_core::deploy::{Deployment, LoadError, LoopSpec, Signal, crc32};
+use nanoservo_core::linear::Pid;
+use nanoservo_core::reference::{AnyReference, REFERENCE_DERIVATIVES, Reference};
+
+fn derivatives(k: usize) -> [f64; 3] {
+    [wobble(k), 1e-4 * (0.2 * k as f64).cos(), 0.3]
+}
+
+/// The reference derivatives a loop hands over at sample `k` and one sample ahead: the
+/// triangle's own evaluation at `kT` and `kT + T` (the clock's arithmetic, to the bit), checked
+/// against the triangle written out.
+fn reference(k: usize) -> [[f64; REFERENCE_DERIVATIVES]; 2] {
+    let AnyReference::Triangle(tri) = loop_spec().reference else {
+        unreachable!()
+    };
+    let t = k as f64 * T;
+    let mut out = [[0.0; REFERENCE_DERIVATIVES]; 2];
+    tri.eval(t, &mut out[0]);
+    tri.eval(t + T, &mut out[1]);
+    for (j, r) in out.iter().enumerate() {
+        let want = triangle_at(k + j);
+        assert!((r[0] - want[0]).abs() < 1e-15 * want[0] && (r[1] - want[1]).abs() < 1e-15);
+        assert!(r[2..].iter().all(|&v| v == 0.0));
+    }
+    out
+}
+
+/// The PID image of the module docs' table, written out field by field.
+#[test]
+fn a_pid_image_is_the_documented_layout_byte_for_byte() {
+    let spec = loop_spec();
+    let d = Deployment::new(AnyController::Pid(Pid::new(pid_params())), spec).unwrap();
+    let mut payload = Vec::new();
+    for v in [T, SENSOR_V_PER_M, 0.0, 10.0, OP.y, OP.u] {
+        payload.extend_from_slice(&v.to_le_bytes());
+    }
+    payload.push(1); // ahead
+    payload.push(0); // triangle
+    for v in [OP.y, 2e-6, 50.0] {
+        payload.extend_from_slice(&f64::to_le_bytes(v));
+    }
+    payload.push(1); // pid
+    for v in [1.5, 6500.0, 5e-4, 5000.0] {
+        payload.extend_from_slice(&f64::to_le_bytes(v));
+    }
+    let mut want = b"NSVC".to_vec();
+    want.extend_from_slice(&1u16.to_le_bytes());
+    want.extend_from_slice(&0u16.to_le_bytes());
+    want.extend_from_slice(&(payload.len() as u32).to_le_bytes());
+    want.extend_from_slice(&payload);
+    let crc = crc32(&want);
+    want.extend_from_slice(&crc.to_le_bytes());
+
+    let mut out = [0u8; 512];
+    let n = d.to_bytes(&mut out).unwrap();
+    assert_eq!(&out[..n], &want[..]);
+    assert_eq!(d.encoded_len(), want.len());
+    assert!(matches!(
+        d.to_bytes(&mut out[..n - 1]),
+        Err(nanoservo_core::deploy::EncodeError::BufferTooSmall { .. })
+    ));
+}
+
+/// Each controller: `from_bytes(to_bytes)` re-encodes to the same bytes, has the same loop,
+/// and steps bit for bit like the controller stepped by hand with the triangle written out
+/// (the reference now and one sample ahead, the reading over the sensitivity).
+#[test]
+fn every_controller_round_trips_and_steps_as_the_controller_by_hand() {
+    for (name, c) in controllers() {
+        let spec = loop_spec();
+        let mut by_hand = c.clone();
+        by_hand.reset(OP).unwrap();
+        let d = Deployment::new(c, spec).unwrap();
+        let mut image = [0u8; 2048];
+        let n = d.to_bytes(&mut image).unwrap();
+        assert_eq!(n, d.encoded_len(), "{name}");
+        let mut loaded = Deployment::from_bytes(&image[..n]).unwrap();
+        let mut again = [0u8; 2048];
+        assert_eq!(loaded.to_bytes(&mut again), Ok(n), "{name}");
+        assert_eq!(&image[..n], &again[..n], "{name}");
+        assert_eq!(loaded.loop_spec(), &spec, "{name}");
+        assert_eq!(
+            loaded.derivative_order(),
+            by_hand.derivative_order(),
+            "{name}"
+        );
+        let ideal = loaded.derivative_order().is_some();
+        let mut moved = false;
+        for k in 0..80 {
+            let y_v = wobble(k) * SENSOR_V_PER_M;
+            let dv = derivatives(k);
+            let dv = ideal.then_some(&dv[..]);
+            let got = loaded.step(y_v, dv);
+            let [now, ahead] = reference(k);
+            let want = by_hand.step(&StepInput {
+                reference: &now,
+                y: y_v / SENSOR_V_PER_M,
+                reference_ahead: Some(&ahead),
+                derivatives: dv,
+            });
+            assert_eq!(got.u_v.to_bits(), want.to_bits(), "{name} k = {k}");
+            assert_eq!(got.fault, None, "{name} k = {k}");
+            moved |= got.u_v != OP.u;
+        }
+        assert!(moved, "{name}: the command never moved");
+        assert_eq!(loaded.steps(), 80, "{name}");
+        assert_eq!(loaded.fault(), None, "{name}");
+        // reset: time 0 again, the first step as from the image
+        loaded.reset().unwrap();
+        assert_eq!(loaded.steps(), 0, "{name}");
+        let mut fresh = Deployment::from_bytes(&image[..n]).unwrap();
+        let dv = derivatives(0);
+        let dv = ideal.then_some(&dv[..]);
+        assert_eq!(loaded.step(2.8, dv), fresh.step(2.8, dv), "{name}");
+    }
+}
+
+#[test]
+fn corrupted_and_truncated_images_are_refused() {
+    let d = Deployment::new(controllers().swap_remove(3).1, loop_spec()).unwrap();
+    let mut image = [0u8; 2048];
+    let n = d.to_bytes(&mut image).unwrap();
+    let image = &image[..n];
+    for i in 0..n {
+        let mut bad = image.to_vec();
+        bad[i] ^= 0x10;
+        assert!(Deployment::from_bytes(&bad).is_err(), "byte {i} flipped");
+    }
+    for len in 0..n {
+        assert!(
+            Deployment::from_bytes(&image[..len]).is_err(),
+            "{len} bytes"
+        );
+    }
+    assert!(matches!(
+        Deployment::from_bytes(&image[..11]),
+        Err(LoadError::TooShort { len: 11 })
+    ));
+    let mut bad = image.to_vec();
+    bad[0] = b'X';
+    assert!(matches!(
+        Deployment::from_bytes(&bad),
+        Err(LoadError::BadMagic)
+    ));
+    let mut bad = image.to_vec();
+    bad[4] = 2;
+    assert!(matches!(
+        Deployment::from_bytes(&bad),
+        Err(LoadError::UnsupportedVersion {
+            found: 2,
+            supported: 1
+        })
+    ));
+    let mut padded = image.to_vec();
+    padded.push(0);
+    assert!(matches!(
+        Deployment::from_bytes(&padded),
+        Err(LoadError::LengthMismatch { .. })
+    ));
+    let mut bad = image.to_vec();
+    bad[n - 10] ^= 1;
+    assert!(matches!(
+        Deployment::from_bytes(&bad),
+        Err(LoadError::BadChecksum { .. })
+    ));
+}
+
+/// A controller designed for another loop (period, limits, sensitivity) or a loop the format
+/// cannot hold is refused, each with its reason.
+#[test]
+fn a_controller_from_another_loop_is_refused() {
+    let other = |f: &dyn Fn(&mut LoopSpec)| {
+        let mut s = loop_spec();
+        f(&mut s);
+        s
+    };
+    for (name, c) in controllers() {
+        let smc = c.sensor_v_per_m().is_none();
+        let cases: [(LoopSpec, bool); 6] = [
+            (other(&|s| s.sample_period_s = 2.0 * T), true),
+            (
+                other(&|s| s.limits = nanoservo_core::OutputLimits::new(0.0, 9.0).unwrap()),
+                true,
+            ),
+            // the sliding-mode controllers work in metres: any sensitivity
+            (other(&|s| s.sensor_v_per_m = 1e5), !smc),
+            (other(&|s| s.ahead_samples = 4), true),
+            (other(&|s| s.sensor_v_per_m = 0.0), true),
+            (other(&|s| s.sample_period_s = -T), true),
+        ];
+        for (i, (spec, refused)) in cases.into_iter().enumerate() {
+            let r = Deployment::new(c.clone(), spec);
+            assert_eq!(r.is_err(), refused, "{name}, case {i}");
+        }
+        assert!(Deployment::new(c, loop_spec()).is_ok(), "{name}");
+    }
+}
+
+#[test]
+fn an_operating_point_the_controller_refuses_is_a_reset_error() {
+    let mut spec = loop_spec();
+    spec.operating_point = OperatingPoint {
+        y: f64::NAN,
+        u: 5.0,
+    };
+    let c = controllers().swap_remove(0).1;
+    assert!(matches!(
+        Deployment::new(c, spec),
+        Err(LoadError::Reset(Fault::BadInput))
+    ));
+}
+
+/// The signals: the operating point at the reset, then the last step's reading, command,
+/// reference and error.
+#[test]
+fn the_signals_are_those_of_the_last_step() {
+    let mut d = Deployment::new(controllers().swap_remove(0).1, loop_spec()).unwrap();
+    let at_rest = [OP.y * SENSOR_V_PER_M, OP.u, OP.y, OP.y, 0.0];
+    let signals = [
+        Signal::SensorV,
+        Signal::CommandV,
+        Signal::ReferenceM,
+        Signal::PositionM,
+        Signal::ErrorM,
+    ];
+    let read = |d: &Deployment| signals.map(|s| d.signal(s));
+    assert_eq!(read(&d), at_rest);
+    d.step(2.0, None);
+    let out = d.step(3.0, None);
+    let (y, r) = (3.0 / SENSOR_V_PER_M, triangle_at(1)[0]);
+    let got = read(&d);
+    let want = [3.0, out.u_v, r, y, y - r];
+    for i in 0..5 {
+        assert!(
+            (got[i] - want[i]).abs() <= 1e-15 * want[i].abs(),
+            "{:?}",
+            signals[i]
+        );
+    }
+    d.reset().unwrap();
+    assert_eq!(read(&d), at_rest);
+    // a reading the controller refuses is held and reported
+    let held = d.step(f64::NAN, None);
+    assert_eq!(held.fault, Some(Fault::BadInput));
+    assert_eq!(held.u_v, OP.u);
+    assert_eq!(d.fault(), Some(Fault::BadInput));
+}
