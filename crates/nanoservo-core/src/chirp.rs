@@ -191,6 +191,33 @@ mod tests {
         }
     }
 
+    /// Sample by sample against the module's formulas written out: the linear sweep's
+    /// frequency `f0 + (f1 - f0) kT/D` and command `c + A sin(2π (f0 t + (f1 - f0) t²/(2D)))`,
+    /// the log sweep's `f0 (f1/f0)^(kT/D)`; the sweep ends after `D/T` samples and restarts.
+    #[test]
+    fn samples_follow_the_sweep_formulas() {
+        let (f0, f1, d, a, c, t) = (10.0, 1500.0, 0.01, 0.3, 2.0, 1e-4);
+        let mut lin = Chirp::new(Sweep::Linear, f0, f1, d, a, c, t).unwrap();
+        let log = Chirp::new(Sweep::Log, f0, f1, d, a, c, t).unwrap();
+        assert!(!lin.is_empty());
+        assert_eq!(lin.len(), 100);
+        for k in [0u64, 1, 37, 99] {
+            let tk = k as f64 * t;
+            let f = f0 + (f1 - f0) * tk / d;
+            assert!((lin.frequency_at(k) - f).abs() < 1e-12 * f, "k = {k}");
+            let u = c + a * (2.0 * PI * (f0 * tk + (f1 - f0) * tk * tk / (2.0 * d))).sin();
+            assert!((lin.value(k).unwrap() - u).abs() < 1e-12, "k = {k}");
+            let f = f0 * (f1 / f0).powf(tk / d);
+            assert!((log.frequency_at(k) - f).abs() < 1e-12 * f, "k = {k}");
+        }
+        assert_eq!(lin.value(100), None);
+        let first: std::vec::Vec<f64> = lin.by_ref().take(3).collect();
+        assert_eq!(lin.by_ref().count(), 97);
+        lin.restart();
+        assert_eq!(lin.next(), Some(first[0]));
+        assert_eq!((Sweep::Linear.name(), Sweep::Log.name()), ("linear", "log"));
+    }
+
     #[test]
     fn zero_crossings_count_the_cycles() {
         // a linear sweep 10 -> 1000 Hz over 2 s has (10 + 1000)/2 * 2 = 1010 cycles, so 2020

@@ -111,4 +111,18 @@ mod tests {
         acc.push(1.0, f64::NAN);
         assert!(acc.finish().is_none());
     }
+
+    /// A constant reference has no range to scale by; an error whose square overflows has no
+    /// RMS: both are no metrics rather than infinite percentages.
+    #[test]
+    fn a_constant_reference_or_an_overflowing_error_gives_none() {
+        let mut acc = ErrorAccumulator::new();
+        acc.push(2.0, 2.5);
+        acc.push(2.0, 1.5);
+        assert!(acc.finish().is_none());
+        let mut acc = ErrorAccumulator::new();
+        acc.push(0.0, 1e200);
+        acc.push(1.0, 1.0);
+        assert!(acc.finish().is_none());
+    }
 }

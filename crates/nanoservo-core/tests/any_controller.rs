@@ -72,3 +72,27 @@ fn it_steps_resets_and_latches_as_the_controller_it_holds() {
         assert_eq!(any.reset(bad), inner.reset(bad), "{name}");
     }
 }
+
+/// A `&mut` controller is the controller: reset, step, fault and the step's fault forwarded.
+#[test]
+fn a_mutable_reference_forwards_everything() {
+    fn drive<C: Controller>(mut c: C) -> (Result<(), Fault>, f64, Option<Fault>, Option<Fault>) {
+        let refused = c.reset(OperatingPoint {
+            y: f64::NAN,
+            u: 0.0,
+        });
+        c.reset(OP).unwrap();
+        let u = c.step(&StepInput::new(&[OP.y + 1e-7], OP.y));
+        let _ = c.step(&StepInput::new(&[OP.y], f64::NAN));
+        (refused, u, c.fault(), c.last_step_fault())
+    }
+    let (_, mut c) = controllers().swap_remove(0);
+    let (refused, u, fault, last) = drive(&mut c);
+    assert_eq!(refused, Err(Fault::BadInput));
+    assert!(u > OP.u, "{u}");
+    assert_eq!(
+        (fault, last),
+        (Some(Fault::BadInput), Some(Fault::BadInput))
+    );
+    assert_eq!(c.fault(), Some(Fault::BadInput));
+}
