@@ -138,6 +138,7 @@ mod tests {
     fn ring_keeps_the_newest_records_in_order() {
         let mut r = Recorder::<2, 5>::new([Signal::SensorV, Signal::CommandV], 1).unwrap();
         assert!(r.is_empty() && r.get(0).is_none());
+        assert_eq!(r.capacity(), 5);
         for k in 0..3 {
             r.push([k as f64, -(k as f64)]);
         }

@@ -388,6 +388,108 @@ mod tests {
         assert!((o[0] + 1.0).abs() < 1e-12);
     }
 
+    /// The triangle written out over one period from `t = 0` (mid-rise, phase 1/4):
+    /// `offset + A (-1 + 4 p)`, slope `4 A f` on the rise `p < 1/2`, `offset + A (3 - 4 p)`,
+    /// slope `-4 A f` on the fall, `p = f t + 1/4` modulo 1; no higher derivatives.
+    #[test]
+    fn triangle_is_piecewise_linear_with_slopes_of_either_sign() {
+        let (c, a, f) = (1.0, 2.0, 50.0);
+        let tri = Triangle::new(c, a, f).unwrap();
+        for i in 0..40 {
+            let t = (i as f64 + 0.3) / (40.0 * f);
+            let p = (f * t + 0.25) % 1.0;
+            let (y, v) = if p < 0.5 {
+                (c + a * (-1.0 + 4.0 * p), 4.0 * a * f)
+            } else {
+                (c + a * (3.0 - 4.0 * p), -4.0 * a * f)
+            };
+            let mut o = [f64::NAN; 4];
+            tri.eval(t, &mut o);
+            assert!((o[0] - y).abs() < 1e-12 && o[1] == v, "t = {t}: {o:?}");
+            assert_eq!((o[2], o[3]), (0.0, 0.0));
+        }
+        assert_eq!(tri.period(), 0.02);
+        assert_eq!(
+            (
+                tri.shape().offset,
+                tri.shape().amplitude,
+                tri.shape().freq_hz
+            ),
+            (c, a, f)
+        );
+    }
+
+    /// The falling half mirrors the rising one: `y(p) = y(1 - p)` and the odd derivatives
+    /// change sign, the even ones do not (phases on the straights and in both blends).
+    #[test]
+    fn rounded_triangle_falls_as_the_mirror_of_its_rise() {
+        let f = 10.0;
+        let r = RoundedTriangle::new(0.5, 1.0, f, 0.4).unwrap();
+        let at = |p: f64| {
+            let mut o = [0.0; 4];
+            r.eval((p - 0.25 + 1.0) / f, &mut o);
+            o
+        };
+        for p in [0.05, 0.2, 0.3, 0.45] {
+            let (rise, fall) = (at(p), at(1.0 - p));
+            assert!((rise[0] - fall[0]).abs() < 1e-12, "p = {p}");
+            assert!(rise[0] > -0.5 && rise[0] < 1.5, "p = {p}: {}", rise[0]);
+            for k in 1..4 {
+                let sign = if k % 2 == 1 { -1.0 } else { 1.0 };
+                let tol = 1e-9 * rise[k].abs().max(1.0);
+                assert!((fall[k] - sign * rise[k]).abs() < tol, "p = {p}, k = {k}");
+            }
+        }
+        assert!(at(0.3)[1] > 0.0 && at(0.7)[1] < 0.0);
+        assert_eq!(r.rounding(), 0.4);
+        assert_eq!(r.period(), 0.1);
+    }
+
+    /// Any reference evaluates as the one it holds; the clock at sample `k` is the wave at
+    /// `kT` and `kT + dT`.
+    #[test]
+    fn any_reference_and_the_clock_evaluate_the_wave_they_hold() {
+        let waves = [
+            AnyReference::Triangle(Triangle::new(1.0, 2.0, 50.0).unwrap()),
+            AnyReference::Sine(Sine::new(-1.0, 0.5, 30.0).unwrap()),
+            AnyReference::Rounded(RoundedTriangle::new(0.0, 1.0, 10.0, 0.4).unwrap()),
+        ];
+        for w in waves {
+            let (mut any, mut inner) = ([f64::NAN; 3], [f64::NAN; 3]);
+            let t = 0.0123;
+            w.eval(t, &mut any);
+            match w {
+                AnyReference::Triangle(r) => r.eval(t, &mut inner),
+                AnyReference::Sine(r) => r.eval(t, &mut inner),
+                AnyReference::Rounded(r) => r.eval(t, &mut inner),
+            }
+            assert_eq!(any, inner, "{w:?}");
+            let f = w.shape().freq_hz;
+            assert_eq!(w.period(), 1.0 / f);
+            let clock = ReferenceClock::new(w, 1e-4, 2).unwrap();
+            assert_eq!(
+                (clock.wave(), clock.sample_period_s(), clock.ahead_samples()),
+                (&w, 1e-4, 2)
+            );
+            let (mut now, mut ahead) = ([0.0; 3], [0.0; 3]);
+            clock.fill(7, &mut now, &mut ahead);
+            let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
+            w.eval(7e-4, &mut a);
+            w.eval(9e-4, &mut b);
+            for k in 0..3 {
+                assert!(
+                    (now[k] - a[k]).abs() <= 1e-12 * a[k].abs().max(1.0),
+                    "{w:?}"
+                );
+                assert!(
+                    (ahead[k] - b[k]).abs() <= 1e-12 * b[k].abs().max(1.0),
+                    "{w:?}"
+                );
+            }
+        }
+        assert!(ReferenceClock::new(waves[1], 0.0, 1).is_err());
+    }
+
     #[test]
     fn sine_derivatives_match_finite_differences() {
         let s = Sine::new(0.3, 1.5, 40.0).unwrap();

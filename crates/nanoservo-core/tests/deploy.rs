@@ -254,3 +254,38 @@ fn the_signals_are_those_of_the_last_step() {
     assert_eq!(held.u_v, OP.u);
     assert_eq!(d.fault(), Some(Fault::BadInput));
 }
+
+/// Each refusal says what is wrong in words (what the firmware logs and the C ABI returns).
+#[test]
+fn refusals_explain_themselves() {
+    let d = Deployment::new(controllers().swap_remove(0).1, loop_spec()).unwrap();
+    let mut image = [0u8; 512];
+    let n = d.to_bytes(&mut image).unwrap();
+    let err = |bytes: &[u8]| Deployment::from_bytes(bytes).unwrap_err().to_string();
+    assert!(err(&image[..5]).starts_with("5 bytes: too short"));
+    let mut bad = image[..n].to_vec();
+    bad[0] = b'X';
+    assert!(err(&bad).contains("magic `NSVC` missing"));
+    let mut bad = image[..n].to_vec();
+    bad[4] = 7;
+    assert!(err(&bad).starts_with("export format version 7; this build reads version 1"));
+    assert!(err(&image[..n - 1]).starts_with(&format!(
+        "the header announces {n} bytes but {} were given",
+        n - 1
+    )));
+    let mut bad = image[..n].to_vec();
+    bad[20] ^= 1;
+    assert!(err(&bad).contains("the file is corrupted"));
+    let mut spec = loop_spec();
+    spec.sample_period_s = 1e-4;
+    let e = Deployment::new(controllers().swap_remove(0).1, spec).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("inconsistent export: the controller is discretised")
+    );
+    let e = d.to_bytes(&mut image[..10]).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!("the export needs a buffer of {n} bytes")
+    );
+}

@@ -151,6 +151,55 @@ impl Biquad {
 mod tests {
     use super::*;
 
+    /// Stability from poles placed by hand: `1 + a1 z^-1 + a2 z^-2` with poles `r e^{±jθ}` is
+    /// `a = [-2 r cos θ, r²]`, with real poles `p, q` it is `a = [-(p + q), p q]`.
+    #[test]
+    fn stability_is_poles_strictly_inside_the_unit_circle() {
+        let pair = |r: f64, th: f64| Biquad {
+            b: [1.0, 0.0, 0.0],
+            a: [-2.0 * r * th.cos(), r * r],
+        };
+        let real = |p: f64, q: f64| Biquad {
+            b: [1.0, 0.0, 0.0],
+            a: [-(p + q), p * q],
+        };
+        assert!(pair(0.99, 0.3).is_stable());
+        assert!(!pair(1.0, 0.3).is_stable());
+        assert!(!pair(1.01, 0.3).is_stable());
+        assert!(real(0.5, -0.9).is_stable());
+        assert!(!real(1.0, 0.5).is_stable()); // a pole on the circle at z = 1
+        assert!(!real(-1.0, 0.5).is_stable()); // ... at z = -1
+        assert!(!real(1.2, 0.1).is_stable());
+        assert!(!real(0.5, -1.5).is_stable());
+    }
+
+    /// A non-finite coefficient is refused naming its polynomial; a state with one
+    /// non-finite value is not finite.
+    #[test]
+    fn non_finite_coefficients_and_states_are_named() {
+        let t = 5e-5;
+        let named = |num: [f64; 3], den: [f64; 3]| match Biquad::tustin(num, den, t, None) {
+            Err(ParamError::NonFinite { name, .. }) => name,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(named([0.0, 0.0, f64::NAN], [1.0, 1.0, 1.0]), "num");
+        assert_eq!(named([f64::INFINITY, 0.0, 1.0], [1.0, 1.0, 1.0]), "num");
+        assert_eq!(named([0.0, 0.0, 1.0], [f64::NAN, 1.0, 1.0]), "den");
+        assert_eq!(named([0.0, 0.0, 1.0], [1.0, 1.0, f64::NAN]), "den");
+        let bq = Biquad::tustin([0.0, 0.0, 1.0], [1.0, 2.0, 1.0], t, None).unwrap();
+        assert!(bq.steady_state(1.0, 1.0).is_finite());
+        assert!(!bq.steady_state(f64::NAN, 1.0).is_finite());
+        let mut st = BiquadState::default();
+        bq.step(&mut st, 1.0);
+        assert!(st.is_finite());
+        let mut one_bad = st;
+        one_bad.s[1] = f64::NAN;
+        assert!(!one_bad.is_finite());
+        let mut one_bad = st;
+        one_bad.s[0] = f64::INFINITY;
+        assert!(!one_bad.is_finite());
+    }
+
     #[test]
     fn tustin_preserves_dc_gain_and_steady_state() {
         let t = 5e-5;
