@@ -282,6 +282,13 @@ mod tests {
     use super::*;
 
     #[test]
+    fn parameters_keep_the_values_they_were_built_from() {
+        let p = OustaloupParams::new(-0.3, 1.0, 2000.0, 4, 5e-5).unwrap();
+        assert_eq!((p.order(), p.band_hz(), p.n()), (-0.3, [1.0, 2000.0], 4));
+        assert_eq!(p.sample_period_s(), 5e-5);
+    }
+
+    #[test]
     fn validation() {
         assert!(OustaloupParams::new(-0.05, 1.0, 5000.0, 4, 5e-5).is_ok());
         assert!(matches!(

@@ -204,6 +204,19 @@ pub fn convolve_circular<const A: usize, const B: usize, const CAP: usize>(
 mod tests {
     use super::*;
 
+    /// `2 m - 1` taps from `m` halves: one more than the capacity, or none, is refused with
+    /// the count it would have had.
+    #[test]
+    fn zero_phase_refusals_name_the_tap_count() {
+        let count = |half: &[f64]| match Fir::<8>::zero_phase(half) {
+            Err(ParamError::OutOfRange { name, value, .. }) => (name, value),
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(count(&[0.1; 5]), ("fir_taps", 9.0));
+        assert_eq!(count(&[]), ("fir_taps", 1.0));
+        assert!(Fir::<8>::zero_phase(&[0.1; 4]).is_ok());
+    }
+
     #[test]
     fn offsets_and_responses() {
         let p = Fir::<4>::p_type(0.5, 2).unwrap();

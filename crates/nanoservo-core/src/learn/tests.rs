@@ -151,7 +151,10 @@ fn ilc_freezes_after_its_iterations() {
     let e = run_delay_plant(&mut l, 1.0, 1, 8);
     // trials 0..=3 differ; trial 4 replays trial 3's feedforward (its first sample still
     // carries trial 2's last command), and every later trial repeats trial 4
-    assert!((e[3 * n + 5] - e[2 * n + 5]).abs() > 1e-3);
+    for j in 1..=3 {
+        let (now, before) = (e[j * n + 5], e[(j - 1) * n + 5]);
+        assert!((now - before).abs() > 1e-3, "trial {j} did not learn");
+    }
     for k in 1..n {
         assert_eq!(e[4 * n + k], e[3 * n + k], "k {k}");
     }
@@ -163,6 +166,8 @@ fn ilc_freezes_after_its_iterations() {
     assert_eq!(s.period, 7);
     let want = e[7 * n..].iter().fold(0.0f64, |m, v| m.max(v.abs()));
     assert_eq!(s.max_abs_error_m, want);
+    let ms = e[7 * n..].iter().map(|v| v * v).sum::<f64>() / n as f64;
+    assert!((s.rms_error_m - ms.sqrt()).abs() <= 1e-15 * ms.sqrt());
 }
 
 /// A non-finite error holds the feedforward, latches, and leaves the state exactly as it

@@ -248,12 +248,72 @@ impl Controller for Irc {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::linear::frequency_response::{cdiv, close, measured_u_over_y};
 
     const T: f64 = 5e-5;
 
     fn params(ki: f64) -> IrcParams {
         let limits = OutputLimits::new(0.0, 10.0).unwrap();
         IrcParams::new(3000.0, -1.5, 1.0, ki, T, 2e5, limits).unwrap()
+    }
+
+    /// `u/y` (r = 0) against the module's law written out,
+    /// `u = s F [1 - k_p - k_i/(jw)] y` with `F = k/(jw + k |D|)` by Tustin prewarped at the
+    /// corner `k |D|` and the integral by the trapezoid (`w` warped to `(2/T) tan(wT/2)`).
+    #[test]
+    fn the_step_realises_the_irc_transfer_function() {
+        let (k, d, kp, ki, sv): (f64, f64, f64, f64, f64) = (3000.0, -1.5, 0.4, 800.0, 2e5);
+        let l = OutputLimits::new(-1e3, 1e3).unwrap();
+        let p = IrcParams::new(k, d, kp, ki, T, sv, l).unwrap();
+        let corner = k * d.abs();
+        let c = corner / (0.5 * corner * T).tan();
+        for f in [100.0, 1000.0, 2500.0, 4000.0] {
+            let half = core::f64::consts::PI * f * T;
+            let got = measured_u_over_y(&mut Irc::new(p), f, T, 1e-6);
+            let filter = cdiv((k, 0.0), (corner, c * half.tan()));
+            let wi = (2.0 / T) * half.tan();
+            let tracking = (1.0 - kp, ki / wi);
+            let want = (
+                sv * (filter.0 * tracking.0 - filter.1 * tracking.1),
+                sv * (filter.0 * tracking.1 + filter.1 * tracking.0),
+            );
+            assert!(
+                close(got, want, 1e-11),
+                "{f} Hz: u/y = {got:?} against {want:?}"
+            );
+        }
+        assert_eq!(
+            (p.damping_gain(), p.feedthrough(), p.kp(), p.ki()),
+            (k, d, kp, ki)
+        );
+        assert_eq!((p.sample_period_s(), p.sensor_v_per_m()), (T, sv));
+        assert_eq!(p.limits(), l);
+    }
+
+    /// As the PPF+I: an absurd reading moves the integral by at most one actuator span, the
+    /// command stays in range, and an overflowing one is held with the state untouched.
+    #[test]
+    fn an_absurd_measurement_winds_the_integral_by_one_span_at_most() {
+        let mut c = Irc::new(params(1000.0));
+        let y0 = 1.4e-5;
+        c.reset(OperatingPoint { y: y0, u: 5.0 }).unwrap();
+        // the integral's range at rest: [u_min, u_max] / F(0) less the measurement (sensor V),
+        // the measurement taken within one span (10 V / F(0) = 15 V) of the reference
+        let (y0v, span) = (y0 * 2e5, 15.0);
+        for y in [y0, 1e10, y0, -1e10, y0] {
+            let u = c.step(&StepInput::new(&[y0], y));
+            let i = c.integral;
+            assert!(
+                i >= -y0v - span - 1e-9 && i <= 15.0 - y0v + span + 1e-9,
+                "y = {y}: {i}"
+            );
+            assert!((0.0..=10.0).contains(&u), "y = {y}: command {u}");
+        }
+        let i = c.integral;
+        let u = c.step(&StepInput::new(&[y0], 1e305));
+        assert_eq!(c.last_step_fault(), Some(Fault::NonFiniteLaw));
+        assert_eq!(c.integral, i);
+        assert!(u.is_finite());
     }
 
     #[test]

@@ -1,6 +1,8 @@
 //! The linear benchmarks of section 5.3 (PID, PPF+I), the commercial notch-PID and the
 //! literature's damping-plus-tracking baseline, IRC with integral tracking.
 
+#[cfg(test)]
+mod frequency_response;
 pub mod irc;
 pub mod notch_pid;
 pub mod pid;

@@ -229,6 +229,7 @@ impl Controller for PpfI {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::linear::frequency_response::{cdiv, close, measured_u_over_y};
 
     fn ppfi(ki: f64) -> PpfI {
         let l = OutputLimits::new(0.0, 10.0).unwrap();
@@ -260,27 +261,6 @@ mod tests {
         PpfI::new(p)
     }
 
-    /// `(re, im)` of `a / b`.
-    fn cdiv(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
-        let m = b.0 * b.0 + b.1 * b.1;
-        ((a.0 * b.0 + a.1 * b.1) / m, (a.1 * b.0 - a.0 * b.1) / m)
-    }
-
-    /// `(b, a, c)` of the least-squares fit `u_k = a cos(theta k) + b sin(theta k) + c` over
-    /// whole periods (the basis is orthogonal there): for `y_k = sin(theta k)` through `H`,
-    /// `b = Re H`, `a = Im H`; `c` takes the integrator's constant.
-    fn sine_fit(u: &[f64], theta: f64, k0: usize) -> (f64, f64, f64) {
-        let n = u.len() as f64;
-        let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
-        for (i, v) in u.iter().enumerate() {
-            let k = (k0 + i) as f64;
-            a += v * (theta * k).cos();
-            b += v * (theta * k).sin();
-            c += v;
-        }
-        (2.0 * b / n, 2.0 * a / n, c / n)
-    }
-
     /// `u/y` of the whole controller (r = 0) against the transfer function written out from
     /// section 5.3, `s (C_PPF - K_I/s)` with `s` the sensor sensitivity, mapped by Tustin:
     /// `C_PPF` at the analog frequency `c tan(wT/2)`, `c = w0/tan(w0 T/2)` (prewarped at its
@@ -291,35 +271,21 @@ mod tests {
         let (num, den): ([f64; 3], [f64; 3]) = ([0.0, 0.0, 6.320e7], [1.0, 11740.0, 4.855e7]);
         let w0 = (den[2] / den[0]).sqrt();
         let c = w0 / (0.5 * w0 * t).tan();
-        // periods of 200, 20, 16, 8 and 5 samples; one of them at w0 itself is not possible
-        // with whole periods, the 1 kHz one is within 10 %
+        // periods of 200, 20, 16, 8 and 5 samples (the natural frequency is 1109 Hz)
         for f in [100.0, 1000.0, 1250.0, 2500.0, 4000.0] {
-            let w = 2.0 * core::f64::consts::PI * f;
-            let theta = w * t;
-            let period = (1.0 / (f * t)).round() as usize;
-            let mut ctl = wide(sv);
-            let amp = 1e-6; // m: 0.2 V of sensor signal
-            let u: std::vec::Vec<f64> = (0..40 * period)
-                .map(|k| ctl.step(&StepInput::new(&[0.0], amp * (theta * k as f64).sin())))
-                .collect();
-            // the PPF's poles (|z| ~ 0.75) have died out after the first 20 periods
-            let (re, im, _) = sine_fit(&u[20 * period..], theta, 20 * period);
-            let wa = c * (0.5 * theta).tan();
+            let half = core::f64::consts::PI * f * t;
+            let got = measured_u_over_y(&mut wide(sv), f, t, 1e-6);
+            let wa = c * half.tan();
             let ppf = cdiv(
                 (num[2] - num[0] * wa * wa, num[1] * wa),
                 (den[2] - den[0] * wa * wa, den[1] * wa),
             );
-            let wi = (2.0 / t) * (0.5 * theta).tan();
-            let expect = (sv * ppf.0, sv * (ppf.1 + ki / wi)); // - K_I/(j wi) = +j K_I/wi
-            let err = ((re / amp - expect.0).powi(2) + (im / amp - expect.1).powi(2)).sqrt();
-            let mag = (expect.0.powi(2) + expect.1.powi(2)).sqrt();
+            let wi = (2.0 / t) * half.tan();
+            let want = (sv * ppf.0, sv * (ppf.1 + ki / wi)); // - K_I/(j wi) = +j K_I/wi
+            // 3e-15 achieved
             assert!(
-                err <= 1e-11 * mag,
-                "{f} Hz: u/y = ({}, {}) against ({}, {})",
-                re / amp,
-                im / amp,
-                expect.0,
-                expect.1
+                close(got, want, 1e-11),
+                "{f} Hz: u/y = {got:?} against {want:?}"
             );
         }
     }
