@@ -134,6 +134,7 @@ fn lsmc_holds_its_operating_point() {
             });
             assert!((u - op.u).abs() < 1e-12, "delay {delay} k {k}: {u}");
         }
+        assert!(format!("{c:?}").contains("Work { .. }"));
         let want = B0 * op.u - A[0] * op.y;
         assert!(
             (c.disturbance_estimate() - want).abs() < 1e-12 * want,

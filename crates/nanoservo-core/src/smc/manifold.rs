@@ -270,6 +270,23 @@ mod tests {
         .unwrap()
     }
 
+    /// The threshold written out for a jet of 4 coefficients: `c_max = max(1, 2 r, 4 r (r+1)/2)`
+    /// (`binom(r+k-1, k) 2^k`, k = 0..2) and `|f0| = (1e-20/(α c_max))^(1/(r-1))`.
+    #[test]
+    fn negligible_threshold_is_the_majorant_written_out() {
+        for (alpha, r) in [(0.005, 25.0 / 13.0), (2.0, 1.5)] {
+            let c_max = [1.0, 2.0 * r, 2.0 * r * (r + 1.0)]
+                .into_iter()
+                .fold(0.0f64, f64::max);
+            let want = libm::pow(1e-20 / (alpha * c_max), 1.0 / (r - 1.0));
+            let got = negligible_threshold(alpha, r, 4);
+            assert!(
+                (got - want).abs() < 1e-12 * want,
+                "{alpha} {r}: {got} vs {want}"
+            );
+        }
+    }
+
     #[test]
     fn validation() {
         assert!(paper().order() == 10);

@@ -79,6 +79,112 @@ mod tests {
         None
     }
 
+    /// `sign(s)|s|^r` written out.
+    fn sig_by_hand(s: f64, r: f64) -> f64 {
+        s.signum() * s.abs().powf(r)
+    }
+
+    /// The integer-order laws (eq. 26-28) and the law as proved, at values of `s` on both
+    /// sides of 1 and of 0, against the formulas written out with `λ1/λ2 = 5/3`, `λ3/λ4 = 3/7`,
+    /// `μ1 = 6/115`, `μ2 = 4/115` and `Γ` from libm.
+    #[test]
+    fn integer_order_laws_are_the_formulas_written_out() {
+        let p = params();
+        let (phi1, phi2, phi3) = (820.0, 40.0, 820.0);
+        let (l12, l34, mu1, mu2) = (5.0 / 3.0, 3.0 / 7.0, 6.0 / 115.0, 4.0 / 115.0);
+        assert_eq!((p.phi1(), p.phi2(), p.phi3()), (phi1, phi2, phi3));
+        assert_eq!(
+            (p.mu_ratios(), p.lambda()),
+            ([[6, 115], [4, 115]], [5, 3, 3, 7])
+        );
+        assert!((p.mu1() - mu1).abs() < 1e-16 && (p.mu2() - mu2).abs() < 1e-16);
+        assert!((p.lambda12() - l12).abs() < 1e-15 && (p.lambda34() - l34).abs() < 1e-15);
+        let check = |s: f64| if s.abs() > 1.0 { l12 } else { 1.0 };
+        let gamma = |l: f64, m: f64| libm::tgamma(l + 1.0) / libm::tgamma(l + m + 1.0);
+        for s in [-3.0, -0.4, 0.25, 2.5] {
+            let want = [
+                (
+                    ReachingKind::FiniteTime,
+                    -phi1 * sig_by_hand(s, l12) - phi2 * sig_by_hand(s, l34) - phi3 * s,
+                ),
+                (
+                    ReachingKind::FixedTime,
+                    -phi1 * sig_by_hand(s, l12) - phi2 * sig_by_hand(s, l34),
+                ),
+                (
+                    ReachingKind::FastFixedTime,
+                    -phi1 * sig_by_hand(s, check(s)) - phi2 * sig_by_hand(s, l34),
+                ),
+                (
+                    ReachingKind::FractionalAsProved,
+                    -phi1 * gamma(check(s), mu1) * sig_by_hand(s, check(s) + mu1)
+                        - phi2 * gamma(l34, mu2) * sig_by_hand(s, l34 + mu2),
+                ),
+            ];
+            for (kind, want) in want {
+                let got = law(kind, 1e-5).rate(s);
+                assert!(
+                    (got - want).abs() < 1e-12 * want.abs(),
+                    "{kind:?} s = {s}: {got} vs {want}"
+                );
+            }
+        }
+        // λ̌ of eq. (24): λ1/λ2 outside the unit interval, 1 inside, their mean at |s| = 1
+        assert_eq!(p.lambda_check(2.0), p.lambda12());
+        assert_eq!(p.lambda_check(-2.0), p.lambda12());
+        assert_eq!(p.lambda_check(0.5), 1.0);
+        assert_eq!(p.lambda_check(-1.0), 0.5 + 0.5 * p.lambda12());
+        // Lemma 2's factor: Γ(2)/Γ(3) = 1/2, Γ(3/2)/Γ(2) = √π/2
+        assert!((stability::lemma2_factor(1.0, 1.0) - 0.5).abs() < 1e-15);
+        let half = stability::lemma2_factor(0.5, 0.5);
+        assert!((half - core::f64::consts::PI.sqrt() / 2.0).abs() < 1e-15);
+        // a zero numerator is not a positive even number
+        assert!(ReachingParams::new(820.0, 40.0, 0.0, [0, 115], [4, 115], [5, 3, 3, 7]).is_err());
+    }
+
+    /// Section 4's numbers written out: `φ'1`, `φ'2(|s|)` vanishing at the radius `σ` of
+    /// eq. (54), the settling bound of eq. (56) and Lemma 3's bound with its conditions.
+    #[test]
+    fn stability_numbers_are_the_formulas_written_out() {
+        let p = params();
+        let (l34, mu1, mu2) = (3.0 / 7.0, 6.0 / 115.0, 4.0 / 115.0);
+        let gamma = |l: f64, m: f64| libm::tgamma(l + 1.0) / libm::tgamma(l + m + 1.0);
+        let lc = 5.0 / 3.0;
+        let p1 = 820.0 * gamma(lc, mu1);
+        assert!((stability::phi1_prime(&p, lc) - p1).abs() < 1e-12 * p1);
+        let (bp, db) = (3.0, 0.7);
+        let c2 = 40.0 * gamma(l34, mu2);
+        let p2 = |s: f64| c2 - bp * db / s.powf(l34 + mu2);
+        for s in [0.05, 0.5, 4.0] {
+            let got = stability::phi2_prime(&p, bp, db, s);
+            assert!((got - p2(s)).abs() < 1e-12 * c2, "s = {s}");
+        }
+        let sigma = stability::convergence_radius(&p, bp, db);
+        let want = (bp * db / c2).powf(1.0 / (l34 + mu2));
+        assert!((sigma - want).abs() < 1e-12 * want);
+        assert!(stability::phi2_prime(&p, bp, db, sigma).abs() < 1e-12 * c2);
+        // eq. (56)
+        let phi2p = p2(4.0);
+        let (e1, e2) = (lc + mu1 - 1.0, 1.0 - l34 - mu2);
+        let t = stability::settling_time_bound(&p, lc, phi2p).unwrap();
+        let want = 1.0 / (p1 * e1) + 1.0 / (phi2p * e2);
+        assert!((t - want).abs() < 1e-12 * want);
+        assert_eq!(stability::settling_time_bound(&p, lc, 0.0), None);
+        assert_eq!(stability::settling_time_bound(&p, 1.0 - mu1, phi2p), None);
+        assert!(stability::settling_time_bound(&p, 1.0 - mu1 + 1e-9, phi2p).is_some());
+        // Lemma 3: 1/(a (m1 - 1)) + 1/(b (1 - m2)), only for a, b > 0, m1 > 1 > m2
+        let b3 = stability::lemma3_bound(2.0, 3.0, 4.0, 0.5).unwrap();
+        assert!((b3 - (0.25 + 0.5)).abs() < 1e-15);
+        for (a, m1, b, m2) in [
+            (0.0, 3.0, 4.0, 0.5),
+            (2.0, 1.0, 4.0, 0.5),
+            (2.0, 3.0, 0.0, 0.5),
+        ] {
+            assert_eq!(stability::lemma3_bound(a, m1, b, m2), None);
+        }
+        assert_eq!(stability::lemma3_bound(2.0, 3.0, 4.0, 1.0), None);
+    }
+
     #[test]
     fn validation() {
         assert!(matches!(
