@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{OP, SENSOR_V_PER_M, T, controllers, limits, triangle_at, wobble};
+use common::{OP, SENSOR_V_PER_M, T, controller, controllers, limits, triangle_at, wobble};
 use nanoservo_core::AnyController;
 use nanoservo_core::controller::{Controller, Fault, OperatingPoint, StepInput};
 
@@ -14,9 +14,9 @@ fn it_reports_the_period_limits_sensor_and_derivative_order_it_was_built_with() 
         assert_eq!(c.limits(), limits(), "{name}");
         let smc = matches!(c, AnyController::Lsmc(_) | AnyController::Fotsmc(_));
         // the sliding-mode controllers work in position units and, under ideal sensing, take
-        // y, y' and y'' of their order-2 design
+        // y, y' and y'' of their order-2 design (under measured sensing, the position only)
         let (sensor, order) = if smc {
-            (None, Some(2))
+            (None, (!name.ends_with("measured")).then_some(2))
         } else {
             (Some(SENSOR_V_PER_M), None)
         };
@@ -86,7 +86,7 @@ fn a_mutable_reference_forwards_everything() {
         let _ = c.step(&StepInput::new(&[OP.y], f64::NAN));
         (refused, u, c.fault(), c.last_step_fault())
     }
-    let (_, mut c) = controllers().swap_remove(0);
+    let mut c = controller("pid");
     let (refused, u, fault, last) = drive(&mut c);
     assert_eq!(refused, Err(Fault::BadInput));
     assert!(u > OP.u, "{u}");

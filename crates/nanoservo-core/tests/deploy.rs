@@ -4,7 +4,9 @@
 
 mod common;
 
-use common::{OP, SENSOR_V_PER_M, T, controllers, loop_spec, pid_params, triangle_at, wobble};
+use common::{
+    OP, SENSOR_V_PER_M, T, controller, controllers, loop_spec, pid_params, triangle_at, wobble,
+};
 use nanoservo_core::AnyController;
 use nanoservo_core::controller::{Controller, Fault, OperatingPoint, StepInput};
 use nanoservo_core::deploy::{Deployment, LoadError, LoopSpec, Signal, crc32};
@@ -126,7 +128,7 @@ fn every_controller_round_trips_and_steps_as_the_controller_by_hand() {
 
 #[test]
 fn corrupted_and_truncated_images_are_refused() {
-    let d = Deployment::new(controllers().swap_remove(3).1, loop_spec()).unwrap();
+    let d = Deployment::new(controller("fotsmc"), loop_spec()).unwrap();
     let mut image = [0u8; 2048];
     let n = d.to_bytes(&mut image).unwrap();
     let image = &image[..n];
@@ -212,7 +214,7 @@ fn an_operating_point_the_controller_refuses_is_a_reset_error() {
         y: f64::NAN,
         u: 5.0,
     };
-    let c = controllers().swap_remove(0).1;
+    let c = controller("pid");
     assert!(matches!(
         Deployment::new(c, spec),
         Err(LoadError::Reset(Fault::BadInput))
@@ -223,7 +225,7 @@ fn an_operating_point_the_controller_refuses_is_a_reset_error() {
 /// reference and error.
 #[test]
 fn the_signals_are_those_of_the_last_step() {
-    let mut d = Deployment::new(controllers().swap_remove(0).1, loop_spec()).unwrap();
+    let mut d = Deployment::new(controller("pid"), loop_spec()).unwrap();
     let at_rest = [OP.y * SENSOR_V_PER_M, OP.u, OP.y, OP.y, 0.0];
     let signals = [
         Signal::SensorV,
@@ -258,7 +260,7 @@ fn the_signals_are_those_of_the_last_step() {
 /// Each refusal says what is wrong in words (what the firmware logs and the C ABI returns).
 #[test]
 fn refusals_explain_themselves() {
-    let d = Deployment::new(controllers().swap_remove(0).1, loop_spec()).unwrap();
+    let d = Deployment::new(controller("pid"), loop_spec()).unwrap();
     let mut image = [0u8; 512];
     let n = d.to_bytes(&mut image).unwrap();
     let err = |bytes: &[u8]| Deployment::from_bytes(bytes).unwrap_err().to_string();
@@ -278,7 +280,7 @@ fn refusals_explain_themselves() {
     assert!(err(&bad).contains("the file is corrupted"));
     let mut spec = loop_spec();
     spec.sample_period_s = 1e-4;
-    let e = Deployment::new(controllers().swap_remove(0).1, spec).unwrap_err();
+    let e = Deployment::new(controller("pid"), spec).unwrap_err();
     assert!(
         e.to_string()
             .starts_with("inconsistent export: the controller is discretised")
@@ -288,4 +290,26 @@ fn refusals_explain_themselves() {
         e.to_string(),
         format!("the export needs a buffer of {n} bytes")
     );
+}
+
+/// A field count the format bounds is checked before the constructors see it: the FOTSMC's
+/// exponent count (n - 1 = 1 here, at byte 149: header 12, loop 49, reference 25, kind 1,
+/// SMC core 46, alpha and beta 16) set to 10, the checksum made good again.
+#[test]
+fn a_count_beyond_the_format_is_refused_by_name() {
+    let d = Deployment::new(controller("fotsmc"), loop_spec()).unwrap();
+    let mut image = [0u8; 2048];
+    let n = d.to_bytes(&mut image).unwrap();
+    let mut bad = image[..n].to_vec();
+    assert_eq!(bad[149], 1);
+    bad[149] = 10;
+    let crc = crc32(&bad[..n - 4]);
+    bad[n - 4..].copy_from_slice(&crc.to_le_bytes());
+    assert!(matches!(
+        Deployment::from_bytes(&bad),
+        Err(LoadError::BadValue {
+            field: "manifold.exponents",
+            value: 10
+        })
+    ));
 }

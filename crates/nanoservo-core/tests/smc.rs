@@ -2,9 +2,10 @@
 //! on an order-2 design without zeros (ideal sensing): the TDE from the command `d` samples
 //! back, the surface and its required `ē^(n)`, the command through `1/B̄ = 1/b̄_0`, clamping.
 
+use nanoservo_core::bouc_wen::{BoucWen, BoucWenParams};
 use nanoservo_core::controller::{Controller, OperatingPoint, OutputLimits, StepInput};
 use nanoservo_core::smc::design_model::DesignModel;
-use nanoservo_core::smc::{Lsmc, LsmcParams, Sensing, SmcCoreParams};
+use nanoservo_core::smc::{InverseHysteresis, Lsmc, LsmcParams, Sensing, SmcCoreParams};
 
 const T: f64 = 5e-5;
 const WS: f64 = 4500.0;
@@ -15,10 +16,14 @@ const BETA: f64 = 2e-4;
 const KL: f64 = 2.0;
 const KS: f64 = 0.05;
 
-fn lsmc(delay: usize, limits: (f64, f64)) -> Lsmc {
+fn lsmc(delay: usize, limits: (f64, f64), hyst: bool) -> Lsmc {
     let design = DesignModel::new(2, WS, &A, B0, &[], T).unwrap();
     let l = OutputLimits::new(limits.0, limits.1).unwrap();
-    let core = SmcCoreParams::new(design, l, Sensing::Ideal, delay, None)
+    let inverse = hyst.then(|| InverseHysteresis {
+        element: bouc_wen(),
+        amp_gain: AMP_GAIN,
+    });
+    let core = SmcCoreParams::new(design, l, Sensing::Ideal, delay, inverse)
         .unwrap()
         .with_position_unit(UNIT)
         .unwrap();
@@ -28,28 +33,37 @@ fn lsmc(delay: usize, limits: (f64, f64)) -> Lsmc {
 /// The law by hand: scaled derivatives `ȳ^(k) = y^(k)/ω_s^k`, errors `ē_k = (ȳ^(k) - r̄^(k))/unit`,
 /// `s = ē_0 + β ω_s ē_1`, `ds/dτ = k + β ω_s ē^(2)` with `k = ē_1`, the required
 /// `ē^(2) = unit (rate/ω_s - k)/(β ω_s)` for `rate = -(k_l s + k_s sign s)`, and
-/// `V̄ = r̄^(2) + ē^(2) + Σ ā_k ȳ^(k) + Δ̂` with `Δ̂ = V̄(k-1-max(d,1)) - ȳ^(2)(k-1) - Σ ā ȳ(k-1)`.
+/// `V̄ = r̄^(2) + ē^(2) + Σ ā_k ȳ^(k) + Δ̂` with `Δ̂ = V̄(k-1-max(d,1)) - ȳ^(2)(k-1) - Σ ā ȳ(k-1)`,
+/// the wanted input `v = V̄/b̄_0`. With an inverse hysteresis the command's effect is what
+/// a forward Bouc-Wen element (tested against RK4 in tests/oracles.rs) makes of it:
+/// `v_applied = w(g u)/(d g)`; without, `v_applied = u`.
 struct ByHand {
     v_bar: Vec<f64>, // applied V̄ history, newest last
     yn_prev: f64,
     sum_a_prev: f64,
     idx: usize,
     limits: (f64, f64),
+    element: Option<(BoucWen, f64)>, // (element, amplifier gain)
 }
 
 impl ByHand {
-    fn at_rest(op: OperatingPoint, delay: usize, limits: (f64, f64)) -> Self {
-        let v0 = B0 * op.u;
+    fn at_rest(op: OperatingPoint, delay: usize, limits: (f64, f64), hyst: bool) -> Self {
+        let mut element = hyst.then(|| (BoucWen::new(bouc_wen(), 0.0), AMP_GAIN));
+        let v0 = match &mut element {
+            Some((el, g)) => el.step(*g * op.u) / (el.params().d() * *g),
+            None => op.u,
+        };
         Self {
-            v_bar: vec![v0; 8],
+            v_bar: vec![B0 * v0; 8],
             yn_prev: 0.0,
             sum_a_prev: A[0] * op.y,
             idx: delay.max(1),
             limits,
+            element,
         }
     }
-    /// `(u, s)`.
-    fn step(&mut self, r: [f64; 3], d: [f64; 3]) -> (f64, f64) {
+    /// `(v wanted, v applied, s)` for the controller's command `u`.
+    fn step(&mut self, r: [f64; 3], d: [f64; 3], u: f64) -> (f64, f64, f64) {
         let y = [d[0], d[1] / WS, d[2] / (WS * WS)];
         let rb = [r[0], r[1] / WS, r[2] / (WS * WS)];
         let e = [(y[0] - rb[0]) / UNIT, (y[1] - rb[1]) / UNIT];
@@ -67,51 +81,70 @@ impl ByHand {
         };
         let rate = -(KL * s + KS * sign);
         let en = UNIT * (rate / WS - e[1]) / c1;
-        let v_bar = rb[2] + en + sum_a + delta;
-        let u = (v_bar / B0).clamp(self.limits.0, self.limits.1);
-        self.v_bar.push(B0 * u); // what the plant got
+        let v = (rb[2] + en + sum_a + delta) / B0;
+        let applied = match &mut self.element {
+            Some((el, g)) => el.step(*g * u) / (el.params().d() * *g),
+            None => v.clamp(self.limits.0, self.limits.1),
+        };
+        self.v_bar.push(B0 * applied);
         self.yn_prev = y[2];
         self.sum_a_prev = sum_a;
-        (u, s)
+        (v, applied, s)
     }
+}
+
+const AMP_GAIN: f64 = 10.0;
+
+/// Low & Guo's piezo set (µm/V), an element with visible hysteresis at tens of volts.
+fn bouc_wen() -> BoucWenParams {
+    BoucWenParams::new(1.0773, 0.40648, 0.00833, 0.00833).unwrap()
 }
 
 #[test]
 fn lsmc_steps_as_the_law_worked_out_by_hand() {
     let op = OperatingPoint { y: 1.4e-5, u: 5.0 };
-    for delay in [0, 1, 2] {
-        for limits in [(-1e3, 1e3), (4.99, 5.01)] {
-            let mut c = lsmc(delay, limits);
-            c.reset(op).unwrap();
-            let mut hand = ByHand::at_rest(op, delay, limits);
-            let mut clamped = false;
-            for k in 0..12 {
-                let kf = k as f64;
-                let r = [op.y + 4e-9 * kf, 4e-4 + 1e-5 * kf, -0.2 * kf];
-                let d = [
-                    op.y + 3e-9 * (0.7 * kf).sin(),
-                    3e-4 * (0.3 * kf).cos(),
-                    0.5 - 0.1 * kf,
-                ];
-                let u = c.step(&StepInput {
-                    reference: &r,
-                    y: d[0],
-                    reference_ahead: None,
-                    derivatives: Some(&d),
-                });
-                let (want, s) = hand.step(r, d);
-                let tol = 1e-13 * want.abs().max(1.0);
-                assert!(
-                    (u - want).abs() <= tol,
-                    "d {delay} {limits:?} k {k}: {u} vs {want}"
-                );
-                assert!(
-                    (c.surface() - s).abs() <= 1e-12 * s.abs().max(1e-3),
-                    "k {k}"
-                );
-                clamped |= want == limits.0 || want == limits.1;
+    for hyst in [false, true] {
+        for delay in [0, 1, 2] {
+            for limits in [(-1e3, 1e3), (4.99, 5.01)] {
+                let mut c = lsmc(delay, limits, hyst);
+                c.reset(op).unwrap();
+                let mut hand = ByHand::at_rest(op, delay, limits, hyst);
+                let mut clamped = false;
+                let case = format!("hysteresis {hyst} delay {delay} {limits:?}");
+                for k in 0..12 {
+                    let kf = k as f64;
+                    let r = [op.y + 4e-9 * kf, 4e-4 + 1e-5 * kf, -0.2 * kf];
+                    let d = [
+                        op.y + 3e-9 * (0.7 * kf).sin(),
+                        3e-4 * (0.3 * kf).cos(),
+                        0.5 - 0.1 * kf,
+                    ];
+                    let u = c.step(&StepInput {
+                        reference: &r,
+                        y: d[0],
+                        reference_ahead: None,
+                        derivatives: Some(&d),
+                    });
+                    let (v, applied, s) = hand.step(r, d, u);
+                    let at_limit = u == limits.0 || u == limits.1;
+                    clamped |= at_limit;
+                    if at_limit {
+                        // the command stopped short of what the law wanted
+                        assert!((v - applied) * (u - op.u) > 0.0, "{case} k {k}");
+                    } else {
+                        // the element (or the plain command) gives what the law wanted
+                        let tol = if hyst { 1e-10 } else { 1e-13 } * v.abs().max(1.0);
+                        assert!((applied - v).abs() <= tol, "{case} k {k}: {applied} vs {v}");
+                    }
+                    if !hyst {
+                        let tol = 1e-13 * u.abs();
+                        assert!((u - applied).abs() <= tol, "{case} k {k}: {u} vs {applied}");
+                    }
+                    let tol = 1e-12 * s.abs().max(1e-3);
+                    assert!((c.surface() - s).abs() <= tol, "{case} k {k}");
+                }
+                assert_eq!(clamped, limits.1 < 100.0, "{case}");
             }
-            assert_eq!(clamped, limits.1 < 100.0, "d {delay} {limits:?}");
         }
     }
 }
@@ -122,7 +155,7 @@ fn lsmc_steps_as_the_law_worked_out_by_hand() {
 fn lsmc_holds_its_operating_point() {
     let op = OperatingPoint { y: 1.4e-5, u: 6.0 };
     for delay in [0, 1, 3] {
-        let mut c = lsmc(delay, (0.0, 10.0));
+        let mut c = lsmc(delay, (0.0, 10.0), false);
         c.reset(op).unwrap();
         let r = [op.y, 0.0, 0.0];
         for k in 0..20 {
@@ -135,6 +168,7 @@ fn lsmc_holds_its_operating_point() {
             assert!((u - op.u).abs() < 1e-12, "delay {delay} k {k}: {u}");
         }
         assert!(format!("{c:?}").contains("Work { .. }"));
+        assert_eq!(c.observer_disturbance(), None); // ideal sensing has no observer
         let want = B0 * op.u - A[0] * op.y;
         assert!(
             (c.disturbance_estimate() - want).abs() < 1e-12 * want,

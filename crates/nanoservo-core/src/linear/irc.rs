@@ -316,6 +316,48 @@ mod tests {
         assert!(u.is_finite());
     }
 
+    /// Conditional integration: at rest 0.01 V below the limit, an increment that would take
+    /// the command over it (`b0_F incr > 0.01 V`, `b0_F = k/(c + k|D|) ~ 0.067`) is not
+    /// integrated; the command goes to the limit on the proportional path alone (kp = 0: it
+    /// stays below). A measurement beyond a span pins the integral at the bound worked out by
+    /// hand: `[u_min, u_max]/F(0) - (r -+ span)`, `F(0) = 1/1.5`, span 15 V.
+    #[test]
+    fn integration_holds_at_the_limit_and_the_integral_keeps_its_bounds() {
+        let l = OutputLimits::new(0.0, 10.0).unwrap();
+        let p = IrcParams::new(3000.0, -1.5, 0.0, 1e5, T, 2e5, l).unwrap();
+        let mut c = Irc::new(p);
+        let y0 = 1.4e-5; // 2.8 V
+        c.reset(OperatingPoint { y: y0, u: 9.99 }).unwrap();
+        let rest = c.integral;
+        assert!((rest - (9.99 * 1.5 - 2.8)).abs() < 1e-12, "{rest}");
+        // e = 0.06 V: incr = k_i T/2 e = 0.15 V, pushing 0.01 V over the limit
+        let u = c.step(&StepInput::new(&[y0 + 0.06 / 2e5], y0));
+        assert_eq!(c.integral, rest);
+        assert!(u < 10.0, "{u}");
+        // readings a span beyond the reference: the integral at its bound, exactly
+        let mut c = Irc::new(params(1000.0));
+        c.reset(OperatingPoint { y: y0, u: 5.0 }).unwrap();
+        c.step(&StepInput::new(&[y0], 1e10)); // y_c = r + span = 17.8 V
+        assert!(
+            (c.integral - (10.0 * 1.5 - 17.8)).abs() < 1e-12,
+            "{}",
+            c.integral
+        );
+        c.step(&StepInput::new(&[y0], -1e10)); // y_c = r - span = -12.2 V
+        assert!(
+            (c.integral - (0.0 * 1.5 + 12.2)).abs() < 1e-12,
+            "{}",
+            c.integral
+        );
+        // a huge but finite reading (2e307 sensor volts) is no fault (with kp = 1 it cancels
+        // in the damping filter's input `y + kp e`): a command in range
+        let mut c = Irc::new(params(1000.0));
+        c.reset(OperatingPoint { y: y0, u: 5.0 }).unwrap();
+        let u = c.step(&StepInput::new(&[y0], 1e302));
+        assert_eq!(c.last_step_fault(), None);
+        assert!((0.0..=10.0).contains(&u), "{u}");
+    }
+
     #[test]
     fn feedthrough_must_be_negative_and_the_corner_below_nyquist() {
         let l = OutputLimits::new(0.0, 10.0).unwrap();

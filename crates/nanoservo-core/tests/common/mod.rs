@@ -11,6 +11,7 @@ use nanoservo_core::linear::{PpfI, PpfIParams};
 use nanoservo_core::reference::{AnyReference, Triangle};
 use nanoservo_core::smc::design_model::DesignModel;
 use nanoservo_core::smc::manifold::ManifoldParams;
+use nanoservo_core::smc::observer::{Matrix, ObserverParams};
 use nanoservo_core::smc::reaching::{ReachingKind, ReachingLaw, ReachingParams};
 use nanoservo_core::smc::{Fotsmc, FotsmcParams, Lsmc, LsmcParams, Sensing, SmcCoreParams};
 
@@ -36,7 +37,44 @@ fn smc_core() -> SmcCoreParams {
         .unwrap()
 }
 
-/// `(name, controller)` for each of the six, at rest (not reset).
+/// A 4-state observer for the order-2 design (arbitrary stable matrices: the tests that use
+/// it compare the controller with itself through an image, not with a plant).
+fn observer() -> ObserverParams {
+    let phi = [
+        0.6, 0.1, 0.0, 0.05, //
+        -0.1, 0.5, 0.1, 0.0, //
+        0.0, -0.05, 0.4, 0.1, //
+        0.0, 0.0, 0.0, 0.9,
+    ];
+    let deriv = [
+        1.0, 0.0, 0.0, 0.0, //
+        0.0, 1.0, 0.0, 0.0, //
+        -1.0, -0.016, 0.0, 1.0,
+    ];
+    ObserverParams::new(
+        2,
+        Matrix {
+            rows: 4,
+            cols: 4,
+            data: &phi,
+        },
+        &[0.0, 0.1, 0.2, 0.0],
+        &[1.0, 0.0, 0.0, 0.0],
+        &[0.5, 0.3, 0.1, 0.05],
+        Matrix {
+            rows: 3,
+            cols: 4,
+            data: &deriv,
+        },
+        &[2.8e-6, 0.0, 0.0, 0.0],
+        &[1.0, 0.0, 0.0, 1.0],
+        &[0.0, 0.0, 0.0, 1.0],
+    )
+    .unwrap()
+}
+
+/// `(name, controller)` for each of the six (the LSMC also under measured sensing), at rest
+/// (not reset).
 pub fn controllers() -> Vec<(&'static str, AnyController)> {
     let l = limits();
     let ppfi = PpfIParams::new(
@@ -49,6 +87,18 @@ pub fn controllers() -> Vec<(&'static str, AnyController)> {
     )
     .unwrap();
     let lsmc = LsmcParams::new(smc_core(), 2e-4, 2.0, 0.05).unwrap();
+    let measured = {
+        let design = DesignModel::new(2, 4500.0, &[1.0, 0.016], 2.8e-6, &[], T).unwrap();
+        let sensing = Sensing::Measured {
+            observer: observer(),
+            predict_steps: 1,
+        };
+        let core = SmcCoreParams::new(design, limits(), sensing, 1, None)
+            .unwrap()
+            .with_position_unit(1e-6)
+            .unwrap();
+        LsmcParams::new(core, 2e-4, 2.0, 0.05).unwrap()
+    };
     let reaching = {
         let p = ReachingParams::new(820.0, 40.0, 0.0, [6, 115], [4, 115], [5, 3, 3, 7]).unwrap();
         let d1 = OustaloupParams::new(-p.mu1(), 1.0, 2000.0, 4, T).unwrap();
@@ -68,6 +118,7 @@ pub fn controllers() -> Vec<(&'static str, AnyController)> {
         ("pid", AnyController::Pid(Pid::new(pid_params()))),
         ("ppfi", AnyController::PpfI(PpfI::new(ppfi))),
         ("lsmc", AnyController::Lsmc(Lsmc::new(lsmc))),
+        ("lsmc-measured", AnyController::Lsmc(Lsmc::new(measured))),
         ("fotsmc", AnyController::Fotsmc(Fotsmc::new(fotsmc))),
         (
             "notch-pid",
@@ -75,6 +126,12 @@ pub fn controllers() -> Vec<(&'static str, AnyController)> {
         ),
         ("irc", AnyController::Irc(Irc::new(irc))),
     ]
+}
+
+/// The controller called `name` in [`controllers`].
+pub fn controller(name: &str) -> AnyController {
+    let found = controllers().into_iter().find(|(n, _)| *n == name);
+    found.expect("a controller of tests/common").1
 }
 
 /// The paper's 50 Hz triangle of +-2 µm around the operating point, the command one sample
