@@ -176,3 +176,32 @@ fn lsmc_holds_its_operating_point() {
         );
     }
 }
+
+/// The highest design order (10, with y^(0..=10)) resets and holds its operating point.
+#[test]
+fn an_order_ten_lsmc_holds_its_operating_point() {
+    // (s + 1)^10 in scaled time: ā_k = binom(10, k)
+    let a: Vec<f64> = (0..10)
+        .map(|k| (0..k).fold(1.0, |b, i| b * (10 - i) as f64 / (i + 1) as f64))
+        .collect();
+    let design = DesignModel::new(10, WS, &a, B0, &[], T).unwrap();
+    let l = OutputLimits::new(0.0, 10.0).unwrap();
+    let core = SmcCoreParams::new(design, l, Sensing::Ideal, 1, None)
+        .unwrap()
+        .with_position_unit(UNIT)
+        .unwrap();
+    let mut c = Lsmc::new(LsmcParams::new(core, BETA, KL, KS).unwrap());
+    let op = OperatingPoint { y: 1.4e-5, u: 5.0 };
+    c.reset(op).unwrap();
+    let mut r = [0.0; 11];
+    r[0] = op.y;
+    for k in 0..5 {
+        let u = c.step(&StepInput {
+            reference: &r,
+            y: op.y,
+            reference_ahead: Some(&r),
+            derivatives: Some(&r),
+        });
+        assert!((u - op.u).abs() < 1e-12, "k {k}: {u}");
+    }
+}

@@ -349,11 +349,11 @@ mod tests {
             "{}",
             c.integral
         );
-        // a huge but finite reading (2e307 sensor volts) is no fault (with kp = 1 it cancels
+        // a huge but finite reading (1e308 sensor volts) is no fault (with kp = 1 it cancels
         // in the damping filter's input `y + kp e`): a command in range
         let mut c = Irc::new(params(1000.0));
         c.reset(OperatingPoint { y: y0, u: 5.0 }).unwrap();
-        let u = c.step(&StepInput::new(&[y0], 1e302));
+        let u = c.step(&StepInput::new(&[y0], 5e302));
         assert_eq!(c.last_step_fault(), None);
         assert!((0.0..=10.0).contains(&u), "{u}");
     }

@@ -368,6 +368,32 @@ mod tests {
         assert_eq!(u, [10.0, 10.0, 10.0]);
     }
 
+    /// Conditional integration against the PPF output of the step itself: the measurement
+    /// drops 0.2 V below rest (the PPF's output lags, the static `C_PPF(0) y` drops at once)
+    /// while an increment of 0.5 V pushes the command over 10 V: the integral rises only to the
+    /// headroom `10 - damping`, `damping` the PPF section stepped here from its rest.
+    #[test]
+    fn an_increment_over_the_limit_stops_at_the_headroom_left_by_the_ppf() {
+        let mut c = ppfi(1e5); // ki T/2 = 2.5
+        let (y0, s) = (1.4e-5, 2e5);
+        c.reset(OperatingPoint { y: y0, u: 9.9 }).unwrap();
+        let ppf = c.params().ppf_section();
+        let dc = ppf.dc_gain();
+        let mut st = ppf.steady_state(y0 * s, dc * y0 * s);
+        let y1 = y0 - 1e-6;
+        let damping = ppf.step(&mut st, y1 * s);
+        let before = c.integral();
+        let u = c.step(&StepInput::new(&[y0], y1));
+        assert_eq!(u, 10.0);
+        let want = 10.0 - damping;
+        assert!(want > before && want < before + 0.5 && want < 10.0 - dc * y1 * s);
+        assert!(
+            (c.integral() - want).abs() < 1e-12,
+            "{} vs {want}",
+            c.integral()
+        );
+    }
+
     #[test]
     fn an_absurd_measurement_winds_the_integral_by_one_span_at_most() {
         let mut c = ppfi(1494.0);

@@ -37,38 +37,52 @@ fn smc_core() -> SmcCoreParams {
         .unwrap()
 }
 
-/// A 4-state observer for the order-2 design (arbitrary stable matrices: the tests that use
-/// it compare the controller with itself through an image, not with a plant).
+/// A 9-state observer for the order-2 design (arbitrary stable matrices: the tests that use it
+/// compare the controller with itself through an image, not with a plant). Nine states so that
+/// its `deriv` matrix (3 x 9 = 27 entries) is larger than any shorter buffer for it would be.
 fn observer() -> ObserverParams {
-    let phi = [
-        0.6, 0.1, 0.0, 0.05, //
-        -0.1, 0.5, 0.1, 0.0, //
-        0.0, -0.05, 0.4, 0.1, //
-        0.0, 0.0, 0.0, 0.9,
-    ];
-    let deriv = [
-        1.0, 0.0, 0.0, 0.0, //
-        0.0, 1.0, 0.0, 0.0, //
-        -1.0, -0.016, 0.0, 1.0,
-    ];
+    const D: usize = 9;
+    let mut phi = [0.0; D * D];
+    for i in 0..D {
+        phi[i * D + i] = 0.5 + 0.04 * i as f64;
+        if i + 1 < D {
+            phi[i * D + i + 1] = 0.1;
+            phi[(i + 1) * D + i] = -0.05;
+        }
+    }
+    let mut deriv = [0.0; 3 * D];
+    deriv[0] = 1.0; // y
+    deriv[D + 1] = 1.0; // y'
+    deriv[2 * D] = -1.0; // y'' = -y - 0.016 y' + disturbance
+    deriv[2 * D + 1] = -0.016;
+    deriv[2 * D + D - 1] = 1.0;
+    let unit = |i: usize| {
+        let mut v = [0.0; D];
+        v[i] = 1.0;
+        v
+    };
+    let gain: Vec<f64> = (0..D).map(|i| 0.5 / (1.0 + i as f64)).collect();
+    let gamma: Vec<f64> = (0..D).map(|i| 0.02 * i as f64).collect();
+    let mut rest_d = unit(0);
+    rest_d[D - 1] = 1.0;
     ObserverParams::new(
         2,
         Matrix {
-            rows: 4,
-            cols: 4,
+            rows: D,
+            cols: D,
             data: &phi,
         },
-        &[0.0, 0.1, 0.2, 0.0],
-        &[1.0, 0.0, 0.0, 0.0],
-        &[0.5, 0.3, 0.1, 0.05],
+        &gamma,
+        &unit(0),
+        &gain,
         Matrix {
             rows: 3,
-            cols: 4,
+            cols: D,
             data: &deriv,
         },
-        &[2.8e-6, 0.0, 0.0, 0.0],
-        &[1.0, 0.0, 0.0, 1.0],
-        &[0.0, 0.0, 0.0, 1.0],
+        &unit(0).map(|v| 2.8e-6 * v),
+        &rest_d,
+        &unit(D - 1),
     )
     .unwrap()
 }
