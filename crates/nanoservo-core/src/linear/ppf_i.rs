@@ -374,24 +374,24 @@ mod tests {
     /// headroom `10 - damping`, `damping` the PPF section stepped here from its rest.
     #[test]
     fn an_increment_over_the_limit_stops_at_the_headroom_left_by_the_ppf() {
-        let mut c = ppfi(1e5); // ki T/2 = 2.5
-        let (y0, s) = (1.4e-5, 2e5);
-        c.reset(OperatingPoint { y: y0, u: 9.9 }).unwrap();
-        let ppf = c.params().ppf_section();
-        let dc = ppf.dc_gain();
-        let mut st = ppf.steady_state(y0 * s, dc * y0 * s);
-        let y1 = y0 - 1e-6;
-        let damping = ppf.step(&mut st, y1 * s);
-        let before = c.integral();
-        let u = c.step(&StepInput::new(&[y0], y1));
-        assert_eq!(u, 10.0);
-        let want = 10.0 - damping;
-        assert!(want > before && want < before + 0.5 && want < 10.0 - dc * y1 * s);
-        assert!(
-            (c.integral() - want).abs() < 1e-12,
-            "{} vs {want}",
-            c.integral()
-        );
+        let s = 2e5;
+        // at 2.8 V of sensor signal and near 0 (PPF output 3.6 V and 0.03 V)
+        for y0 in [1.4e-5, 1e-7] {
+            let mut c = ppfi(1e5); // ki T/2 = 2.5
+            c.reset(OperatingPoint { y: y0, u: 9.9 }).unwrap();
+            let ppf = c.params().ppf_section();
+            let dc = ppf.dc_gain();
+            let mut st = ppf.steady_state(y0 * s, dc * y0 * s);
+            let y1 = y0 - 1e-6;
+            let damping = ppf.step(&mut st, y1 * s);
+            let before = c.integral();
+            let u = c.step(&StepInput::new(&[y0], y1));
+            assert_eq!(u, 10.0);
+            let want = 10.0 - damping;
+            assert!(want > before && want < before + 0.5 && want < 10.0 - dc * y1 * s);
+            let got = c.integral();
+            assert!((got - want).abs() < 1e-12, "y0 = {y0}: {got} vs {want}");
+        }
     }
 
     #[test]
