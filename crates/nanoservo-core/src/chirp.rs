@@ -212,6 +212,8 @@ mod tests {
         }
         assert_eq!(lin.value(100), None);
         let first: std::vec::Vec<f64> = lin.by_ref().take(3).collect();
+        let want: std::vec::Vec<f64> = (0..3).map(|k| lin.value(k).unwrap()).collect();
+        assert_eq!(first, want);
         assert_eq!(lin.by_ref().count(), 97);
         lin.restart();
         assert_eq!(lin.next(), Some(first[0]));

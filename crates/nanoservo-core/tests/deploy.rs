@@ -11,6 +11,7 @@ use nanoservo_core::AnyController;
 use nanoservo_core::controller::{Controller, Fault, OperatingPoint, StepInput};
 use nanoservo_core::deploy::{Deployment, LoadError, LoopSpec, Signal, crc32};
 use nanoservo_core::linear::Pid;
+use nanoservo_core::recorder::Recorder;
 use nanoservo_core::reference::{AnyReference, REFERENCE_DERIVATIVES, Reference};
 
 fn derivatives(k: usize) -> [f64; 3] {
@@ -312,4 +313,24 @@ fn a_count_beyond_the_format_is_refused_by_name() {
             value: 10
         })
     ));
+}
+
+/// A recorder sampling every third step keeps the reading and the command of steps 0, 3, 6, 9
+/// (the first call records), as the steps returned them.
+#[test]
+fn a_recorder_samples_every_nth_step() {
+    let mut d = Deployment::new(controller("pid"), loop_spec()).unwrap();
+    let mut rec = Recorder::<2, 8>::new([Signal::SensorV, Signal::CommandV], 3).unwrap();
+    let mut want = Vec::new();
+    for k in 0..10 {
+        let y_v = wobble(k) * SENSOR_V_PER_M;
+        let out = d.step(y_v, None);
+        if k % 3 == 0 {
+            want.push([y_v, out.u_v]);
+        }
+        rec.sample(&d);
+    }
+    let got: Vec<[f64; 2]> = rec.iter().copied().collect();
+    assert_eq!(got, want);
+    assert_eq!(rec.capacity(), 8);
 }

@@ -188,6 +188,9 @@ mod tests {
         assert_eq!(named([0.0, 0.0, 1.0], [1.0, 1.0, f64::NAN]), "den");
         let bq = Biquad::tustin([0.0, 0.0, 1.0], [1.0, 2.0, 1.0], t, None).unwrap();
         assert!(bq.steady_state(1.0, 1.0).is_finite());
+        // s = [y - b0 x, b2 x - a2 y]
+        let want = (2.0 - bq.b[0] * 3.0) + (bq.b[2] * 3.0 - bq.a[1] * 2.0);
+        assert_eq!(bq.steady_state(3.0, 2.0).sum(), want);
         assert!(!bq.steady_state(f64::NAN, 1.0).is_finite());
         let mut st = BiquadState::default();
         bq.step(&mut st, 1.0);

@@ -204,6 +204,24 @@ pub fn convolve_circular<const A: usize, const B: usize, const CAP: usize>(
 mod tests {
     use super::*;
 
+    /// A period of no samples, or of more than the capacity, is refused with its count.
+    #[test]
+    fn circular_convolution_refuses_periods_it_cannot_hold() {
+        let a = Fir::<4>::new(&[1.0, 2.0], 0).unwrap();
+        let b = Fir::<4>::new(&[0.5], 1).unwrap();
+        for n in [0usize, 9] {
+            match convolve_circular::<4, 4, 8>(&a, &b, n) {
+                Err(ParamError::OutOfRange { name, value, .. }) => {
+                    assert_eq!((name, value), ("period_samples", n as f64));
+                }
+                other => panic!("n = {n}: {other:?}"),
+            }
+        }
+        // n = 3: taps 1, 2 at offsets 1, 2 (b shifts by one): 0.5, 1.0 there
+        let c = convolve_circular::<4, 4, 8>(&a, &b, 3).unwrap();
+        assert_eq!(c.taps(), &[0.0, 0.5, 1.0]);
+    }
+
     /// `2 m - 1` taps from `m` halves: one more than the capacity, or none, is refused with
     /// the count it would have had.
     #[test]

@@ -152,8 +152,10 @@ fn ilc_freezes_after_its_iterations() {
     // trials 0..=3 differ; trial 4 replays trial 3's feedforward (its first sample still
     // carries trial 2's last command), and every later trial repeats trial 4
     for j in 1..=3 {
-        let (now, before) = (e[j * n + 5], e[(j - 1) * n + 5]);
-        assert!((now - before).abs() > 1e-3, "trial {j} did not learn");
+        for i in 0..j {
+            let (now, before) = (e[j * n + 5], e[i * n + 5]);
+            assert!((now - before).abs() > 1e-3, "trial {j} repeats trial {i}");
+        }
     }
     for k in 1..n {
         assert_eq!(e[4 * n + k], e[3 * n + k], "k {k}");
