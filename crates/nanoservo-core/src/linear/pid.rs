@@ -254,6 +254,36 @@ mod tests {
         Pid::new(PidParams::new(1.5, 6500.0, 0.0005, 5000.0, 5e-5, 2e5, l).unwrap())
     }
 
+    /// The parameters as given; the sections are the trapezoid `k_i T/2 (1 + z^-1)/(1 - z^-1)`
+    /// and the Tustin image of `k_d s/(s/ω_f + 1)`: `(2/T) k_d (1 - z^-1) / ((2/(T ω_f) + 1) +
+    /// (1 - 2/(T ω_f)) z^-1)`, written out.
+    #[test]
+    fn parameters_and_sections_are_the_ones_given() {
+        let (kp, ki, kd, fc, t) = (1.5, 6500.0, 5e-4, 5000.0, 5e-5);
+        let p = *pid((0.0, 10.0)).params();
+        assert_eq!(
+            (p.kp(), p.ki(), p.kd(), p.derivative_cutoff_hz()),
+            (kp, ki, kd, fc)
+        );
+        assert_eq!((p.sample_period_s(), p.sensor_v_per_m()), (t, 2e5));
+        let g = 0.5 * ki * t;
+        let i = p.integral_section();
+        assert_eq!((i.b, i.a), ([g, g, 0.0], [-1.0, 0.0]));
+        let c = 2.0 / (t * 2.0 * core::f64::consts::PI * fc);
+        let (d0, d1) = (c + 1.0, 1.0 - c);
+        let n = 2.0 / t * kd;
+        let d = p.derivative_section();
+        let want = [n / d0, -n / d0, d1 / d0];
+        let got = [d.b[0], d.b[1], d.a[0]];
+        for k in 0..3 {
+            assert!(
+                (got[k] - want[k]).abs() < 1e-12 * want[k].abs(),
+                "{got:?} vs {want:?}"
+            );
+        }
+        assert_eq!((d.b[2], d.a[1]), (0.0, 0.0));
+    }
+
     #[test]
     fn integral_action_of_a_constant_error() {
         // e = 1 V (sensor): u = kp + ki t (trapezoid) + decaying derivative kick
