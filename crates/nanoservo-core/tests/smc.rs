@@ -205,3 +205,23 @@ fn an_order_ten_lsmc_holds_its_operating_point() {
         assert!((u - op.u).abs() < 1e-12, "k {k}: {u}");
     }
 }
+
+/// An operating point whose rest state overflows (`ā_0 y` with `ā_0 = 4`, `y = 1e308`) is
+/// refused, the controller left as it was with the fault latched.
+#[test]
+fn an_operating_point_whose_rest_overflows_is_refused() {
+    let design = DesignModel::new(2, WS, &[4.0, 0.016], B0, &[], T).unwrap();
+    let l = OutputLimits::new(0.0, 10.0).unwrap();
+    let core = SmcCoreParams::new(design, l, Sensing::Ideal, 1, None)
+        .unwrap()
+        .with_position_unit(UNIT)
+        .unwrap();
+    let mut c = Lsmc::new(LsmcParams::new(core, BETA, KL, KS).unwrap());
+    let op = OperatingPoint { y: 1.4e-5, u: 5.0 };
+    c.reset(op).unwrap();
+    let before = c.disturbance_estimate();
+    let huge = OperatingPoint { y: 1e308, u: 5.0 };
+    assert_eq!(c.reset(huge), Err(nanoservo_core::Fault::BadInput));
+    assert_eq!(c.fault(), Some(nanoservo_core::Fault::BadInput));
+    assert_eq!(c.disturbance_estimate(), before);
+}
