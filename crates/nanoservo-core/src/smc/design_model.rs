@@ -263,6 +263,52 @@ impl InverseBState {
 mod tests {
     use super::*;
 
+    /// `(re, im)` of a biquad at `z = e^{jθ}`.
+    fn response(b: &Biquad, th: f64) -> (f64, f64) {
+        let (c1, s1, c2, s2) = (th.cos(), -th.sin(), (2.0 * th).cos(), -(2.0 * th).sin());
+        let n = (
+            b.b[0] + b.b[1] * c1 + b.b[2] * c2,
+            b.b[1] * s1 + b.b[2] * s2,
+        );
+        let d = (1.0 + b.a[0] * c1 + b.a[1] * c2, b.a[0] * s1 + b.a[1] * s2);
+        let m = d.0 * d.0 + d.1 * d.1;
+        ((n.0 * d.0 + n.1 * d.1) / m, (n.1 * d.0 - n.0 * d.1) / m)
+    }
+
+    /// The `1/B` sections (a complex pair, a pair of real zeros, a lone real zero, in that
+    /// order) are exact at their prewarp frequencies: there each equals its analog section
+    /// `w²/(w² - ω² + j 2ζwω)` or `p/(p + jω)`, written out.
+    #[test]
+    fn inverse_b_sections_are_exact_at_their_prewarp_frequencies() {
+        let (ws, t) = (4500.0, 5e-5);
+        let zeros = [(-0.3, 0.8), (-0.5, 0.0), (-2.0, 0.0), (-1.2, 0.0)];
+        let m = DesignModel::new(6, ws, &[1.0; 6], 1.0, &zeros, t).unwrap();
+        let secs = m.inverse_b_sections();
+        assert_eq!(secs.len(), 3);
+        let close = |got: (f64, f64), want: (f64, f64)| {
+            let e = ((got.0 - want.0).powi(2) + (got.1 - want.1).powi(2)).sqrt();
+            e < 1e-9 * (want.0 * want.0 + want.1 * want.1).sqrt()
+        };
+        // complex pair: w² = |z|² ws², 2ζw = -2 re ws; at ω = w the response is w²/(j 2ζw w)
+        let w = (0.73f64).sqrt() * ws;
+        let want = (0.0, -w * w / (0.6 * ws * w));
+        assert!(
+            close(response(&secs[0], w * t), want),
+            "{:?}",
+            response(&secs[0], w * t)
+        );
+        // real pair p1 = 0.5 ws, p2 = 2 ws at ω = sqrt(p1 p2): p1 p2/((p1 + jω)(p2 + jω))
+        let (p1, p2) = (0.5 * ws, 2.0 * ws);
+        let w = (p1 * p2).sqrt();
+        let den = (p1 * p2 - w * w, (p1 + p2) * w);
+        let mag = den.0 * den.0 + den.1 * den.1;
+        let want = (p1 * p2 * den.0 / mag, -p1 * p2 * den.1 / mag);
+        assert!(close(response(&secs[1], w * t), want));
+        // lone real zero p = 1.2 ws at ω = p: p/(p + jp) = (1 - j)/2
+        let p = 1.2 * ws;
+        assert!(close(response(&secs[2], p * t), (0.5, -0.5)));
+    }
+
     #[test]
     fn non_minimum_phase_b_is_rejected() {
         let r = DesignModel::new(4, 4500.0, &[1.0, 2.0, 3.0, 1.0], 1.0, &[(0.5, 2.0)], 5e-5);
