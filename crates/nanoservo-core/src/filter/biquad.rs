@@ -151,6 +151,35 @@ impl Biquad {
 mod tests {
     use super::*;
 
+    /// Both steppers against the difference equation written out,
+    /// `y_k = b0 x_k + b1 x_{k-1} + b2 x_{k-2} - a1 y_{k-1} - a2 y_{k-2}`, on a section with
+    /// every coefficient non-zero.
+    #[test]
+    fn steps_are_the_difference_equation() {
+        let bq = Biquad {
+            b: [0.3, -0.2, 0.15],
+            a: [-0.5, 0.25],
+        };
+        let x: std::vec::Vec<f64> = (0..12).map(|k| ((k * 7 % 5) as f64) - 1.5).collect();
+        let (mut a, mut b) = (BiquadState::default(), BiquadState::default());
+        let mut y = std::vec::Vec::new();
+        for k in 0..x.len() {
+            let at = |v: &[f64], i: usize| if k >= i { v[k - i] } else { 0.0 };
+            let want = bq.b[0] * x[k] + bq.b[1] * at(&x, 1) + bq.b[2] * at(&x, 2)
+                - bq.a[0] * at(&y, 1)
+                - bq.a[1] * at(&y, 2);
+            y.push(want);
+            let got = bq.step(&mut a, x[k]);
+            let mut next = BiquadState::default();
+            let got_from = bq.step_from(&b, &mut next, x[k]);
+            b = next;
+            assert!(
+                (got - want).abs() < 1e-14 && (got_from - want).abs() < 1e-14,
+                "k {k}"
+            );
+        }
+    }
+
     /// Stability from poles placed by hand: `1 + a1 z^-1 + a2 z^-2` with poles `r e^{±jθ}` is
     /// `a = [-2 r cos θ, r²]`, with real poles `p, q` it is `a = [-(p + q), p q]`.
     #[test]
