@@ -349,6 +349,13 @@ mod tests {
             "{}",
             c.integral
         );
+        // on [-5, 10] V the span is 15 V / F(0) = 22.5 V: y_c = 25.3 V, the bound 15 - 25.3
+        let l = OutputLimits::new(-5.0, 10.0).unwrap();
+        let mut c = Irc::new(IrcParams::new(3000.0, -1.5, 1.0, 1000.0, T, 2e5, l).unwrap());
+        c.reset(OperatingPoint { y: y0, u: 5.0 }).unwrap();
+        c.step(&StepInput::new(&[y0], 1e10));
+        let want = 10.0 * 1.5 - 25.3;
+        assert!((c.integral - want).abs() < 1e-12, "{}", c.integral);
         // a huge but finite reading (1e308 sensor volts) is no fault (with kp = 1 it cancels
         // in the damping filter's input `y + kp e`): a command in range
         let mut c = Irc::new(params(1000.0));
