@@ -151,6 +151,87 @@ impl Biquad {
 mod tests {
     use super::*;
 
+    /// Both steppers against the difference equation written out,
+    /// `y_k = b0 x_k + b1 x_{k-1} + b2 x_{k-2} - a1 y_{k-1} - a2 y_{k-2}`, on a section with
+    /// every coefficient non-zero.
+    #[test]
+    fn steps_are_the_difference_equation() {
+        let bq = Biquad {
+            b: [0.3, -0.2, 0.15],
+            a: [-0.5, 0.25],
+        };
+        let x: std::vec::Vec<f64> = (0..12).map(|k| ((k * 7 % 5) as f64) - 1.5).collect();
+        let (mut a, mut b) = (BiquadState::default(), BiquadState::default());
+        let mut y = std::vec::Vec::new();
+        for k in 0..x.len() {
+            let at = |v: &[f64], i: usize| if k >= i { v[k - i] } else { 0.0 };
+            let want = bq.b[0] * x[k] + bq.b[1] * at(&x, 1) + bq.b[2] * at(&x, 2)
+                - bq.a[0] * at(&y, 1)
+                - bq.a[1] * at(&y, 2);
+            y.push(want);
+            let got = bq.step(&mut a, x[k]);
+            let mut next = BiquadState::default();
+            let got_from = bq.step_from(&b, &mut next, x[k]);
+            b = next;
+            assert!(
+                (got - want).abs() < 1e-14 && (got_from - want).abs() < 1e-14,
+                "k {k}"
+            );
+        }
+    }
+
+    /// Stability from poles placed by hand: `1 + a1 z^-1 + a2 z^-2` with poles `r e^{±jθ}` is
+    /// `a = [-2 r cos θ, r²]`, with real poles `p, q` it is `a = [-(p + q), p q]`.
+    #[test]
+    fn stability_is_poles_strictly_inside_the_unit_circle() {
+        let pair = |r: f64, th: f64| Biquad {
+            b: [1.0, 0.0, 0.0],
+            a: [-2.0 * r * th.cos(), r * r],
+        };
+        let real = |p: f64, q: f64| Biquad {
+            b: [1.0, 0.0, 0.0],
+            a: [-(p + q), p * q],
+        };
+        assert!(pair(0.99, 0.3).is_stable());
+        assert!(!pair(1.0, 0.3).is_stable());
+        assert!(!pair(1.01, 0.3).is_stable());
+        assert!(real(0.5, -0.9).is_stable());
+        assert!(!real(1.0, 0.5).is_stable()); // a pole on the circle at z = 1
+        assert!(!real(-1.0, 0.5).is_stable()); // ... at z = -1
+        assert!(!real(1.2, 0.1).is_stable());
+        assert!(!real(0.5, -1.5).is_stable());
+    }
+
+    /// A non-finite coefficient is refused naming its polynomial; a state with one
+    /// non-finite value is not finite.
+    #[test]
+    fn non_finite_coefficients_and_states_are_named() {
+        let t = 5e-5;
+        let named = |num: [f64; 3], den: [f64; 3]| match Biquad::tustin(num, den, t, None) {
+            Err(ParamError::NonFinite { name, .. }) => name,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(named([0.0, 0.0, f64::NAN], [1.0, 1.0, 1.0]), "num");
+        assert_eq!(named([f64::INFINITY, 0.0, 1.0], [1.0, 1.0, 1.0]), "num");
+        assert_eq!(named([0.0, 0.0, 1.0], [f64::NAN, 1.0, 1.0]), "den");
+        assert_eq!(named([0.0, 0.0, 1.0], [1.0, 1.0, f64::NAN]), "den");
+        let bq = Biquad::tustin([0.0, 0.0, 1.0], [1.0, 2.0, 1.0], t, None).unwrap();
+        assert!(bq.steady_state(1.0, 1.0).is_finite());
+        // s = [y - b0 x, b2 x - a2 y]
+        let want = (2.0 - bq.b[0] * 3.0) + (bq.b[2] * 3.0 - bq.a[1] * 2.0);
+        assert_eq!(bq.steady_state(3.0, 2.0).sum(), want);
+        assert!(!bq.steady_state(f64::NAN, 1.0).is_finite());
+        let mut st = BiquadState::default();
+        bq.step(&mut st, 1.0);
+        assert!(st.is_finite());
+        let mut one_bad = st;
+        one_bad.s[1] = f64::NAN;
+        assert!(!one_bad.is_finite());
+        let mut one_bad = st;
+        one_bad.s[0] = f64::INFINITY;
+        assert!(!one_bad.is_finite());
+    }
+
     #[test]
     fn tustin_preserves_dc_gain_and_steady_state() {
         let t = 5e-5;
