@@ -43,8 +43,8 @@ fn frf_errors(stage: &StageConfig, m: &IdentifiedModel) -> [(f64, f64); 2] {
 
 fn main() {
     let settings = |estimator| LinearSettings {
-        poles: 10,
-        zeros: 4,
+        poles: Some(10),
+        zeros: Some(4),
         fmin_hz: 10.0,
         fmax_hz: 1500.0,
         delay: DelaySpec::Samples(1),

@@ -84,6 +84,32 @@ pub enum Error {
     /// A search (tuning, fitting) found nothing acceptable.
     #[error("{0}")]
     NoSolution(String),
+    /// A record's column cannot be in the units it was read in (a sample rate no loop has,
+    /// an output beyond any converter's range): the likely fix is a scale setting.
+    #[error("{file}: column `{column}`: {message}; likely fix: {fix} {suggestion}")]
+    RecordUnits {
+        /// the file
+        file: String,
+        /// the column's header name
+        column: String,
+        /// what cannot be right
+        message: String,
+        /// the setting that would fix it
+        fix: Setting,
+        /// its likely value, in words
+        suggestion: String,
+    },
+    /// A record (or the model fitted to it) cannot be used: what is wrong and what to record
+    /// instead. The command line exits with status 3.
+    #[error("{file}: cannot be used: {}. Record instead: {advice}", reasons.join("; "))]
+    Unusable {
+        /// the record
+        file: String,
+        /// every finding that makes it unusable
+        reasons: Vec<String>,
+        /// what to record instead
+        advice: String,
+    },
 }
 
 /// A setting the library can refuse, named in words (the command line maps each to its flag;
@@ -136,6 +162,53 @@ pub enum Setting {
     CycleLevels,
     /// Segment length of a spectral estimate.
     SegmentLength,
+    /// Which columns of a record are time, command and output.
+    RecordColumns,
+    /// Seconds per unit of a record's time column.
+    TimeScale,
+    /// Volts per unit of a record's command column.
+    CommandScale,
+    /// Volts per unit of a record's output column.
+    OutputScale,
+    /// Sample rate of a record without a time column (Hz).
+    SampleRate,
+    /// Samples of delay between a record's command column and the DAC.
+    RecordDelay,
+}
+
+impl Setting {
+    /// Every setting.
+    pub const ALL: [Setting; 29] = [
+        Setting::ReferenceFrequency,
+        Setting::ReferenceAmplitude,
+        Setting::Reference,
+        Setting::MeasurePeriods,
+        Setting::Mode1Shift,
+        Setting::Sensing,
+        Setting::DesignModel,
+        Setting::Hysteresis,
+        Setting::DesignOrder,
+        Setting::TuneFrequencies,
+        Setting::TuneBudget,
+        Setting::ReproduceTuneBudget,
+        Setting::TuneStart,
+        Setting::DeltaBar,
+        Setting::ModelPoles,
+        Setting::ModelZeros,
+        Setting::BandLow,
+        Setting::BandHigh,
+        Setting::Duration,
+        Setting::ExcitationAmplitude,
+        Setting::CyclePeriod,
+        Setting::CycleLevels,
+        Setting::SegmentLength,
+        Setting::RecordColumns,
+        Setting::TimeScale,
+        Setting::CommandScale,
+        Setting::OutputScale,
+        Setting::SampleRate,
+        Setting::RecordDelay,
+    ];
 }
 
 impl std::fmt::Display for Setting {
@@ -164,6 +237,12 @@ impl std::fmt::Display for Setting {
             Setting::CyclePeriod => "cycle period",
             Setting::CycleLevels => "cycle levels",
             Setting::SegmentLength => "segment length",
+            Setting::RecordColumns => "record columns",
+            Setting::TimeScale => "time scale (s per unit)",
+            Setting::CommandScale => "command scale (V per unit)",
+            Setting::OutputScale => "output scale (V per unit)",
+            Setting::SampleRate => "sample rate",
+            Setting::RecordDelay => "record delay (samples)",
         })
     }
 }
@@ -180,4 +259,18 @@ pub fn show(v: f64) -> String {
     } else {
         format!("{v:e}")
     }
+}
+
+/// A measured number for a message, to four significant digits (exponent form when tiny or
+/// huge).
+pub fn sig(v: f64) -> String {
+    let a = v.abs();
+    if !v.is_finite() || a == 0.0 {
+        return v.to_string();
+    }
+    if !(1e-4..1e9).contains(&a) {
+        return format!("{v:.3e}");
+    }
+    let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+    format!("{v:.decimals$}")
 }

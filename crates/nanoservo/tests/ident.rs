@@ -29,8 +29,8 @@ fn stage_c() -> StageConfig {
 
 fn settings(estimator: Estimator) -> LinearSettings {
     LinearSettings {
-        poles: 10,
-        zeros: 4,
+        poles: Some(10),
+        zeros: Some(4),
         fmin_hz: 10.0,
         fmax_hz: 1500.0,
         delay: DelaySpec::Samples(1),
@@ -362,12 +362,24 @@ fn a_record_too_short_for_the_band_is_an_error() {
 fn bad_orders_and_bands_are_argument_errors() {
     let base = settings(Estimator::Auto);
     for (s, setting) in [
-        (LinearSettings { zeros: 10, ..base }, Setting::ModelZeros),
-        (LinearSettings { zeros: 11, ..base }, Setting::ModelZeros),
         (
             LinearSettings {
-                poles: 0,
-                zeros: 0,
+                zeros: Some(10),
+                ..base
+            },
+            Setting::ModelZeros,
+        ),
+        (
+            LinearSettings {
+                zeros: Some(11),
+                ..base
+            },
+            Setting::ModelZeros,
+        ),
+        (
+            LinearSettings {
+                poles: Some(0),
+                zeros: Some(0),
                 ..base
             },
             Setting::ModelPoles,

@@ -372,8 +372,8 @@ fn designing_from_identified_models_costs_little() {
     let p = Params::paper();
     let (chirp, _) = ident::run_chirp(&st, 1, &Chirp::paper()).unwrap();
     let settings = LinearSettings {
-        poles: 10,
-        zeros: 4,
+        poles: Some(10),
+        zeros: Some(4),
         fmin_hz: 10.0,
         fmax_hz: 1500.0,
         delay: ident::DelaySpec::Samples(1),

@@ -55,7 +55,43 @@ pub fn flag(s: Setting) -> Option<&'static str> {
         Setting::CyclePeriod => "--period",
         Setting::CycleLevels => "--levels",
         Setting::SegmentLength => return None,
+        Setting::RecordColumns => "--columns",
+        Setting::TimeScale => "--time-scale",
+        Setting::CommandScale => "--u-scale",
+        Setting::OutputScale => "--y-scale",
+        Setting::SampleRate => "--sample-rate",
+        Setting::RecordDelay => "--delay-samples",
     })
+}
+
+impl CliError {
+    /// Exit status: 3 for a record or model that cannot be used (the message says what to
+    /// record instead), 1 for every other error.
+    pub fn exit_status(&self) -> i32 {
+        match self {
+            CliError::Lib(Error::Unusable { .. }) => 3,
+            _ => 1,
+        }
+    }
+}
+
+fn self_lib(e: &CliError) -> String {
+    match e {
+        CliError::Lib(l) => l.to_string(),
+        _ => String::new(),
+    }
+}
+
+/// The library names settings in words inside its messages (`(record columns)`); the command
+/// line names them by their flags.
+pub fn with_flags(message: &str) -> String {
+    let mut m = message.to_string();
+    for s in Setting::ALL {
+        if let Some(fl) = flag(s) {
+            m = m.replace(&format!("({s})"), &format!("({fl})"));
+        }
+    }
+    m
 }
 
 impl fmt::Display for CliError {
@@ -69,7 +105,20 @@ impl fmt::Display for CliError {
                 Some(fl) => write!(f, "invalid {fl} {value}: {reason} ({setting})"),
                 None => write!(f, "invalid {setting} {value}: {reason}"),
             },
-            CliError::Lib(e) => write!(f, "{e}"),
+            CliError::Lib(Error::RecordUnits {
+                file,
+                column,
+                message,
+                fix,
+                suggestion,
+            }) => match flag(*fix) {
+                Some(fl) => write!(
+                    f,
+                    "{file}: column `{column}`: {message}; likely fix: {fl} {suggestion}"
+                ),
+                None => write!(f, "{}", self_lib(self)),
+            },
+            CliError::Lib(e) => write!(f, "{}", with_flags(&e.to_string())),
             CliError::Flag {
                 flag,
                 value,

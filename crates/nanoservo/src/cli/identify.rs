@@ -1,37 +1,36 @@
-//! `nanoservo identify`: a linear model (zeros, poles, gain) from a chirp record.
+//! `nanoservo identify`: a linear model (zeros, poles, gain, delay) from a chirp record.
 
 use super::{CliError, CliResult, choice};
 use clap::Args;
 use nanoservo::ident::frf::Estimator;
 use nanoservo::ident::linear_model::{self, DEFAULT_ITERATIONS};
-use nanoservo::ident::{DelaySpec, LinearSettings, Record};
+use nanoservo::ident::{DelaySpec, LinearSettings};
 use nanoservo::lti::C64;
 use std::path::PathBuf;
 
 /// Arguments of `identify`.
 #[derive(Args, Debug)]
 pub struct IdentifyArgs {
-    /// Record (CSV with columns t, u, y: s, amplifier-input V, sensor V).
-    #[arg(long)]
-    data: PathBuf,
-    /// Number of poles N.
-    #[arg(long)]
-    poles: usize,
-    /// Number of zeros M < N.
-    #[arg(long)]
-    zeros: usize,
+    /// The record and how to read it.
+    #[command(flatten)]
+    record: super::RecordArgs,
+    /// Number of poles N, or `auto`: the simplest structure that fits (fit/complexity
+    /// trade-off, see README).
+    #[arg(long, default_value = "auto")]
+    poles: String,
+    /// Number of zeros M < N, or `auto`.
+    #[arg(long, default_value = "auto")]
+    zeros: String,
     /// Lower end of the band (Hz).
     #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     fmin: f64,
     /// Upper end of the band (Hz).
     #[arg(long, default_value_t = 1500.0, allow_negative_numbers = true)]
     fmax: f64,
-    /// Samples from the command column to the DAC (1 in the project's loop: y_k is read, then
-    /// u_k written for the next tick), or `auto`: fit 0..=4 and keep the largest delay whose
-    /// error is within 1.2 times the smallest. A delay is not identifiable in band (the model
-    /// trades it against lag): `auto` gives a sampled model that fits, the true delay a G that
-    /// is the continuous plant.
-    #[arg(long, default_value = "1")]
+    /// Samples from the command column to the DAC, or `auto` (default): found from the data
+    /// with the orders, 0..=4 (the project's loop and `nanoservo experiment` have 1; a DAQ
+    /// that writes the command at the sample it is read, 0).
+    #[arg(long, default_value = "auto")]
     delay_samples: String,
     /// Frequency-response estimator.
     #[arg(long, value_parser = choice(&Estimator::ALL, Estimator::name), default_value = "auto")]
@@ -59,10 +58,21 @@ fn delay(s: &str) -> CliResult<DelaySpec> {
         })
 }
 
+fn order(flag: &'static str, s: &str) -> CliResult<Option<usize>> {
+    if s == "auto" {
+        return Ok(None);
+    }
+    s.parse::<usize>().map(Some).map_err(|_| CliError::Flag {
+        flag,
+        value: s.to_string(),
+        reason: "must be a non-negative integer or `auto`".into(),
+    })
+}
+
 pub fn run(a: &IdentifyArgs) -> CliResult {
     let settings = LinearSettings {
-        poles: a.poles,
-        zeros: a.zeros,
+        poles: order("--poles", &a.poles)?,
+        zeros: order("--zeros", &a.zeros)?,
         fmin_hz: a.fmin,
         fmax_hz: a.fmax,
         delay: delay(&a.delay_samples)?,
@@ -71,9 +81,13 @@ pub fn run(a: &IdentifyArgs) -> CliResult {
     };
     // orders first: they do not need the file
     linear_model::check_settings(&settings, f64::INFINITY)?;
-    let record = Record::from_csv_file(&a.data)?;
-    let origin = a.data.display().to_string();
-    let m = linear_model::identify(&record, &settings, &origin)?;
+    let read = a.record.read()?;
+    let origin = a.record.origin();
+    let mut m = linear_model::identify(&read.record, &settings, &origin)?;
+    // how the record was read comes first
+    let mut warnings = read.source.warnings.clone();
+    warnings.append(&mut m.warnings);
+    m.warnings = warnings;
     if let Some(out) = &a.out {
         m.to_file(&origin).write(out)?;
     }
@@ -99,19 +113,28 @@ pub fn run(a: &IdentifyArgs) -> CliResult {
             "segments": m.fit.segments,
             "iterations": m.fit.iterations,
             "delay_candidates": m.fit.delay_candidates,
+            "structures_tried": m.fit.structures,
+            "order_threshold": m.fit.order_threshold,
             "cancelling_pairs": m.fit.cancelling_pairs,
             "record": origin,
+            "record_format": read.source,
+            "warnings": m.warnings,
         });
         out!("{obj}");
         return Ok(());
     }
     out!(
-        "nanoservo identify: {} poles, {} zeros on {}-{} Hz from {origin}",
-        a.poles,
-        a.zeros,
+        "nanoservo identify: {} poles, {} zeros{} on {}-{} Hz from {origin}",
+        m.zpk.poles().len(),
+        m.zpk.zeros().len(),
+        match (settings.poles, settings.zeros) {
+            (Some(_), Some(_)) => " (as asked)",
+            _ => " (chosen from the data)",
+        },
         a.fmin,
         a.fmax
     );
+    out!("  record      {}", super::describe_source(&read));
     out!(
         "  estimate    {}: {} bins at {:.4} Hz ({} segment(s) of {} samples)",
         m.fit.estimator.name(),
@@ -119,6 +142,22 @@ pub fn run(a: &IdentifyArgs) -> CliResult {
         m.fit.resolution_hz,
         m.fit.segments,
         m.fit.segment_len
+    );
+    let per_delay: Vec<String> = m
+        .fit
+        .delay_candidates
+        .iter()
+        .map(|(d, e)| format!("{d}: {e:.3e}"))
+        .collect();
+    out!(
+        "  delay       {} sample(s) between the command column and the DAC ({}; smallest \
+         weighted error per delay: {})",
+        m.delay_samples,
+        match settings.delay {
+            DelaySpec::Auto { .. } => "found from the data",
+            DelaySpec::Samples(_) => "as given",
+        },
+        per_delay.join(", ")
     );
     out!(
         "  model       G(s) = k prod(s - z)/prod(s - p), k = {:.6e}, G(0) = {dc:.5} V/V; \
@@ -151,27 +190,21 @@ pub fn run(a: &IdentifyArgs) -> CliResult {
     );
     for b in &m.fit.bands {
         out!(
-            "    {:8.1}-{:8.1} Hz: median {:.3} %, max {:.3} %, mean coherence {:.5} ({} bins)",
+            "    {:8.1}-{:8.1} Hz: median {:.3} %, max {:.3} %, mean coherence {:.5}, noise {:.3} % ({} bins)",
             b.fmin_hz,
             b.fmax_hz,
             100.0 * b.median_rel_error,
             100.0 * b.max_rel_error,
             b.mean_coherence,
+            100.0 * b.median_rel_std,
             b.points
         );
     }
-    let c = &m.fit.cancelling_pairs;
-    if !c.is_empty() {
-        let list: Vec<String> = c
-            .iter()
-            .map(|p| format!("{:.2} Hz ({:.1e})", p.freq_hz, p.effect))
-            .collect();
-        out!(
-            "  note        {} pole-zero pair(s) nearly cancel, at {}: the data are fitted as \
-             well by fewer poles and zeros",
-            c.len(),
-            list.join(", ")
-        );
+    if m.warnings.is_empty() {
+        out!("  checks      no warning");
+    }
+    for w in &m.warnings {
+        out!("  warning     {}", super::error::with_flags(w));
     }
     if let Some(out) = &a.out {
         out!("  wrote {}", out.display());

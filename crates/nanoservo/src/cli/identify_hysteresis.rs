@@ -3,16 +3,16 @@
 use super::CliResult;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use nanoservo::ident::{HysteresisSettings, Record, identify_hysteresis};
+use nanoservo::ident::{HysteresisSettings, identify_hysteresis};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
 /// Arguments of `identify-hysteresis`.
 #[derive(Args, Debug)]
 pub struct IdentifyHysteresisArgs {
-    /// Record (CSV with columns t, u, y: s, amplifier-input V, sensor V), quasi-static.
-    #[arg(long)]
-    data: PathBuf,
+    /// The record (quasi-static) and how to read it.
+    #[command(flatten)]
+    record: super::RecordArgs,
     /// Print one JSON object instead of the human report.
     #[arg(long)]
     json: bool,
@@ -25,8 +25,9 @@ pub struct IdentifyHysteresisArgs {
 }
 
 pub fn run(a: &IdentifyHysteresisArgs) -> CliResult {
-    let record = Record::from_csv_file(&a.data)?;
-    let origin = a.data.display().to_string();
+    let read = a.record.read()?;
+    let record = &read.record;
+    let origin = a.record.origin();
     let settings = HysteresisSettings::with_seed(a.seed);
     let bar = if std::io::stderr().is_terminal() {
         let b = ProgressBar::new(settings.generations as u64 + 1);
@@ -38,8 +39,12 @@ pub fn run(a: &IdentifyHysteresisArgs) -> CliResult {
     } else {
         ProgressBar::hidden()
     };
-    let m = identify_hysteresis(&record, settings, &origin, &|_| bar.inc(1))?;
+    let result = identify_hysteresis(record, settings, &origin, &|_| bar.inc(1));
     bar.finish_and_clear();
+    let mut m = result?;
+    let mut warnings = read.source.warnings.clone();
+    warnings.append(&mut m.warnings);
+    m.warnings = warnings;
     if let Some(out) = &a.out {
         m.to_file(&origin).write(out)?;
     }
@@ -63,11 +68,14 @@ pub fn run(a: &IdentifyHysteresisArgs) -> CliResult {
             "generations": m.fit.generations,
             "seed": m.fit.seed,
             "record": origin,
+            "record_format": read.source,
+            "warnings": m.warnings,
         });
         out!("{obj}");
         return Ok(());
     }
     out!("nanoservo identify-hysteresis: Bouc-Wen (eq. 2) from {origin}");
+    out!("  record      {}", super::describe_source(&read));
     out!(
         "  element     y = c + d u - h, dh = a1 du - a2 |du| h - a3 du |h| (u amplifier-input V, y sensor V)"
     );
@@ -99,6 +107,12 @@ pub fn run(a: &IdentifyHysteresisArgs) -> CliResult {
         m.fit.points_used,
         m.fit.seed
     );
+    if m.warnings.is_empty() {
+        out!("  checks      no warning");
+    }
+    for w in &m.warnings {
+        out!("  warning     {}", super::error::with_flags(w));
+    }
     if let Some(out) = &a.out {
         out!("  wrote {}", out.display());
     }

@@ -1,8 +1,9 @@
 //! Command-line interface: the only place that knows flag names. Flags are parsed into plain
 //! arguments, turned into the library's own types, and the library's errors (which name
 //! settings in words) are mapped back to the flags that set them ([`error`]). Errors are
-//! printed with what is wrong and the process exits with status 1 (clap's own usage errors
-//! exit with 2).
+//! printed with what is wrong and the process exits with status 1, or 3 for a record or model
+//! that cannot be used (the message says what to record instead); clap's own usage errors
+//! exit with 2.
 
 /// `println!` that treats a closed stdout (`nanoservo ... | head`) as the end of the output
 /// instead of a panic.
@@ -99,6 +100,94 @@ impl SetupArgs {
     }
 }
 
+/// `--data` and how to read it: a record as a lab's DAQ writes it.
+#[derive(clap::Args, Debug)]
+pub struct RecordArgs {
+    /// Record: time, command (amplifier input) and output (sensor) columns, separated by
+    /// tabs, semicolons, commas or spaces (found from the file), `#`/`%` comments, a header
+    /// naming the columns (t/time, u/cmd/command/input, y/sensor/output/position, any case;
+    /// units such as `time [ms]` or `y_mV` are read).
+    #[arg(long)]
+    data: std::path::PathBuf,
+    /// Columns T,U,Y by header name or 1-based index (U,Y with --sample-rate).
+    #[arg(long, value_delimiter = ',')]
+    columns: Option<Vec<String>>,
+    /// Seconds per unit of the time column (0.001 for ms); default: the header's unit, else s.
+    #[arg(long, allow_negative_numbers = true)]
+    time_scale: Option<f64>,
+    /// Volts per unit of the command column (0.001 for mV); default: the header's unit, else V.
+    #[arg(long, allow_negative_numbers = true)]
+    u_scale: Option<f64>,
+    /// Volts per unit of the output column (0.001 for mV); default: the header's unit, else V.
+    #[arg(long, allow_negative_numbers = true)]
+    y_scale: Option<f64>,
+    /// Sample rate (Hz) instead of a time column.
+    #[arg(long, allow_negative_numbers = true)]
+    sample_rate: Option<f64>,
+}
+
+impl RecordArgs {
+    /// The record's name in messages.
+    pub fn origin(&self) -> String {
+        self.data.display().to_string()
+    }
+
+    /// Read the record.
+    pub fn read(&self) -> nanoservo::Result<nanoservo::ident::ReadRecord> {
+        use nanoservo::ident::{ColumnRef, RecordFormat};
+        RecordFormat {
+            columns: self
+                .columns
+                .as_ref()
+                .map(|c| c.iter().map(|x| ColumnRef::parse(x)).collect()),
+            time_scale: self.time_scale,
+            u_scale: self.u_scale,
+            y_scale: self.y_scale,
+            sample_rate_hz: self.sample_rate,
+        }
+        .read(&self.data)
+    }
+}
+
+/// One line saying how a record was read.
+pub fn describe_source(r: &nanoservo::ident::ReadRecord) -> String {
+    let s = &r.source;
+    let col = |c: &nanoservo::ident::record_format::ColumnUse, unit: &str| {
+        format!(
+            "`{}` (column {}) x {} {unit} ({})",
+            c.name,
+            c.index,
+            nanoservo::error::show(c.scale),
+            c.scale_from
+        )
+    };
+    let time = match &s.time {
+        Some(t) => format!(
+            "t = {}, jitter {:.2} % RMS",
+            col(t, "s"),
+            100.0 * s.jitter_rms
+        ),
+        None => "sample rate given".into(),
+    };
+    format!(
+        "{}-separated{}, {}; {time}; u = {}; y = {}; {} samples at {} Hz",
+        s.delimiter.name(),
+        if s.decimal_comma {
+            ", decimal comma"
+        } else {
+            ""
+        },
+        match s.header_line {
+            Some(l) => format!("header on line {l}"),
+            None => "no header".into(),
+        },
+        col(&s.command, "V"),
+        col(&s.output, "V"),
+        r.record.len(),
+        nanoservo::error::show(r.record.sample_rate_hz())
+    )
+}
+
 /// `--design-model` and `--hysteresis`: identified models for the sliding-mode controllers.
 #[derive(clap::Args, Debug, Default)]
 pub struct DesignArgs {
@@ -180,7 +269,7 @@ pub fn main() -> i32 {
         Ok(()) => 0,
         Err(e) => {
             eprintln!("error: {e}");
-            1
+            e.exit_status()
         }
     }
 }

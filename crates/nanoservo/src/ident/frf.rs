@@ -18,12 +18,17 @@
 //! `nanoservo experiment chirp` writes): with the system at rest at both ends, the DFT of the
 //! record relates input and output exactly, `Y_k = G(e^{jω_k T}) U_k` (no window, no leakage,
 //! no bias at resonances, band edges as good as the middle), so `H_k = Y_k/U_k` per bin (the
-//! paper's "FRF by Fourier transform"). The DC is removed as the mean of the leading rest.
-//! A smoothed estimate and a coherence, for weights and reports, come from a local linear
+//! paper's "FRF by Fourier transform"). The output's drift below the band is removed first
+//! ([`output_drift`], a Gaussian smoother whose response at `fmin` is 1e-4): a hysteresis
+//! state that walks to its minor loop during an unconditioned sweep (or a sensor that
+//! drifts) moves the output between the rests, and its step would otherwise leak into every
+//! bin (on the reference stage's unconditioned record: 4.5 % median, 130 % max error of a
+//! 10/4 model against the true plant; 0.6 % and 1.5 % with the drift removed). A smoothed estimate and a coherence, for weights and reports, come from a local linear
 //! least-squares fit `Y_j ≈ (a + b (j - k)) U_j` over [`DANIELL_HALF_WIDTH`] bins either side
 //! of bin `k` (the local polynomial method of Pintelon et al., without its transient term):
-//! `a` is the smoothed `H`, `γ² = 1 - residual/Σ|Y_j|²` the coherence. Unlike a plain Daniell
-//! average it does not read the slope of `H` across a resonance as noise.
+//! `a` is the smoothed `H`, `γ² = 1 - residual/Σ|Y_j|²` the coherence, and the residual its
+//! standard deviation. Unlike a plain Daniell average it does not read the slope of `H`
+//! across a resonance as noise.
 
 use super::record::Record;
 use crate::error::{Error, Result, Setting};
@@ -160,6 +165,14 @@ pub struct FrfEstimate {
     pub h_smooth: Vec<C64>,
     /// Magnitude-squared coherence in `[0, 1]`.
     pub coherence: Vec<f64>,
+    /// Relative standard deviation of `h_smooth` from the noise the estimate saw.
+    pub rel_std: Vec<f64>,
+    /// Power of the command per bin (`|U_k|²`, or the Welch auto-spectrum), for the check that
+    /// the command excites the whole band.
+    pub input_power: Vec<f64>,
+    /// How far each bin can be trusted to show the settled plant (1: fully; see
+    /// [`drift_trust`]), a factor of the fit's weights.
+    pub trust: Vec<f64>,
     /// Estimator used (`Welch` or `Fourier`).
     pub estimator: Estimator,
     /// Samples per segment (the whole record for `Fourier`).
@@ -245,9 +258,7 @@ pub fn estimate_fourier(
             ),
         });
     }
-    let lead = rest_samples(n);
     let u0 = record.u[0];
-    let y0 = record.y[..lead].iter().sum::<f64>() / lead as f64;
     let mut planner = RealFftPlanner::<f64>::new();
     let fft = planner.plan_fft_forward(n);
     let transform = |x: &[f64], offset: f64| -> Result<Vec<C64>> {
@@ -261,12 +272,18 @@ pub fn estimate_fourier(
         Ok(out)
     };
     let uf = transform(&record.u, u0)?;
-    let yf = transform(&record.y, y0)?;
+    // the output's slow drift (a hysteresis state walking to its minor loop, a sensor
+    // drifting) is not a response to the command: removed below the band (see DRIFT_SIGMA_CYCLES)
+    let drift = output_drift(record, fmin_hz);
+    let detrended: Vec<f64> = record.y.iter().zip(&drift).map(|(y, d)| y - d).collect();
+    let yf = transform(&detrended, 0.0)?;
+    let trust_of = drift_trust(&drift, &detrended, &uf, fs);
     let bins = uf.len();
     let lo = (fmin_hz / df).ceil() as usize;
     let hi = ((fmax_hz / df).floor() as usize).min(bins - 1);
     let w = DANIELL_HALF_WIDTH as isize;
     let (mut freq_hz, mut h, mut h_smooth, mut coherence) = (vec![], vec![], vec![], vec![]);
+    let (mut rel_std, mut input_power, mut trust) = (vec![], vec![], vec![]);
     for k in lo..=hi {
         if uf[k].norm_sqr() == 0.0 {
             continue;
@@ -293,7 +310,8 @@ pub fn estimate_fourier(
             count += 1;
         }
         let det = g00 * g11 - g01 * g01;
-        let (a, b) = if count >= 3 && det > 1e-12 * g00 * g11 {
+        let linear = count >= 3 && det > 1e-12 * g00 * g11;
+        let (a, b) = if linear {
             ((r0 * g11 - r1 * g01) / det, (r1 * g00 - r0 * g01) / det)
         } else {
             (r0 / g00, C64::new(0.0, 0.0))
@@ -305,16 +323,26 @@ pub fn estimate_fourier(
         } else {
             0.0
         };
+        // standard deviation of `a`: residual variance per bin times [(Φ^H Φ)^-1]_00
+        let unknowns = if linear { 2 } else { 1 };
+        let sigma2 = (syy - explained).max(0.0) / (count - unknowns).max(1) as f64;
+        let var_a = sigma2 * if linear { g11 / det } else { 1.0 / g00 };
         freq_hz.push(k as f64 * df);
         h.push(yf[k] / uf[k]);
         h_smooth.push(a);
         coherence.push(c);
+        rel_std.push(var_a.sqrt() / a.norm().max(1e-300));
+        input_power.push(uf[k].norm_sqr());
+        trust.push(trust_of.as_ref().map_or(1.0, |t| t[k]));
     }
     Ok(FrfEstimate {
         freq_hz,
         h,
         h_smooth,
         coherence,
+        rel_std,
+        input_power,
+        trust,
         estimator: Estimator::Fourier,
         segment_len: n,
         segments: 1,
@@ -369,13 +397,14 @@ pub fn estimate_welch(
         }
     }
     let df = record.sample_rate_hz() / l as f64;
-    let (mut freq_hz, mut h, mut coherence) = (vec![], vec![], vec![]);
+    let (mut freq_hz, mut h, mut coherence, mut input_power) = (vec![], vec![], vec![], vec![]);
     for k in 0..bins {
         let f = k as f64 * df;
         if f < fmin_hz || f > fmax_hz {
             continue;
         }
         freq_hz.push(f);
+        input_power.push(suu[k]);
         if suu[k] > 0.0 {
             h.push(suy[k] / suu[k]);
             let c = if syy[k] > 0.0 {
@@ -389,11 +418,20 @@ pub fn estimate_welch(
             coherence.push(0.0);
         }
     }
+    let n_bins = freq_hz.len();
+    // Bendat & Piersol: std of |H1| / |H1| = sqrt((1 - γ²) / (2 n γ²)) for n averages
+    let rel_std = coherence
+        .iter()
+        .map(|&c| ((1.0 - c) / (2.0 * segments as f64 * c.max(1e-12))).sqrt())
+        .collect();
     Ok(FrfEstimate {
         freq_hz,
         h_smooth: h.clone(),
         h,
         coherence,
+        rel_std,
+        input_power,
+        trust: vec![1.0; n_bins],
         estimator: Estimator::Welch,
         segment_len: l,
         segments,
@@ -417,4 +455,109 @@ fn detrended_windowed(x: &[f64], offset: f64, window: &[f64], out: &mut [f64]) {
         let t = i as f64 - mid;
         *o = window[i] * (v - offset - a - b * t);
     }
+}
+
+/// The Gaussian's standard deviation in periods of the band's lowest frequency: its response
+/// there is `exp(-(2π 0.685)²/2) = 1e-4`, so removing the smoothed output changes nothing in
+/// band, while drift slower than a tenth of `fmin` is removed to 90 % and more.
+pub const DRIFT_SIGMA_CYCLES: f64 = 0.685;
+
+/// The output's drift below the band: `y` smoothed by a Gaussian of [`DRIFT_SIGMA_CYCLES`]
+/// periods of `fmin_hz`.
+pub fn output_drift(record: &Record, fmin_hz: f64) -> Vec<f64> {
+    gaussian_smooth(
+        &record.y,
+        DRIFT_SIGMA_CYCLES * record.sample_rate_hz() / fmin_hz,
+    )
+}
+
+/// Fraction of the output's drift that moves it significantly (of its response RMS): below,
+/// every bin is trusted.
+pub const DRIFT_TRUST_THRESHOLD: f64 = 0.02;
+/// Fraction of the whole drift still to go at which a bin keeps half its weight.
+pub const DRIFT_TRUST_HALF: f64 = 0.1;
+
+/// Per DFT bin, how far the output had still to drift when the command swept that frequency:
+/// a bin measured while the hysteresis state was still walking to the centre of its minor loop
+/// (an unconditioned sweep) shows another slope than the settled plant. The time a swept
+/// command passes frequency `f_k` is its group delay, `-Δ arg U / (2π Δf)` between adjacent
+/// bins (unique modulo the record's length); with `r_k` the fraction of the drift still to go
+/// then, the bin keeps the weight `1/(1 + (r_k/DRIFT_TRUST_HALF)²)`. `None` when the output
+/// does not drift ([`DRIFT_TRUST_THRESHOLD`]).
+pub fn drift_trust(drift: &[f64], response: &[f64], uf: &[C64], fs: f64) -> Option<Vec<f64>> {
+    let n = drift.len();
+    if n < 2 {
+        return None;
+    }
+    let m = response.iter().sum::<f64>() / n as f64;
+    let rms = (response.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n as f64).sqrt();
+    let (start, end) = (drift[0], drift[n - 1]);
+    let total = end - start;
+    if !(total.abs() > DRIFT_TRUST_THRESHOLD * rms) {
+        return None;
+    }
+    let df = fs / n as f64;
+    let bins = uf.len();
+    // group delay per bin, then a running median over 9 bins against the noise of weak bins
+    let mut tau = vec![0.0; bins];
+    for k in 0..bins.saturating_sub(1) {
+        let mut dphi = (uf[k + 1] * uf[k].conj()).arg();
+        if dphi > 0.0 {
+            dphi -= 2.0 * std::f64::consts::PI;
+        }
+        tau[k] = -dphi / (2.0 * std::f64::consts::PI * df);
+    }
+    let smooth: Vec<f64> = (0..bins)
+        .map(|k| {
+            let lo = k.saturating_sub(4);
+            let hi = (k + 5).min(bins);
+            let mut w: Vec<f64> = tau[lo..hi].to_vec();
+            w.sort_by(f64::total_cmp);
+            w[w.len() / 2]
+        })
+        .collect();
+    Some(
+        smooth
+            .iter()
+            .map(|&t| {
+                let i = ((t * fs).round() as usize).min(n - 1);
+                let r = (drift[i] - end) / total;
+                1.0 / (1.0 + (r / DRIFT_TRUST_HALF).powi(2))
+            })
+            .collect(),
+    )
+}
+
+/// Slow drift of `x`: `x` smoothed by a Gaussian of standard deviation `sigma` samples
+/// (FFT convolution, the record extended by its end values so that nothing wraps).
+pub fn gaussian_smooth(x: &[f64], sigma: f64) -> Vec<f64> {
+    let n = x.len();
+    if n == 0 {
+        return vec![];
+    }
+    let pad = (6.0 * sigma).ceil() as usize + 1;
+    let len = (n + 2 * pad).next_power_of_two();
+    let mut buf = vec![0.0; len];
+    let (first, last) = (x[0], x[n - 1]);
+    for (i, b) in buf.iter_mut().enumerate() {
+        *b = if i < pad {
+            first
+        } else if i < pad + n {
+            x[i - pad]
+        } else {
+            last
+        };
+    }
+    let mut planner = RealFftPlanner::<f64>::new();
+    let fwd = planner.plan_fft_forward(len);
+    let inv = planner.plan_fft_inverse(len);
+    let mut spec = fwd.make_output_vec();
+    fwd.process(&mut buf, &mut spec).expect("lengths match");
+    for (k, v) in spec.iter_mut().enumerate() {
+        let w = 2.0 * std::f64::consts::PI * k as f64 / len as f64;
+        *v *= (-(w * sigma).powi(2) / 2.0).exp() / len as f64;
+    }
+    let mut out = inv.make_output_vec();
+    inv.process(&mut spec, &mut out).expect("lengths match");
+    out[pad..pad + n].to_vec()
 }

@@ -23,6 +23,7 @@
 //! rate-independent element driven monotonically between kept samples is then simulated
 //! exactly. The reported errors use every sample.
 
+use super::checks::Finding;
 use super::record::Record;
 use crate::error::{Error, Result};
 use crate::model::HysteresisFile;
@@ -95,6 +96,9 @@ pub struct HysteresisModel {
     pub h0_v: f64,
     /// Fit quality.
     pub fit: HysteresisFitReport,
+    /// What makes the element less trustworthy ([`super::checks`]), each a sentence starting
+    /// with the check's name.
+    pub warnings: Vec<String>,
 }
 
 impl HysteresisModel {
@@ -187,6 +191,18 @@ impl Loop {
         Some((p, x[2] * p.h_bound()))
     }
 
+    /// `ĥ` of the unit-`α1` element at every kept sample.
+    fn unit_states(&self, p: BoucWenParams, h0: f64) -> Vec<f64> {
+        let mut bw = BoucWen::with_state(p, self.u[0] + self.u_mean, h0);
+        self.u
+            .iter()
+            .map(|&u| {
+                bw.step(u + self.u_mean);
+                bw.h()
+            })
+            .collect()
+    }
+
     /// Least squares of `y ≈ c + d u - α1 ĥ` for the outer parameters.
     fn inner(&self, p: BoucWenParams, h0: f64) -> Option<Inner> {
         let mut bw = BoucWen::with_state(p, self.u[0] + self.u_mean, h0);
@@ -261,6 +277,30 @@ pub fn identify_hysteresis(
             ),
         });
     }
+    let mut findings = super::checks::clipping_findings(record);
+    if let Some(q) = super::checks::quantum(&record.y) {
+        let steps = y_range / q;
+        let msg = format!(
+            "excitation: the output spans {steps:.0} quantisation steps ({} V of {} V each)",
+            crate::error::sig(y_range),
+            crate::error::sig(q)
+        );
+        if steps < 10.0 {
+            findings.push(Finding::unusable(
+                msg,
+                "cycles of larger amplitude, the largest approaching the command range",
+            ));
+        } else if steps < 100.0 {
+            findings.push(Finding::warning(msg));
+        }
+    }
+    if turning < 4 {
+        findings.push(Finding::warning(format!(
+            "cycles: the input reverses {turning} times: one loop does not show how the element \
+             returns; record at least two periods at each of several amplitudes"
+        )));
+    }
+    super::checks::verdict(&findings, origin)?;
     let u_k: Vec<f64> = keep.iter().map(|&i| record.u[i]).collect();
     let y_k: Vec<f64> = keep.iter().map(|&i| record.y[i]).collect();
     let u_mean = u_k.iter().sum::<f64>() / u_k.len() as f64;
@@ -327,13 +367,146 @@ pub fn identify_hysteresis(
             generations: settings.generations,
             seed: settings.seed,
         },
+        warnings: Vec::new(),
     };
     let sim = model.simulate(&record.u);
     let (rms, max) = loop_errors(&record.y, &sim);
     model.fit.rms_error_pct = 100.0 * rms / y_range;
     model.fit.max_error_pct = 100.0 * max / y_range;
+    findings.extend(bound_findings(&de.best, &bounds));
+    findings.extend(determinability_findings(&data, &de.best, u_range, s));
+    if model.fit.rms_error_pct > UNUSABLE_LOOP_ERROR_PCT {
+        findings.push(Finding::unusable(
+            format!(
+                "fit: the element misses the measured loops by {:.2} % RMS of the output range",
+                model.fit.rms_error_pct
+            ),
+            "a slower cycle (quasi-static: far below the first resonance) inside the \
+             converters' ranges, starting from rest",
+        ));
+    }
+    model.warnings = super::checks::verdict(&findings, origin)?;
     Ok(model)
 }
+
+/// RMS loop error (% of the output range) above which the element is unusable.
+pub const UNUSABLE_LOOP_ERROR_PCT: f64 = 5.0;
+/// A parameter closer than this fraction of its search range to a bound sits on it.
+pub const ON_BOUND: f64 = 1e-3;
+/// Relative standard deviation above which a parameter counts as not determined.
+pub const UNDETERMINED: f64 = 0.1;
+
+/// The search's parameters that ended on a bound of their box.
+fn bound_findings(best: &[f64], bounds: &[(f64, f64)]) -> Vec<Finding> {
+    const NAMES: [&str; 3] = [
+        "log10(alpha2 U)",
+        "alpha3/alpha2",
+        "h0/h_bound (the state at the first sample)",
+    ];
+    best.iter()
+        .zip(bounds)
+        .zip(NAMES)
+        .filter_map(|((&x, &(lo, hi)), name)| {
+            let w = hi - lo;
+            let edge = if x - lo < ON_BOUND * w {
+                lo
+            } else if hi - x < ON_BOUND * w {
+                hi
+            } else {
+                return None;
+            };
+            Some(Finding::warning(format!(
+                "bounds: {name} = {x:.4} sits on its search bound {edge} ([{lo}, {hi}]): the \
+                 best element may lie beyond the class searched, and the value is not a \
+                 measurement"
+            )))
+        })
+        .collect()
+}
+
+/// Parameters the record cannot determine: the Gauss-Newton covariance `σ² (JᵀJ)⁻¹` of
+/// `(c, d, α1, log10(α2 U), α3/α2, h0/h_bound)` at the optimum (`σ²` the residual variance,
+/// the search parameters' columns by central differences), as relative standard deviations.
+fn determinability_findings(data: &Loop, x: &[f64], u_range: f64, s: Inner) -> Vec<Finding> {
+    let k = data.u.len();
+    if k < 12 {
+        return vec![];
+    }
+    let Some((p, h0)) = Loop::unit_params(x, u_range) else {
+        return vec![];
+    };
+    let h = data.unit_states(p, h0);
+    // residual r = y - (c + d u - α1 ĥ): dr/dc = -1, dr/dd = -u, dr/dα1 = ĥ, dr/dx_j = α1 dĥ/dx_j
+    let mut cols: Vec<Vec<f64>> = vec![vec![-1.0; k], data.u.iter().map(|u| -u).collect(), h];
+    for j in 0..3 {
+        let step = 1e-4;
+        let shifted = |dx: f64| {
+            let mut xs = x.to_vec();
+            xs[j] += dx;
+            Loop::unit_params(&xs, u_range).map(|(p, h0)| data.unit_states(p, h0))
+        };
+        let (Some(a), Some(b)) = (shifted(step), shifted(-step)) else {
+            return vec![];
+        };
+        cols.push(
+            a.iter()
+                .zip(&b)
+                .map(|(a, b)| s.alpha1 * (a - b) / (2.0 * step))
+                .collect(),
+        );
+    }
+    let m = cols.len();
+    let jtj = nalgebra::DMatrix::from_fn(m, m, |a, b| {
+        cols[a]
+            .iter()
+            .zip(&cols[b])
+            .map(|(x, y)| x * y)
+            .sum::<f64>()
+    });
+    let Some(inv) = jtj.try_inverse() else {
+        return vec![Finding::warning(
+            "determinability: the record does not separate the element's parameters (singular \
+             information): record cycles of several amplitudes, the largest approaching the \
+             command range"
+                .into(),
+        )];
+    };
+    let sigma2 = s.sse / (k - m) as f64;
+    let sd = |i: usize| (sigma2 * inv[(i, i)].max(0.0)).sqrt();
+    let rel = [
+        ("d", sd(1) / s.d.abs()),
+        ("alpha1", sd(2) / s.alpha1.abs()),
+        ("alpha2", std::f64::consts::LN_10 * sd(3)),
+        ("alpha3 (relative to alpha2)", sd(4)),
+    ];
+    let mut out: Vec<Finding> = rel
+        .iter()
+        .filter(|(_, r)| !(*r <= UNDETERMINED))
+        .map(|(name, r)| {
+            Finding::warning(format!(
+                "determinability: {name} is not determined by this record (standard deviation \
+                 {:.0} % of its value): record cycles of larger amplitude (the loops should \
+                 approach saturation) and more of them",
+                100.0 * r
+            ))
+        })
+        .collect();
+    // the loop must bend towards saturation for alpha2 and alpha3 to show (a small cycle is
+    // fitted within its noise by a valley of elements the covariance does not see)
+    let reach = u_range * (p.alpha2() + p.alpha3());
+    if reach < MIN_SATURATION_REACH {
+        out.push(Finding::warning(format!(
+            "determinability: the input's range {} V takes the element only {reach:.2} of its \
+             way to saturation ((alpha2 + alpha3) U): the loops hardly bend, so alpha1, alpha2 \
+             and alpha3 trade against each other; record cycles approaching the command range",
+            crate::error::sig(u_range)
+        )));
+    }
+    out
+}
+
+/// `(α2 + α3) U` below which the record's loops do not bend enough to determine the element.
+pub const MIN_SATURATION_REACH: f64 = 0.3;
 
 /// How far `fitted` is from `truth` as elements: both start virgin at 0, are ramped (201
 /// points) to `u[0]` and then driven by `u`; RMS and largest difference of their outputs over
@@ -385,6 +558,7 @@ impl HysteresisModel {
             offset_v: m.offset_v,
             u0_v: m.u0_v,
             h0_v: m.h0_v,
+            warnings: m.warnings.clone(),
             fit: Some(crate::model::hysteresis_file::LoopFitSummary {
                 rms_error_pct: m.fit.rms_error_pct,
                 max_error_pct: m.fit.max_error_pct,

@@ -19,19 +19,14 @@
 //! the H1 estimate's relative standard deviation `sqrt((1-γ²)/γ²)`, floored at 10 % of the
 //! best so that modelling error, not only noise, is spread over the band.
 
+use super::checks;
 use super::frf::{self, Estimator, FrfEstimate};
 use super::record::Record;
 use super::vector_fit::{self, VectorFitSettings};
 use crate::error::{Error, Result, Setting};
 use crate::lti::{C64, Zpk};
 use crate::model::ModelFile;
-use rayon::prelude::*;
 use std::f64::consts::PI;
-
-/// See [`DelaySpec::Auto`].
-pub const AUTO_DELAY_TOLERANCE: f64 = 1.2;
-/// Most bins (evenly decimated) on which the delays of [`DelaySpec::Auto`] are compared.
-pub const DELAY_SCAN_POINTS: usize = 3000;
 
 /// Floor of `1 - γ²` in the weights (see the module docs).
 pub const COHERENCE_FLOOR: f64 = 0.01;
@@ -45,11 +40,11 @@ pub const REPORT_BANDS: usize = 4;
 pub enum DelaySpec {
     /// Known: `u_k` reaches the DAC at sample `k + d`.
     Samples(u32),
-    /// Fit every delay `0..=max` and keep the largest whose weighted error is within
-    /// [`AUTO_DELAY_TOLERANCE`] of the smallest. In band a rational `G` trades samples of
-    /// delay against its own lag (poles, non-minimum-phase zeros, or lag of the plant's
-    /// out-of-band dynamics it leaves out), so several delays fit alike: the sampled model
-    /// fits whichever is kept, but only the true delay makes `G` the continuous plant.
+    /// Found from the data with the model's orders ([`super::structure`]): every delay
+    /// `0..=max` is tried with every order, and the simplest model that fits is kept. A
+    /// high-order `G` can trade samples of delay against its own lag (well-damped poles
+    /// above the band, or a lead network), a low-order one cannot, so the parsimonious
+    /// choice is the delay the data show.
     Auto {
         /// Largest delay tried.
         max: u32,
@@ -59,10 +54,10 @@ pub enum DelaySpec {
 /// What to identify.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LinearSettings {
-    /// Poles `N`.
-    pub poles: usize,
-    /// Zeros `M < N`.
-    pub zeros: usize,
+    /// Poles `N`; `None`: chosen from the data ([`super::structure`]).
+    pub poles: Option<usize>,
+    /// Zeros `M < N`; `None`: chosen from the data.
+    pub zeros: Option<usize>,
     /// Band (Hz).
     pub fmin_hz: f64,
     /// Band (Hz).
@@ -91,6 +86,8 @@ pub struct BandError {
     pub max_rel_error: f64,
     /// Mean coherence of the estimate in the band.
     pub mean_coherence: f64,
+    /// Median relative standard deviation of the estimate in the band (its noise).
+    pub median_rel_std: f64,
 }
 
 /// How well the model fits the estimate, and how the estimate was made.
@@ -114,9 +111,17 @@ pub struct FitReport {
     pub resolution_hz: f64,
     /// Vector-fitting iterations run.
     pub iterations: usize,
-    /// Weighted squared error per delay tried (`(delay_samples, Σ w² |G - H|²)`; for
-    /// `auto`, on at most [`DELAY_SCAN_POINTS`] decimated bins).
+    /// `Σ w² |G - H|²` of the model on every bin.
+    pub weighted_sse: f64,
+    /// Per delay tried, the smallest weighted squared error of any structure with it, on the
+    /// selection's decimated bins (`(delay_samples, Σ w² |G - H|²)`).
     pub delay_candidates: Vec<(u32, f64)>,
+    /// Every structure the selection fitted.
+    pub structures: Vec<super::structure::Tried>,
+    /// The selection's acceptance threshold on the weighted error.
+    pub order_threshold: f64,
+    /// A structure within the threshold was found (else the best tried was kept).
+    pub order_converged: bool,
     /// Pole-zero pairs that nearly cancel (see [`cancelling_pairs`]).
     pub cancelling_pairs: Vec<CancellingPair>,
 }
@@ -180,6 +185,9 @@ pub struct IdentifiedModel {
     pub fmax_hz: f64,
     /// Fit quality.
     pub fit: FitReport,
+    /// What makes the model less trustworthy ([`super::checks`]), each a sentence starting
+    /// with the check's name.
+    pub warnings: Vec<String>,
 }
 
 /// The zero-order hold's factor `(1 - e^{-jωT})/(jωT)` at `f_hz`.
@@ -211,26 +219,29 @@ pub const MAX_POLES: usize = 40;
 /// Check orders and band against the record's sample rate; errors name the argument.
 pub fn check_settings(s: &LinearSettings, sample_rate_hz: f64) -> Result<()> {
     let nyquist = 0.5 * sample_rate_hz;
-    if s.poles == 0 {
+    if s.poles == Some(0) {
         return Err(Error::Argument {
             setting: Setting::ModelPoles,
             value: "0".into(),
             reason: "need at least one pole".into(),
         });
     }
-    if s.poles > MAX_POLES {
+    if let Some(p) = s.poles.filter(|p| *p > MAX_POLES) {
         return Err(Error::Argument {
             setting: Setting::ModelPoles,
-            value: s.poles.to_string(),
+            value: p.to_string(),
             reason: format!("at most {MAX_POLES} (the fit is for stage models, not for filters)"),
         });
     }
-    if s.zeros >= s.poles {
-        return Err(Error::Argument {
-            setting: Setting::ModelZeros,
-            value: s.zeros.to_string(),
-            reason: format!("must be fewer than the poles ({})", s.poles),
-        });
+    if let Some(z) = s.zeros {
+        let bound = s.poles.unwrap_or(MAX_POLES);
+        if z >= bound {
+            return Err(Error::Argument {
+                setting: Setting::ModelZeros,
+                value: z.to_string(),
+                reason: format!("must be fewer than the poles ({bound})"),
+            });
+        }
     }
     if !(s.fmin_hz.is_finite() && s.fmin_hz > 0.0 && s.fmin_hz < nyquist) {
         return Err(Error::Argument {
@@ -256,16 +267,109 @@ pub fn check_settings(s: &LinearSettings, sample_rate_hz: f64) -> Result<()> {
     Ok(())
 }
 
-/// Estimate the frequency response of `record` in the band and fit the model.
-/// `origin` names the record in errors.
+/// Estimate the frequency response of `record` in the band and fit the model, with the
+/// checks of [`super::checks`] before and after (their warnings in
+/// [`IdentifiedModel::warnings`]). `origin` names the record in errors.
+///
+/// # Errors
+/// Bad settings, a record too short for the band, no model could be fitted, or a finding
+/// that makes the record or the model unusable ([`Error::Unusable`]).
 pub fn identify(record: &Record, s: &LinearSettings, origin: &str) -> Result<IdentifiedModel> {
     let fs = record.sample_rate_hz();
     check_settings(s, fs)?;
+    // what no fit can repair is refused before fitting
+    let mut findings = checks::record_findings(record, s);
+    checks::verdict(&findings, origin)?;
     let est = frf::estimate(record, s.estimator, s.fmin_hz, s.fmax_hz, origin)?;
-    fit_estimate(&est, fs, s, origin)
+    findings.extend(checks::estimate_findings(&est, s));
+    checks::verdict(&findings, origin)?;
+    let mut m = fit_estimate(&est, fs, s, origin)?;
+    findings.extend(checks::model_findings(&m, &est, s));
+    m.warnings = checks::verdict(&findings, origin)?;
+    Ok(m)
 }
 
-/// Fit a model to an H1 estimate (see [`identify`]).
+/// Fit `n` poles and `m` zeros with `d` samples of delay to every `step`-th bin of `est`.
+pub(super) fn fit_structure(
+    est: &FrfEstimate,
+    sample_rate_hz: f64,
+    (n, m, d): (usize, usize, u32),
+    step: usize,
+    iterations: usize,
+) -> std::result::Result<vector_fit::VectorFit, vector_fit::FitError> {
+    let (om, g, w) = fit_data(est, sample_rate_hz, d, step);
+    vector_fit::fit(
+        &om,
+        &g,
+        &w,
+        VectorFitSettings {
+            poles: n,
+            zeros: m,
+            iterations,
+            min_real_part: PI * est.resolution_hz,
+        },
+    )
+}
+
+/// [`vector_fit::refine`] of `start` on every bin of `est` with `d` samples of delay.
+pub(super) fn refine_structure(
+    est: &FrfEstimate,
+    sample_rate_hz: f64,
+    d: u32,
+    start: &vector_fit::VectorFit,
+) -> std::result::Result<vector_fit::VectorFit, vector_fit::FitError> {
+    let (om, g, w) = fit_data(est, sample_rate_hz, d, 1);
+    vector_fit::refine(
+        &om,
+        &g,
+        &w,
+        VectorFitSettings {
+            poles: start.poles.len(),
+            zeros: start.zeros.len(),
+            iterations: 0,
+            min_real_part: PI * est.resolution_hz,
+        },
+        &start.poles,
+        &start.zeros,
+    )
+}
+
+/// Angular frequencies, `H / (e^{-jωTd} Z(ω))` and weights on every `step`-th bin.
+fn fit_data(
+    est: &FrfEstimate,
+    sample_rate_hz: f64,
+    d: u32,
+    step: usize,
+) -> (Vec<f64>, Vec<C64>, Vec<f64>) {
+    let idx: Vec<usize> = (0..est.freq_hz.len()).step_by(step.max(1)).collect();
+    let unsample = |h: &[C64]| -> Vec<C64> {
+        idx.iter()
+            .map(|&i| h[i] / sampling_factor(est.freq_hz[i], sample_rate_hz, d))
+            .collect()
+    };
+    let freq: Vec<f64> = idx.iter().map(|&i| est.freq_hz[i]).collect();
+    let coh: Vec<f64> = idx.iter().map(|&i| est.coherence[i]).collect();
+    // (|e^{-jωTd}| = 1: the weights, and so the errors, compare across delays)
+    let w: Vec<f64> = weights(
+        &freq,
+        &unsample(&est.h_smooth),
+        &coh,
+        est.resolution_hz * step as f64,
+    )
+    .iter()
+    .zip(&idx)
+    .map(|(w, &i)| w * est.trust[i])
+    .collect();
+    let om = freq.iter().map(|f| 2.0 * PI * f).collect();
+    (om, unsample(&est.h), w)
+}
+
+/// Fit a model to an H1 estimate (see [`identify`]): the structure (orders and delay) the
+/// settings leave open is chosen by [`super::structure::select`], then the chosen structure is
+/// fitted on every bin (fresh, and polished from the selection's fit; the better is kept).
+///
+/// # Errors
+/// A record too short for the orders, or no model could be fitted.
 pub fn fit_estimate(
     est: &FrfEstimate,
     sample_rate_hz: f64,
@@ -273,85 +377,48 @@ pub fn fit_estimate(
     origin: &str,
 ) -> Result<IdentifiedModel> {
     let n = est.freq_hz.len();
-    let need = 2 * s.poles + 2;
+    let poles_needed = s.poles.unwrap_or(2);
+    let need = 2 * poles_needed + 2;
     if n < need {
         return Err(Error::Record {
             file: origin.to_string(),
             line: None,
             message: format!(
                 "record too short for the band: {n} frequency bins in [{}, {}] Hz at {:.4} Hz \
-                 resolution, {} poles need at least {need}",
-                s.fmin_hz, s.fmax_hz, est.resolution_hz, s.poles
+                 resolution, {poles_needed} poles need at least {need}",
+                s.fmin_hz, s.fmax_hz, est.resolution_hz
             ),
         });
     }
-    let delays: Vec<u32> = match s.delay {
-        DelaySpec::Samples(d) => vec![d],
-        DelaySpec::Auto { max } => (0..=max).collect(),
+    let sel = super::structure::select(est, sample_rate_hz, s, origin)?;
+    let (poles, zeros, delay) = (sel.poles, sel.zeros, sel.delay_samples);
+    let fresh = fit_structure(est, sample_rate_hz, (poles, zeros, delay), 1, s.iterations);
+    let refined = refine_structure(est, sample_rate_hz, delay, &sel.start);
+    // the polished selection keeps the selection's verdict (no root the data do not
+    // determine); a fresh fit on every bin replaces it only if it is as clean and better
+    let supported = |f: &vector_fit::VectorFit| {
+        Zpk::new(f.zeros.clone(), f.poles.clone(), f.gain)
+            .is_ok_and(|z| super::structure::unsupported_roots(&z, s.fmin_hz, s.fmax_hz) == 0)
     };
-    let fit_with = |d: u32, step: usize| -> Result<vector_fit::VectorFit> {
-        let idx: Vec<usize> = (0..n).step_by(step).collect();
-        let unsample = |h: &[C64]| -> Vec<C64> {
-            idx.iter()
-                .map(|&i| h[i] / sampling_factor(est.freq_hz[i], sample_rate_hz, d))
-                .collect()
-        };
-        let freq: Vec<f64> = idx.iter().map(|&i| est.freq_hz[i]).collect();
-        let coh: Vec<f64> = idx.iter().map(|&i| est.coherence[i]).collect();
-        let g = unsample(&est.h);
-        // (|e^{-jωTd}| = 1: the weights, and so the errors, compare across delays)
-        let w = weights(
-            &freq,
-            &unsample(&est.h_smooth),
-            &coh,
-            est.resolution_hz * step as f64,
-        );
-        let om: Vec<f64> = freq.iter().map(|f| 2.0 * PI * f).collect();
-        vector_fit::fit(
-            &om,
-            &g,
-            &w,
-            VectorFitSettings {
-                poles: s.poles,
-                zeros: s.zeros,
-                iterations: s.iterations,
-                min_real_part: PI * est.resolution_hz,
-            },
-        )
-        .map_err(|e| Error::Record {
-            file: origin.to_string(),
-            line: None,
-            message: format!("fitting {} poles and {} zeros: {e}", s.poles, s.zeros),
-        })
+    let vf = match (fresh, refined) {
+        (Ok(a), Ok(b)) => {
+            let better = a.weighted_sse < b.weighted_sse;
+            match (supported(&a), supported(&b)) {
+                (true, false) => a,
+                (false, true) => b,
+                _ if better => a,
+                _ => b,
+            }
+        }
+        (Ok(a), Err(_)) | (Err(_), Ok(a)) => a,
+        (Err(e), Err(_)) => {
+            return Err(Error::Record {
+                file: origin.to_string(),
+                line: None,
+                message: format!("fitting {poles} poles and {zeros} zeros: {e}"),
+            });
+        }
     };
-    // several delays: compare them on at most DELAY_SCAN_POINTS bins, then fit the chosen on all
-    let (delay, candidates) = if delays.len() == 1 {
-        (delays[0], vec![])
-    } else {
-        let step = n.div_ceil(DELAY_SCAN_POINTS);
-        let fits = delays
-            .par_iter()
-            .map(|&d| fit_with(d, step).map(|f| (d, f.weighted_sse)))
-            .collect::<Vec<_>>()
-            .into_iter()
-            .collect::<Result<Vec<_>>>()?;
-        let least = fits.iter().map(|c| c.1).fold(f64::INFINITY, f64::min);
-        // the largest delay that fits (nearly) as well as the best
-        let d = fits
-            .iter()
-            .filter(|c| c.1 <= AUTO_DELAY_TOLERANCE * least)
-            .map(|c| c.0)
-            .max()
-            .unwrap_or(delays[0]);
-        (d, fits)
-    };
-    let vf = fit_with(delay, 1)?;
-    let candidates = if candidates.is_empty() {
-        vec![(delay, vf.weighted_sse)]
-    } else {
-        candidates
-    };
-
     let zpk = Zpk::new(vf.zeros.clone(), vf.poles.clone(), vf.gain).map_err(|e| Error::Lti {
         context: "identified model".into(),
         source: e,
@@ -369,14 +436,18 @@ pub fn fit_estimate(
     let fit = FitReport {
         median_rel_error: median(&rel),
         max_rel_error: rel.iter().cloned().fold(0.0, f64::max),
-        bands: band_errors(&est.freq_hz, &rel, &est.coherence, s.fmin_hz, s.fmax_hz),
+        bands: band_errors(est, &rel, s.fmin_hz, s.fmax_hz),
         points: n,
         estimator: est.estimator,
         segment_len: est.segment_len,
         segments: est.segments,
         resolution_hz: est.resolution_hz,
         iterations: vf.iterations,
-        delay_candidates: candidates,
+        weighted_sse: vf.weighted_sse,
+        delay_candidates: sel.delay_candidates(),
+        structures: sel.tried.clone(),
+        order_threshold: sel.threshold,
+        order_converged: sel.converged,
         cancelling_pairs: cancelling_pairs(&zpk),
     };
     Ok(IdentifiedModel {
@@ -386,6 +457,7 @@ pub fn fit_estimate(
         fmin_hz: s.fmin_hz,
         fmax_hz: s.fmax_hz,
         fit,
+        warnings: Vec::new(),
     })
 }
 
@@ -421,13 +493,8 @@ pub fn median(v: &[f64]) -> f64 {
     }
 }
 
-fn band_errors(
-    freq_hz: &[f64],
-    rel: &[f64],
-    coherence: &[f64],
-    fmin: f64,
-    fmax: f64,
-) -> Vec<BandError> {
+fn band_errors(est: &FrfEstimate, rel: &[f64], fmin: f64, fmax: f64) -> Vec<BandError> {
+    let (freq_hz, coherence) = (&est.freq_hz, &est.coherence);
     (0..REPORT_BANDS)
         .map(|b| {
             let lo = fmin * (fmax / fmin).powf(b as f64 / REPORT_BANDS as f64);
@@ -450,6 +517,7 @@ fn band_errors(
                 } else {
                     idx.iter().map(|&i| coherence[i]).sum::<f64>() / idx.len() as f64
                 },
+                median_rel_std: median(&idx.iter().map(|&i| est.rel_std[i]).collect::<Vec<_>>()),
             }
         })
         .collect()
@@ -467,6 +535,7 @@ impl IdentifiedModel {
             gain: m.zpk.gain(),
             poles: crate::model::model_file::pairs(m.zpk.poles()),
             zeros: crate::model::model_file::pairs(m.zpk.zeros()),
+            warnings: m.warnings.clone(),
             fit: Some(crate::model::model_file::FitSummary {
                 median_rel_error: m.fit.median_rel_error,
                 max_rel_error: m.fit.max_rel_error,

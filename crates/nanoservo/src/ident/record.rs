@@ -1,19 +1,16 @@
-//! Experiment records: uniformly sampled `t, u, y` as CSV.
+//! Experiment records: uniformly sampled command `u` (amplifier input, V) and output `y`
+//! (sensor, V).
 //!
-//! The format is what a DAQ exports: a header line naming the columns, then one sample per
-//! line. The columns `t` (time, s, uniform and increasing), `u` (command at the amplifier
-//! input, V) and `y` (sensor output, V) may come in any order; other columns are ignored.
-//! Blank lines and lines starting with `#` are skipped. `u_k` is the command written at `t_k`
-//! right after `y_k` was read (the convention of the project's loop and of
-//! `nanoservo experiment`); how many samples later it reaches the DAC is the record's delay,
-//! which [`super::linear_model`] finds or is told.
+//! `nanoservo experiment` writes CSV `t,u,y`; records from a lab's DAQ are read in whatever
+//! layout it exports ([`super::record_format`]: delimiters, comments, headers, units).
+//! `u_k` is the command written at `t_k` right after `y_k` was read (the convention of the
+//! project's loop and of `nanoservo experiment`); how many samples later it reaches the DAC
+//! is the record's delay, which [`super::linear_model`] finds from the data or is told.
 
-use crate::error::{Error, Result};
+use super::record_format::RecordFormat;
+use crate::error::Result;
 use std::io::Write;
 use std::path::Path;
-
-/// Largest deviation of a time stamp from the uniform grid, as a fraction of the sample period.
-pub const TIME_JITTER_TOLERANCE: f64 = 0.01;
 
 /// A uniformly sampled single-input single-output record.
 #[derive(Clone, Debug, PartialEq)]
@@ -49,110 +46,23 @@ impl Record {
         self.len() as f64 * self.sample_period_s
     }
 
-    /// Read and check a CSV record.
+    /// Read and check a record whose header names `t`, `u` and `y` (or their usual aliases),
+    /// in s and V; any delimiter and layout [`RecordFormat`] reads.
+    ///
+    /// # Errors
+    /// See [`RecordFormat::parse`].
     pub fn from_csv_file(path: &Path) -> Result<Self> {
-        crate::util::file_io::load(path, Self::from_csv_str)
+        RecordFormat::default().read(path).map(|r| r.record)
     }
 
-    /// Parse and check CSV text; `origin` names the source in errors.
+    /// [`Record::from_csv_file`] of text; `origin` names the source in errors.
+    ///
+    /// # Errors
+    /// See [`RecordFormat::parse`].
     pub fn from_csv_str(text: &str, origin: &str) -> Result<Self> {
-        let err = |line: Option<usize>, message: String| Error::Record {
-            file: origin.to_string(),
-            line,
-            message,
-        };
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .map(|(i, l)| (i + 1, l.trim()))
-            .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-        let (header_line, header) = lines
-            .next()
-            .ok_or_else(|| err(None, "empty file: expected a header with t,u,y".into()))?;
-        let names: Vec<&str> = header.split(',').map(|c| c.trim()).collect();
-        let column = |name: &str| -> Result<usize> {
-            names.iter().position(|c| *c == name).ok_or_else(|| {
-                err(
-                    Some(header_line),
-                    format!(
-                        "missing column `{name}` in the header (found: {}); need t, u and y",
-                        names.join(", ")
-                    ),
-                )
-            })
-        };
-        let cols = [column("t")?, column("u")?, column("y")?];
-        let width = names.len();
-        let (mut t, mut u, mut y) = (Vec::new(), Vec::new(), Vec::new());
-        let mut line_of = Vec::new();
-        for (no, line) in lines {
-            let fields: Vec<&str> = line.split(',').map(|c| c.trim()).collect();
-            if fields.len() != width {
-                return Err(err(
-                    Some(no),
-                    format!("{} fields, the header has {width}", fields.len()),
-                ));
-            }
-            let mut vals = [0.0; 3];
-            for (v, (&c, name)) in vals.iter_mut().zip(cols.iter().zip(["t", "u", "y"])) {
-                let raw = fields[c];
-                *v = raw.parse::<f64>().map_err(|_| {
-                    err(
-                        Some(no),
-                        format!("column `{name}`: `{raw}` is not a number"),
-                    )
-                })?;
-                if !v.is_finite() {
-                    return Err(err(
-                        Some(no),
-                        format!("column `{name}`: `{raw}` is not finite"),
-                    ));
-                }
-            }
-            t.push(vals[0]);
-            u.push(vals[1]);
-            y.push(vals[2]);
-            line_of.push(no);
-        }
-        if t.len() < 2 {
-            return Err(err(
-                None,
-                format!("{} samples: a record needs at least two", t.len()),
-            ));
-        }
-        for k in 1..t.len() {
-            if t[k] <= t[k - 1] {
-                return Err(err(
-                    Some(line_of[k]),
-                    format!(
-                        "column `t`: time {} s does not increase (previous {} s)",
-                        t[k],
-                        t[k - 1]
-                    ),
-                ));
-            }
-        }
-        let n = t.len();
-        let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
-        for k in 0..n {
-            let dev = t[k] - (t[0] + k as f64 * dt);
-            if dev.abs() > TIME_JITTER_TOLERANCE * dt {
-                return Err(err(
-                    Some(line_of[k]),
-                    format!(
-                        "column `t`: sampling is not uniform: {} s is {:.3e} s off the grid of \
-                         period {dt:.6e} s (tolerance {} of a period)",
-                        t[k], dev, TIME_JITTER_TOLERANCE
-                    ),
-                ));
-            }
-        }
-        Ok(Self {
-            t0_s: t[0],
-            sample_period_s: dt,
-            u,
-            y,
-        })
+        RecordFormat::default()
+            .parse(text, origin)
+            .map(|r| r.record)
     }
 
     /// Write as CSV `t,u,y` (s, V, V). Values are written to 1e-9 V (`u`) and 1e-7 V (`y`),

@@ -404,25 +404,28 @@ struct Factored {
 }
 
 fn factor(s: C64, r: C64) -> C64 {
-    if r.norm() <= 1.0 { s - r } else { 1.0 - s / r }
+    // (norm_sqr: no hypot in the innermost loop of every fit)
+    if r.norm_sqr() <= 1.0 {
+        s - r
+    } else {
+        1.0 - s / r
+    }
 }
 
 /// Normalised factored shape (gain 1) at `s`.
 fn shape(poles: &[Pole], zeros: &[Pole], s: C64) -> C64 {
-    let mut g = C64::new(1.0, 0.0);
-    for z in zeros {
-        match *z {
-            Pole::Real(x) => g *= factor(s, C64::new(x, 0.0)),
-            Pole::Pair(x) => g *= factor(s, x) * factor(s, x.conj()),
+    let product = |roots: &[Pole]| {
+        let mut g = C64::new(1.0, 0.0);
+        for r in roots {
+            match *r {
+                Pole::Real(x) => g *= factor(s, C64::new(x, 0.0)),
+                Pole::Pair(x) => g *= factor(s, x) * factor(s, x.conj()),
+            }
         }
-    }
-    for p in poles {
-        match *p {
-            Pole::Real(x) => g /= factor(s, C64::new(x, 0.0)),
-            Pole::Pair(x) => g /= factor(s, x) * factor(s, x.conj()),
-        }
-    }
-    g
+        g
+    };
+    // one division: the normalised factors keep both products near 1
+    product(zeros) / product(poles)
 }
 
 impl Data<'_> {
@@ -544,7 +547,7 @@ impl RootParam {
 
 /// `d ln f(s, r)/dr` for the normalised factor.
 fn dlog_factor(s: C64, r: C64) -> C64 {
-    if r.norm() <= 1.0 {
+    if r.norm_sqr() <= 1.0 {
         -1.0 / (s - r)
     } else {
         s / (r * (r - s))
@@ -756,32 +759,9 @@ pub fn fit(
             "need 0 <= zeros < poles, got {m} zeros and {n} poles"
         )));
     }
-    let k = omega.len();
-    if h.len() != k || weight.len() != k {
-        return Err(FitError::Input("data lengths differ".into()));
-    }
-    if k < 2 * n + 2 {
-        return Err(FitError::Input(format!(
-            "{k} frequency points cannot determine {n} poles (need at least {})",
-            2 * n + 2
-        )));
-    }
-    if omega.iter().any(|w| !(w.is_finite() && *w > 0.0))
-        || h.iter().any(|v| !(v.re.is_finite() && v.im.is_finite()))
-        || weight.iter().any(|w| !(w.is_finite() && *w >= 0.0))
-    {
-        return Err(FitError::Input("non-finite or non-positive data".into()));
-    }
-    let ws = omega.iter().cloned().fold(0.0, f64::max);
+    let (data, ws) = scaled_data(omega, h, weight, settings)?;
     let w_lo = omega.iter().cloned().fold(f64::INFINITY, f64::min) / ws;
-    let data = Data {
-        s: omega.iter().map(|w| C64::new(0.0, w / ws)).collect(),
-        h,
-        weight,
-        constraints: n - m - 1,
-        // at least 1e-9 of the band's top: never on the imaginary axis
-        min_re: (settings.min_real_part / ws).max(1e-9),
-    };
+    let k = omega.len();
     // the pole relocation runs on every q-th point (at most VF_POINTS), the polish on all
     let q = k.div_ceil(VF_POINTS);
     let (sub_h, sub_w): (Vec<C64>, Vec<f64>) = (0..k).step_by(q).map(|i| (h[i], weight[i])).unzip();
@@ -847,6 +827,85 @@ pub fn fit(
         (None, None) => unreachable!("at least one start"),
     };
     let fin = polished(&data, start);
+    Ok(unscaled(&fin, ws, n, m, iterations))
+}
+
+/// Check the data of a fit and put it in scaled frequency (`s/ω_s`, `ω_s` the top of the band).
+fn scaled_data<'a>(
+    omega: &[f64],
+    h: &'a [C64],
+    weight: &'a [f64],
+    settings: VectorFitSettings,
+) -> Result<(Data<'a>, f64), FitError> {
+    let (n, m) = (settings.poles, settings.zeros);
+    if n == 0 || m >= n {
+        return Err(FitError::Input(format!(
+            "need 0 <= zeros < poles, got {m} zeros and {n} poles"
+        )));
+    }
+    let k = omega.len();
+    if h.len() != k || weight.len() != k {
+        return Err(FitError::Input("data lengths differ".into()));
+    }
+    if k < 2 * n + 2 {
+        return Err(FitError::Input(format!(
+            "{k} frequency points cannot determine {n} poles (need at least {})",
+            2 * n + 2
+        )));
+    }
+    if omega.iter().any(|w| !(w.is_finite() && *w > 0.0))
+        || h.iter().any(|v| !(v.re.is_finite() && v.im.is_finite()))
+        || weight.iter().any(|w| !(w.is_finite() && *w >= 0.0))
+    {
+        return Err(FitError::Input("non-finite or non-positive data".into()));
+    }
+    let ws = omega.iter().cloned().fold(0.0, f64::max);
+    let data = Data {
+        s: omega.iter().map(|w| C64::new(0.0, w / ws)).collect(),
+        h,
+        weight,
+        constraints: n - m - 1,
+        // at least 1e-9 of the band's top: never on the imaginary axis
+        min_re: (settings.min_real_part / ws).max(1e-9),
+    };
+    Ok((data, ws))
+}
+
+/// Polish a model (`poles`, `zeros` in rad/s, conjugates listed; e.g. a fit on fewer points)
+/// on this data by Levenberg-Marquardt on all its roots, as the last step of [`fit`] does.
+///
+/// # Errors
+/// The data are unusable (see [`fit`]) or the roots do not match the orders of `settings`.
+pub fn refine(
+    omega: &[f64],
+    h: &[C64],
+    weight: &[f64],
+    settings: VectorFitSettings,
+    poles: &[C64],
+    zeros: &[C64],
+) -> Result<VectorFit, FitError> {
+    let (n, m) = (settings.poles, settings.zeros);
+    if poles.len() != n || zeros.len() != m {
+        return Err(FitError::Input(format!(
+            "a start of {} poles and {} zeros for a fit of {n} and {m}",
+            poles.len(),
+            zeros.len()
+        )));
+    }
+    let (data, ws) = scaled_data(omega, h, weight, settings)?;
+    let scale = |v: &[C64]| -> Vec<C64> { v.iter().map(|r| r / ws).collect() };
+    let start = Factored {
+        poles: representatives(&scale(poles)),
+        zeros: representatives(&scale(zeros)),
+        gain: 0.0,
+        sse: f64::INFINITY,
+    };
+    let fin = polished(&data, start);
+    Ok(unscaled(&fin, ws, n, m, 0))
+}
+
+/// A factored model in scaled frequency back to `G(s) = k prod(s - z)/prod(s - p)` in rad/s.
+fn unscaled(fin: &Factored, ws: f64, n: usize, m: usize, iterations: usize) -> VectorFit {
     // back to G(s) = k prod(s - z)/prod(s - p), s in rad/s: a far real root's factor is
     // 1 - s/r = (s - r)(-1/r), a far pair's (s - r)(s - r̄)/|r|²
     let expand = |roots: &[Pole]| -> (Vec<C64>, f64) {
@@ -878,14 +937,14 @@ pub fn fit(
     };
     let (zeros, mz) = expand(&fin.zeros);
     let (poles_out, mp) = expand(&fin.poles);
-    Ok(VectorFit {
+    VectorFit {
         omega_scale: ws,
         poles: poles_out,
         zeros,
         gain: fin.gain * mz / mp * ws.powi((n - m) as i32),
         iterations,
         weighted_sse: fin.sse,
-    })
+    }
 }
 
 /// The polish of `start` on `data`, or `start` itself (its gain and error on `data`) if the

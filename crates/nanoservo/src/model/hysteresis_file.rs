@@ -49,6 +49,10 @@ pub struct HysteresisFile {
     pub u0_v: f64,
     /// Hysteretic state at the record's first sample (V).
     pub h0_v: f64,
+    /// What the identification found that makes the element less trustworthy
+    /// (informational).
+    #[serde(default)]
+    pub warnings: Vec<String>,
     /// Fit figures.
     pub fit: Option<LoopFitSummary>,
 }

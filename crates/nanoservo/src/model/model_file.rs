@@ -9,6 +9,7 @@
 //! gain = 1.2e24                   # G(s) = gain prod(s - zeros) / prod(s - poles), s in rad/s
 //! poles = [[-36.0, 4498.6], [-36.0, -4498.6], ...]   # [re, im] rad/s, conjugates listed
 //! zeros = [[...], ...]
+//! warnings = []                   # what the identification's checks found (informational)
 //! [fit]                           # informational, not read back
 //! median_rel_error = 0.0004
 //! ```
@@ -51,6 +52,9 @@ pub struct ModelFile {
     pub poles: Vec<[f64; 2]>,
     /// Zeros `[re, im]` (rad/s), conjugates listed.
     pub zeros: Vec<[f64; 2]>,
+    /// What the identification found that makes the model less trustworthy (informational).
+    #[serde(default)]
+    pub warnings: Vec<String>,
     /// Fit figures.
     pub fit: Option<FitSummary>,
 }

@@ -16,9 +16,10 @@ pub const REFERENCE_STAGE_TOML: &str = include_str!("../../data/reference_stage.
 
 /// Example stages that are not the paper's hardware, `(name, TOML)`: `data/stages/*.toml`,
 /// each file's header says what it exercises (the identification tests run on them).
-pub const EXAMPLE_STAGES_TOML: [(&str, &str); 2] = [
+pub const EXAMPLE_STAGES_TOML: [(&str, &str); 3] = [
     ("stage_b", include_str!("../../data/stages/stage_b.toml")),
     ("stage_c", include_str!("../../data/stages/stage_c.toml")),
+    ("stage_d", include_str!("../../data/stages/stage_d.toml")),
 ];
 
 /// A complete stage: converters, amplifier, hysteresis, mechanics, sensor.
@@ -173,7 +174,8 @@ impl StageConfig {
     /// Loop rate of ideal sensing (Hz), see [`StageConfig::idealised_timing`].
     pub const IDEAL_SENSING_RATE_HZ: f64 = 1.0e6;
 
-    /// The embedded example stage `name` (`"stage_b"`, `"stage_c"`), if there is one.
+    /// The embedded example stage `name` (`"stage_b"`, `"stage_c"`, `"stage_d"`), if there is
+    /// one.
     pub fn example(name: &str) -> Option<Self> {
         EXAMPLE_STAGES_TOML
             .iter()

@@ -44,8 +44,8 @@ pub fn compute(stage: &StageConfig) -> Result<Fig1bData> {
     use crate::ident::{self, Chirp, DelaySpec, LinearSettings};
     let (record, _) = ident::run_chirp(stage, 1, &Chirp::paper())?;
     let settings = LinearSettings {
-        poles: 10,
-        zeros: 4,
+        poles: Some(10),
+        zeros: Some(4),
         fmin_hz: 10.0,
         fmax_hz: 1500.0,
         delay: DelaySpec::Samples(stage.timing.computational_delay_samples),
