@@ -174,11 +174,33 @@ pub enum Setting {
     SampleRate,
     /// Samples of delay between a record's command column and the DAC.
     RecordDelay,
+    /// A twin's amplifier gain (V/V).
+    AmpGain,
+    /// A twin's amplifier output range (V).
+    AmpRange,
+    /// A twin's sensor sensitivity (V/µm).
+    SensorSensitivity,
+    /// A twin's sensor noise (nm RMS).
+    SensorNoise,
+    /// A twin's operating point (V at the amplifier input).
+    Bias,
+    /// A twin's DAC resolution (bits).
+    DacBits,
+    /// A twin's DAC range (V).
+    DacRange,
+    /// A twin's ADC resolution (bits).
+    AdcBits,
+    /// A twin's ADC range (V).
+    AdcRange,
+    /// A twin's loop delay (samples).
+    LoopDelay,
+    /// The stage the controllers are designed from.
+    DesignStage,
 }
 
 impl Setting {
     /// Every setting.
-    pub const ALL: [Setting; 29] = [
+    pub const ALL: [Setting; 40] = [
         Setting::ReferenceFrequency,
         Setting::ReferenceAmplitude,
         Setting::Reference,
@@ -208,6 +230,17 @@ impl Setting {
         Setting::OutputScale,
         Setting::SampleRate,
         Setting::RecordDelay,
+        Setting::AmpGain,
+        Setting::AmpRange,
+        Setting::SensorSensitivity,
+        Setting::SensorNoise,
+        Setting::Bias,
+        Setting::DacBits,
+        Setting::DacRange,
+        Setting::AdcBits,
+        Setting::AdcRange,
+        Setting::LoopDelay,
+        Setting::DesignStage,
     ];
 }
 
@@ -243,6 +276,17 @@ impl std::fmt::Display for Setting {
             Setting::OutputScale => "output scale (V per unit)",
             Setting::SampleRate => "sample rate",
             Setting::RecordDelay => "record delay (samples)",
+            Setting::AmpGain => "amplifier gain",
+            Setting::AmpRange => "amplifier output range",
+            Setting::SensorSensitivity => "sensor sensitivity",
+            Setting::SensorNoise => "sensor noise",
+            Setting::Bias => "bias",
+            Setting::DacBits => "DAC resolution",
+            Setting::DacRange => "DAC range",
+            Setting::AdcBits => "ADC resolution",
+            Setting::AdcRange => "ADC range",
+            Setting::LoopDelay => "loop delay",
+            Setting::DesignStage => "design stage",
         })
     }
 }

@@ -9,7 +9,7 @@
 //!   spectral radius at a sampling rate and delay. Above 1 the printed law cannot be sampled.
 
 use crate::control::{
-    AnyController, ControllerKind, DesignSource, LoopBuilder, Params, SensingMode, fotsmc, smc,
+    AnyController, ControllerKind, LoopBuilder, Params, SensingMode, fotsmc, smc,
 };
 use crate::error::{Error, Result, Setting};
 use crate::lti::{StateSpace, zoh};
@@ -190,12 +190,7 @@ fn measure_delta_bar(params: &Params, stage: &StageConfig, freq_hz: f64) -> Resu
     let n = lp.order.unwrap_or(10);
     let start = spec.warmup_periods as f64 / spec.freq_hz;
     let (mut prev, mut dmax, mut smax): (Option<f64>, f64, f64) = (None, 0.0, 0.0);
-    let plan = smc::plan(
-        params,
-        lp.stage(),
-        SensingMode::Ideal,
-        &DesignSource::default(),
-    )?;
+    let plan = smc::plan(params, lp.stage(), SensingMode::Ideal)?;
     let unit = plan.core.position_unit();
     let ws = plan.core.design().time_scale();
     lp.run_probed(&spec, &mut |t, c| {

@@ -61,6 +61,17 @@ pub fn flag(s: Setting) -> Option<&'static str> {
         Setting::OutputScale => "--y-scale",
         Setting::SampleRate => "--sample-rate",
         Setting::RecordDelay => "--delay-samples",
+        Setting::AmpGain => "--amp-gain",
+        Setting::AmpRange => "--amp-range",
+        Setting::SensorSensitivity => "--sensor-v-per-um",
+        Setting::SensorNoise => "--sensor-noise-nm",
+        Setting::Bias => "--bias-v",
+        Setting::DacBits => "--dac-bits",
+        Setting::DacRange => "--dac-range",
+        Setting::AdcBits => "--adc-bits",
+        Setting::AdcRange => "--adc-range",
+        Setting::LoopDelay => "--loop-delay",
+        Setting::DesignStage => "--design-from",
     })
 }
 

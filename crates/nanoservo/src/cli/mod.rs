@@ -35,6 +35,7 @@ mod experiment;
 mod identify;
 mod identify_hysteresis;
 mod reproduce;
+mod stage;
 mod table1;
 mod track;
 mod tune;
@@ -249,6 +250,8 @@ enum Command {
     Identify(identify::IdentifyArgs),
     /// Identify a Bouc-Wen hysteresis element from a quasi-static record.
     IdentifyHysteresis(identify_hysteresis::IdentifyHysteresisArgs),
+    /// Stage files: `stage build` makes a digital twin from identified models.
+    Stage(stage::StageArgs),
 }
 
 /// Parse, run, report; returns the exit status.
@@ -264,6 +267,7 @@ pub fn main() -> i32 {
         Command::Experiment(args) => experiment::run(&args),
         Command::Identify(args) => identify::run(&args),
         Command::IdentifyHysteresis(args) => identify_hysteresis::run(&args),
+        Command::Stage(args) => stage::run(&args),
     };
     match result {
         Ok(()) => 0,

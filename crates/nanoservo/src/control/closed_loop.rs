@@ -7,7 +7,7 @@
 //! controllers still see only the position.
 
 use super::{AnyController, ControllerKind, DesignContext, DesignSource, Params, SensingMode};
-use crate::error::Result;
+use crate::error::{Error, Result, Setting};
 use crate::sim::{self, RunOutcome, RunSpec, StagePlant};
 use crate::stage::StageConfig;
 
@@ -62,7 +62,8 @@ impl<'a> LoopBuilder<'a> {
         self
     }
 
-    /// Design the sliding-mode controllers from identified models.
+    /// Design from identified models (they become the design stage: a twin with the
+    /// datasheet values of the design stage, see [`DesignSource::design_stage`]).
     pub fn design_source(mut self, source: &'a DesignSource) -> Self {
         self.source = Some(source);
         self
@@ -74,9 +75,28 @@ impl<'a> LoopBuilder<'a> {
     /// The controller's design fails (see [`super::ControllerSpec::build`]), or the
     /// ideal-sensing plant cannot be made.
     pub fn build(&self) -> Result<ClosedLoop> {
-        let design = self.design.unwrap_or(self.stage);
-        let default_source = DesignSource::default();
-        let source = self.source.unwrap_or(&default_source);
+        let base = self.design.unwrap_or(self.stage);
+        // identified models become the design stage (a twin with the base's datasheet)
+        let from_source = match self.source.filter(|s| !s.is_empty()) {
+            Some(src) => {
+                if self.sensing == SensingMode::Ideal {
+                    return Err(Error::Argument {
+                        setting: if src.model.is_some() {
+                            Setting::DesignModel
+                        } else {
+                            Setting::Hysteresis
+                        },
+                        value: "under ideal sensing".into(),
+                        reason: "ideal sensing simulates the design model itself as the plant; \
+                                 design from identified models under measured sensing"
+                            .into(),
+                    });
+                }
+                Some(src.design_stage(base)?)
+            }
+            None => None,
+        };
+        let design = from_source.as_ref().unwrap_or(base);
         let (design, plant) = match self.sensing {
             SensingMode::Ideal => {
                 let truth = self.stage.idealised_timing();
@@ -95,13 +115,13 @@ impl<'a> LoopBuilder<'a> {
             params: self.params,
             stage: &design,
             sensing: self.sensing,
-            source,
         })?;
         Ok(ClosedLoop {
             kind: self.kind,
             sensing: self.sensing,
             controller: built.controller,
             order: built.order,
+            design: built.design,
             plant,
         })
     }
@@ -118,6 +138,8 @@ pub struct ClosedLoop {
     pub controller: AnyController,
     /// Design order (sliding-mode controllers).
     pub order: Option<usize>,
+    /// What the sliding-mode design used.
+    pub design: Option<super::smc::DesignSummary>,
     /// The plant each run instantiates.
     pub plant: StagePlant,
 }

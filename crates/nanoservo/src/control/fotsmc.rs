@@ -152,7 +152,7 @@ impl ControllerSpec for FotsmcSpec {
         }
     }
     fn build(&self, ctx: &DesignContext<'_>) -> Result<Built> {
-        let plan = smc::plan(ctx.params, ctx.stage, ctx.sensing, ctx.source)?;
+        let plan = smc::plan(ctx.params, ctx.stage, ctx.sensing)?;
         let manifold = manifold_for(ctx.params, plan.spec.order, plan.beta)?;
         let law = reaching_law(
             ReachingKind::FractionalFastFixedTime,
@@ -164,6 +164,7 @@ impl ControllerSpec for FotsmcSpec {
         Ok(Built {
             controller: AnyController::Fotsmc(Fotsmc::new(p)),
             order: Some(plan.spec.order),
+            design: Some(plan.summary),
         })
     }
     fn feedback(&self, _: &Params, _: &StageConfig) -> Result<Option<StateSpace>> {

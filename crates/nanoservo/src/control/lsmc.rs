@@ -48,13 +48,14 @@ impl ControllerSpec for LsmcSpec {
         }
     }
     fn build(&self, ctx: &DesignContext<'_>) -> Result<Built> {
-        let plan = smc::plan(ctx.params, ctx.stage, ctx.sensing, ctx.source)?;
+        let plan = smc::plan(ctx.params, ctx.stage, ctx.sensing)?;
         let c = &ctx.params.lsmc;
         let p = LsmcParams::new(plan.core, plan.beta, c.k_linear, c.k_switch)
             .map_err(param_err("lsmc"))?;
         Ok(Built {
             controller: AnyController::Lsmc(Lsmc::new(p)),
             order: Some(plan.spec.order),
+            design: Some(plan.summary),
         })
     }
     fn feedback(&self, _: &Params, _: &StageConfig) -> Result<Option<StateSpace>> {

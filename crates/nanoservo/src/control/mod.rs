@@ -93,8 +93,6 @@ pub struct DesignContext<'a> {
     pub stage: &'a StageConfig,
     /// Sensing mode.
     pub sensing: SensingMode,
-    /// Identified models to design from (sliding-mode controllers).
-    pub source: &'a DesignSource,
 }
 
 /// A controller built for a loop.
@@ -104,6 +102,8 @@ pub struct Built {
     pub controller: AnyController,
     /// Design order (sliding-mode controllers).
     pub order: Option<usize>,
+    /// What the design used (sliding-mode controllers).
+    pub design: Option<smc::DesignSummary>,
 }
 
 /// One tunable parameter: a dotted name, how to read and write it, and its search range as

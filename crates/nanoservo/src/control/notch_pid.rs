@@ -138,6 +138,7 @@ impl ControllerSpec for NotchPidSpec {
         Ok(Built {
             controller: AnyController::NotchPid(NotchPid::new(p)),
             order: None,
+            design: None,
         })
     }
     fn feedback(&self, params: &Params, stage: &StageConfig) -> Result<Option<StateSpace>> {

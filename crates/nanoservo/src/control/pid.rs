@@ -106,6 +106,7 @@ impl ControllerSpec for PidSpec {
         Ok(Built {
             controller: AnyController::Pid(Pid::new(p)),
             order: None,
+            design: None,
         })
     }
     fn feedback(&self, params: &Params, stage: &StageConfig) -> Result<Option<StateSpace>> {

@@ -108,6 +108,7 @@ impl ControllerSpec for PpfISpec {
         Ok(Built {
             controller: AnyController::PpfI(PpfI::new(p)),
             order: None,
+            design: None,
         })
     }
     fn feedback(&self, params: &Params, stage: &StageConfig) -> Result<Option<StateSpace>> {

@@ -142,26 +142,18 @@ pub fn turning_points(u: &[f64]) -> Vec<usize> {
     turning
 }
 
-/// The stage's Bouc-Wen element in record units (amplifier-input V to sensor V at DC): `d` and
-/// `α1` times the amplifier gain, the mechanics' static gain and the sensor sensitivity, `α2`
-/// and `α3` times the amplifier gain.
+/// The stage's Bouc-Wen element in record units (see
+/// [`StageConfig::element_in_record_units`]).
+///
+/// # Errors
+/// The stage's element is not in the bounded class.
 pub fn stage_element_in_record_units(stage: &StageConfig) -> Result<BoucWenParams> {
-    let p = stage.bouc_wen_params().map_err(|source| Error::Param {
-        context: "stage hysteresis".into(),
-        source,
-    })?;
-    let g = stage.amplifier.gain_v_per_v;
-    let s = stage.sensor_v_per_m() * stage.mechanics.dc_gain;
-    BoucWenParams::new(
-        g * s * p.d(),
-        g * s * p.alpha1(),
-        g * p.alpha2(),
-        g * p.alpha3(),
-    )
-    .map_err(|source| Error::Param {
-        context: "stage hysteresis in record units".into(),
-        source,
-    })
+    stage
+        .element_in_record_units()
+        .map_err(|source| Error::Param {
+            context: "stage hysteresis in record units".into(),
+            source,
+        })
 }
 
 /// Data for the cost: decimated, centred.

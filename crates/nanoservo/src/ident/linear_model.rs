@@ -139,35 +139,18 @@ pub struct CancellingPair {
     pub effect: f64,
 }
 
-/// See [`CancellingPair`].
-pub const CANCELLATION_THRESHOLD: f64 = 0.05;
+pub use crate::lti::CANCELLATION_THRESHOLD;
 
-/// Near-cancelling pole-zero pairs of `zpk` (each zero used once, nearest pole first).
+/// Near-cancelling pole-zero pairs of `zpk` (see [`Zpk::near_cancellations`]).
 pub fn cancelling_pairs(zpk: &Zpk) -> Vec<CancellingPair> {
-    let mut used = vec![false; zpk.zeros().len()];
-    let mut out = Vec::new();
-    for p in zpk.poles().iter().filter(|p| p.im >= 0.0) {
-        let best = zpk
-            .zeros()
-            .iter()
-            .enumerate()
-            .filter(|(i, z)| {
-                !used[*i] && (z.im >= 0.0) == (p.im >= 0.0) && (z.im == 0.0) == (p.im == 0.0)
-            })
-            .map(|(i, z)| (i, (z - p).norm() / p.re.abs().max(1e-300)))
-            .min_by(|a, b| a.1.total_cmp(&b.1));
-        if let Some((i, effect)) = best {
-            if effect < CANCELLATION_THRESHOLD {
-                used[i] = true;
-                out.push(CancellingPair {
-                    freq_hz: p.norm() / (2.0 * PI),
-                    zeta: -p.re / p.norm(),
-                    effect,
-                });
-            }
-        }
-    }
-    out
+    zpk.near_cancellations(CANCELLATION_THRESHOLD)
+        .into_iter()
+        .map(|(p, _, effect)| CancellingPair {
+            freq_hz: p.norm() / (2.0 * PI),
+            zeta: -p.re / p.norm(),
+            effect,
+        })
+        .collect()
 }
 
 /// An identified model.
@@ -188,6 +171,9 @@ pub struct IdentifiedModel {
     /// What makes the model less trustworthy ([`super::checks`]), each a sentence starting
     /// with the check's name.
     pub warnings: Vec<String>,
+    /// RMS of the output over the record's leading rest (V): sensor noise and quantisation,
+    /// when the record starts at rest.
+    pub output_noise_rms_v: Option<f64>,
 }
 
 /// The zero-order hold's factor `(1 - e^{-jωT})/(jωT)` at `f_hz`.
@@ -286,6 +272,11 @@ pub fn identify(record: &Record, s: &LinearSettings, origin: &str) -> Result<Ide
     let mut m = fit_estimate(&est, fs, s, origin)?;
     findings.extend(checks::model_findings(&m, &est, s));
     m.warnings = checks::verdict(&findings, origin)?;
+    m.output_noise_rms_v = frf::starts_and_ends_at_rest(record).then(|| {
+        let rest = &record.y[..frf::rest_samples(record.len())];
+        let mean = rest.iter().sum::<f64>() / rest.len() as f64;
+        (rest.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / rest.len() as f64).sqrt()
+    });
     Ok(m)
 }
 
@@ -458,6 +449,7 @@ pub fn fit_estimate(
         fmax_hz: s.fmax_hz,
         fit,
         warnings: Vec::new(),
+        output_noise_rms_v: None,
     })
 }
 
@@ -536,6 +528,7 @@ impl IdentifiedModel {
             poles: crate::model::model_file::pairs(m.zpk.poles()),
             zeros: crate::model::model_file::pairs(m.zpk.zeros()),
             warnings: m.warnings.clone(),
+            output_noise_rms_v: m.output_noise_rms_v,
             fit: Some(crate::model::model_file::FitSummary {
                 median_rel_error: m.fit.median_rel_error,
                 max_rel_error: m.fit.max_rel_error,

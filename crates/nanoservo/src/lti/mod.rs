@@ -18,7 +18,7 @@ pub use modal::Modal;
 pub use riccati::{dare_doubling, kalman_gain};
 pub use section::Section;
 pub use state_space::StateSpace;
-pub use zpk::Zpk;
+pub use zpk::{CANCELLATION_THRESHOLD, Zpk};
 
 /// Complex double.
 pub type C64 = num_complex::Complex<f64>;

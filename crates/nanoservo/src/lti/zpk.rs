@@ -3,6 +3,11 @@
 use super::section::monic;
 use super::{C64, LtiError, Section, StateSpace, split_conjugates};
 
+/// A pole and a zero closer than this times the pole's `|Re|` nearly cancel
+/// ([`Zpk::near_cancellations`]): the data that gave them support two (or one) fewer poles and
+/// zeros, and a design or a twin may drop them.
+pub const CANCELLATION_THRESHOLD: f64 = 0.05;
+
 /// A real SISO transfer function by its roots. Conjugate partners are stored explicitly.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Zpk {
@@ -41,6 +46,58 @@ impl Zpk {
             gain: dc_gain / g0.re,
             ..unit
         })
+    }
+
+    /// Pole-zero pairs closer than `threshold` times the pole's `|Re|` (pairs with pairs, real
+    /// with real; each zero used once, for the poles in order): `(pole, zero, |p - z|/|Re p|)`
+    /// for the upper members. Together such a pair changes `|G(jω)|` by at most about
+    /// `|p - z|/|Re p|` anywhere.
+    pub fn near_cancellations(&self, threshold: f64) -> Vec<(C64, C64, f64)> {
+        let mut used = vec![false; self.zeros.len()];
+        let mut out = Vec::new();
+        for p in self.poles.iter().filter(|p| p.im >= 0.0) {
+            let best = self
+                .zeros
+                .iter()
+                .enumerate()
+                .filter(|(i, z)| !used[*i] && z.im >= 0.0 && (z.im == 0.0) == (p.im == 0.0))
+                .map(|(i, z)| (i, (z - p).norm() / p.re.abs().max(1e-300)))
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((i, effect)) = best {
+                if effect < threshold {
+                    used[i] = true;
+                    out.push((*p, self.zeros[i], effect));
+                }
+            }
+        }
+        out
+    }
+
+    /// The model without its [`Zpk::near_cancellations`] (conjugates too), with the same DC
+    /// gain.
+    ///
+    /// # Errors
+    /// A root at the origin (no DC gain to keep).
+    pub fn without_cancellations(&self, threshold: f64) -> Result<Zpk, LtiError> {
+        let pairs = self.near_cancellations(threshold);
+        let drop = |roots: &[C64], gone: &[C64]| -> Vec<C64> {
+            let mut out = roots.to_vec();
+            for g in gone {
+                for r in [*g, g.conj()] {
+                    if let Some(i) = out.iter().position(|x| *x == r) {
+                        out.remove(i);
+                        if r.im == 0.0 {
+                            break;
+                        }
+                    }
+                }
+            }
+            out
+        };
+        let poles: Vec<C64> = pairs.iter().map(|p| p.0).collect();
+        let zeros: Vec<C64> = pairs.iter().map(|p| p.1).collect();
+        let g0 = self.eval(C64::new(0.0, 0.0)).re;
+        Zpk::with_dc_gain(drop(&self.zeros, &zeros), drop(&self.poles, &poles), g0)
     }
 
     /// Lightly damped pole or zero pair `-ζω ± jω sqrt(1-ζ²)` (`0 < ζ < 1`), ω in rad/s.

@@ -52,6 +52,10 @@ pub struct ModelFile {
     pub poles: Vec<[f64; 2]>,
     /// Zeros `[re, im]` (rad/s), conjugates listed.
     pub zeros: Vec<[f64; 2]>,
+    /// RMS of the output at rest in the record (V; sensor noise and quantisation), if it had a
+    /// rest: `stage build` takes the sensor noise from it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub output_noise_rms_v: Option<f64>,
     /// What the identification found that makes the model less trustworthy (informational).
     #[serde(default)]
     pub warnings: Vec<String>,
@@ -65,6 +69,25 @@ pub fn pairs(roots: &[C64]) -> Vec<[f64; 2]> {
 }
 
 impl ModelFile {
+    /// A stage's own small-signal chain (amplifier input V to sensor V at the hysteresis slope
+    /// `d - α1` of the centred minor loop) as a model file, with its loop delay.
+    pub fn of_stage(stage: &crate::stage::StageConfig) -> Self {
+        let z = stage.chain_zpk(stage.hysteresis_slopes().1);
+        let fs = stage.timing.sample_rate_hz;
+        ModelFile {
+            sample_rate_hz: fs,
+            delay_samples: stage.timing.computational_delay_samples,
+            fmin_hz: 10f64.min(0.01 * fs),
+            fmax_hz: 1500f64.min(0.4 * fs),
+            gain: z.gain(),
+            poles: pairs(z.poles()),
+            zeros: pairs(z.zeros()),
+            output_noise_rms_v: None,
+            warnings: Vec::new(),
+            fit: None,
+        }
+    }
+
     /// The model as zeros, poles and gain.
     pub fn zpk(&self) -> Zpk {
         let c = |v: &[[f64; 2]]| v.iter().map(|r| C64::new(r[0], r[1])).collect::<Vec<_>>();

@@ -74,7 +74,8 @@ pub struct Converter {
 pub struct Amplifier {
     /// Voltage gain (V/V).
     pub gain_v_per_v: f64,
-    /// -3 dB bandwidth into the stack's capacitance (Hz).
+    /// -3 dB bandwidth into the stack's capacitance (Hz); `inf`: no lag of its own (a stage
+    /// built from an identified model, whose poles hold the amplifier's lag).
     pub bandwidth_hz: f64,
     /// Lowest output (V).
     pub min_output_v: f64,
@@ -106,7 +107,9 @@ pub struct Mode {
     pub zeta: f64,
 }
 
-/// Linear mechanics `G(s) = k prod(zero pairs) / prod(pole pairs)`, normalised to `dc_gain`.
+/// Linear mechanics `G(s) = k prod(zeros) / prod(poles)`, normalised to `dc_gain`: pole
+/// pairs (modes), zero pairs (anti-resonances), and real poles and zeros (a stage built from
+/// an identified model has them: the lumped lag of the amplifier, sensor and high modes).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Mechanics {
@@ -114,9 +117,16 @@ pub struct Mechanics {
     pub dc_gain: f64,
     /// Resonances (pole pairs). The lowest is "the first mode".
     pub modes: Vec<Mode>,
-    /// Anti-resonances (zero pairs), fewer than the modes.
+    /// Anti-resonances (zero pairs); a negative damping ratio is a right-half-plane pair.
     #[serde(default)]
     pub antiresonances: Vec<Mode>,
+    /// Real poles at `s = -2π f` (Hz, > 0).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub real_poles_hz: Vec<f64>,
+    /// Real zeros at `s = -2π f` (Hz; a negative `f` is a right-half-plane zero). Zeros in all
+    /// fewer than poles.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub real_zeros_hz: Vec<f64>,
 }
 
 /// Capacitive sensor: first-order low-pass, white noise at the sampling instant.
@@ -125,7 +135,7 @@ pub struct Mechanics {
 pub struct Sensor {
     /// Output per displacement (V/µm).
     pub sensitivity_v_per_um: f64,
-    /// -3 dB bandwidth (Hz).
+    /// -3 dB bandwidth (Hz); `inf`: no lag of its own (see [`Amplifier::bandwidth_hz`]).
     pub bandwidth_hz: f64,
     /// RMS noise referred to displacement (nm).
     pub noise_rms_nm: f64,
@@ -169,6 +179,32 @@ fn check_range(file: &str, field: &str, v: f64, lo: f64, hi: f64) -> Result<()> 
 
 /// Frequencies (Hz) of modes, anti-resonances and bandwidths.
 const FREQ_RANGE_HZ: (f64, f64) = (1e-1, 1e8);
+
+/// A bandwidth in [`FREQ_RANGE_HZ`], or `inf` (no lag of its own).
+fn check_bandwidth(file: &str, field: &str, v: f64) -> Result<()> {
+    if v == f64::INFINITY {
+        return Ok(());
+    }
+    check_range(file, field, v, FREQ_RANGE_HZ.0, FREQ_RANGE_HZ.1).map_err(|e| match e {
+        Error::Invalid {
+            file,
+            field,
+            value,
+            reason,
+        } => Error::Invalid {
+            file,
+            field,
+            value,
+            reason: format!("{reason}, or inf (no lag of its own)"),
+        },
+        other => other,
+    })
+}
+
+/// `2π f` of a bandwidth, `None` for `inf`.
+fn corner_rad_s(bandwidth_hz: f64) -> Option<f64> {
+    bandwidth_hz.is_finite().then_some(2.0 * PI * bandwidth_hz)
+}
 
 impl StageConfig {
     /// Loop rate of ideal sensing (Hz), see [`StageConfig::idealised_timing`].
@@ -247,7 +283,7 @@ impl StageConfig {
         let a = &self.amplifier;
         check_range(file, "amplifier.gain_v_per_v", a.gain_v_per_v, 1e-3, 1e4)?;
         let (f_lo, f_hi) = FREQ_RANGE_HZ;
-        check_range(file, "amplifier.bandwidth_hz", a.bandwidth_hz, f_lo, f_hi)?;
+        check_bandwidth(file, "amplifier.bandwidth_hz", a.bandwidth_hz)?;
         check_range(file, "amplifier.min_output_v", a.min_output_v, -1e5, 1e5)?;
         check_range(file, "amplifier.max_output_v", a.max_output_v, -1e5, 1e5)?;
         if a.min_output_v >= a.max_output_v {
@@ -294,27 +330,54 @@ impl StageConfig {
                 "at least one mode is needed",
             ));
         }
-        if m.antiresonances.len() >= m.modes.len() {
+        let zeros = 2 * m.antiresonances.len() + m.real_zeros_hz.len();
+        let poles = 2 * m.modes.len() + m.real_poles_hz.len();
+        if zeros >= poles {
             return Err(invalid(
                 file,
                 "mechanics.antiresonances",
                 m.antiresonances.len(),
-                "need fewer anti-resonances than modes (strictly proper mechanics)",
+                "need fewer zeros (2 per anti-resonance, 1 per real zero) than poles (2 per \
+                 mode, 1 per real pole): strictly proper mechanics",
             ));
         }
         for (list, modes) in [("modes", &m.modes), ("antiresonances", &m.antiresonances)] {
             for (i, md) in modes.iter().enumerate() {
                 let field = format!("mechanics.{list}[{i}].freq_hz");
                 check_range(file, &field, md.freq_hz, f_lo, f_hi)?;
-                if !(md.zeta.is_finite() && md.zeta > 0.0 && md.zeta < 1.0) {
+                // a zero pair may sit in the right half-plane; poles must not
+                let lo = if list == "modes" { 0.0 } else { -1.0 };
+                if !(md.zeta.is_finite() && md.zeta > lo && md.zeta < 1.0 && md.zeta != 0.0) {
                     return Err(invalid(
                         file,
                         &format!("mechanics.{list}[{i}].zeta"),
                         md.zeta,
-                        "must be in (0, 1)",
+                        if list == "modes" {
+                            "must be in (0, 1)"
+                        } else {
+                            "must be in (-1, 1), not 0 (negative: a right-half-plane pair)"
+                        },
                     ));
                 }
             }
+        }
+        for (i, &f) in m.real_poles_hz.iter().enumerate() {
+            check_range(
+                file,
+                &format!("mechanics.real_poles_hz[{i}]"),
+                f,
+                f_lo,
+                f_hi,
+            )?;
+        }
+        for (i, &f) in m.real_zeros_hz.iter().enumerate() {
+            check_range(
+                file,
+                &format!("mechanics.real_zeros_hz[{i}]"),
+                f.abs(),
+                f_lo,
+                f_hi,
+            )?;
         }
         let s = &self.sensor;
         check_range(
@@ -324,7 +387,7 @@ impl StageConfig {
             1e-4,
             1e3,
         )?;
-        check_range(file, "sensor.bandwidth_hz", s.bandwidth_hz, f_lo, f_hi)?;
+        check_bandwidth(file, "sensor.bandwidth_hz", s.bandwidth_hz)?;
         check_range(file, "sensor.noise_rms_nm", s.noise_rms_nm, 0.0, 1e6)?;
         let b = self.operating_point.bias_v;
         let (lo, hi) = self.command_range();
@@ -396,6 +459,26 @@ impl StageConfig {
         )
     }
 
+    /// The Bouc-Wen element in record units (amplifier-input V to sensor V at DC): `d` and `α1`
+    /// times the amplifier gain, the mechanics' static gain and the sensor sensitivity, `α2`
+    /// and `α3` times the amplifier gain.
+    ///
+    /// # Errors
+    /// The element is not in the bounded class.
+    pub fn element_in_record_units(
+        &self,
+    ) -> std::result::Result<BoucWenParams, nanoservo_core::ParamError> {
+        let p = self.bouc_wen_params()?;
+        let g = self.amplifier.gain_v_per_v;
+        let s = self.sensor_v_per_m() * self.mechanics.dc_gain;
+        BoucWenParams::new(
+            g * s * p.d(),
+            g * s * p.alpha1(),
+            g * p.alpha2(),
+            g * p.alpha3(),
+        )
+    }
+
     /// Index of the first (lowest-frequency) mode.
     pub fn first_mode_index(&self) -> usize {
         let m = &self.mechanics.modes;
@@ -443,22 +526,33 @@ impl StageConfig {
                 .flat_map(|m| Zpk::pair(2.0 * PI * m.freq_hz, m.zeta))
                 .collect()
         };
-        Zpk::with_dc_gain(
-            pairs(&self.mechanics.antiresonances),
-            pairs(&self.mechanics.modes),
-            self.mechanics.dc_gain,
-        )
+        let m = &self.mechanics;
+        let real = |f: &[f64]| {
+            f.iter()
+                .map(|f| C64::new(-2.0 * PI * f, 0.0))
+                .collect::<Vec<_>>()
+        };
+        let mut zeros = pairs(&m.antiresonances);
+        zeros.extend(real(&m.real_zeros_hz));
+        let mut poles = pairs(&m.modes);
+        poles.extend(real(&m.real_poles_hz));
+        Zpk::with_dc_gain(zeros, poles, m.dc_gain)
     }
 
     /// The whole linear chain from amplifier input (V) to sensor output (V) with the hysteresis
     /// replaced by slope `d` (m/V), as zeros/poles/gain: amplifier pole, mechanics, sensor pole.
     pub fn chain_zpk(&self, hysteresis_slope_m_per_v: f64) -> Zpk {
         let m = self.mechanics_zpk();
-        let wa = 2.0 * PI * self.amplifier.bandwidth_hz;
-        let ws = 2.0 * PI * self.sensor.bandwidth_hz;
         let mut poles = m.poles().to_vec();
-        poles.push(C64::new(-wa, 0.0));
-        poles.push(C64::new(-ws, 0.0));
+        for w in [
+            corner_rad_s(self.amplifier.bandwidth_hz),
+            corner_rad_s(self.sensor.bandwidth_hz),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            poles.push(C64::new(-w, 0.0));
+        }
         let dc = self.amplifier.gain_v_per_v
             * hysteresis_slope_m_per_v
             * self.mechanics.dc_gain
@@ -470,13 +564,15 @@ impl StageConfig {
     /// The first output row is the mechanics, the second adds the sensor's low-pass and gain.
     pub fn mechanics_and_sensor(&self) -> StateSpace {
         let mech = self.mechanics_zpk().realise().expect("validated mechanics");
-        let ws = 2.0 * PI * self.sensor.bandwidth_hz;
-        let sensor = Section {
-            num: [0.0, 0.0, self.sensor_v_per_m() * ws],
-            den: [0.0, 1.0, ws],
-        }
-        .realise()
-        .expect("first-order section");
+        let sensor = match corner_rad_s(self.sensor.bandwidth_hz) {
+            Some(ws) => Section {
+                num: [0.0, 0.0, self.sensor_v_per_m() * ws],
+                den: [0.0, 1.0, ws],
+            }
+            .realise()
+            .expect("first-order section"),
+            None => StateSpace::gain(self.sensor_v_per_m()),
+        };
         let chain = mech.series(&sensor).expect("SISO series");
         // stack the true displacement as a second output
         let n = chain.order();
@@ -493,17 +589,16 @@ impl StageConfig {
     /// Small-signal model from the amplifier input (V) to the sensor output (V), with the
     /// hysteresis replaced by the local slope `dw/dv` (m/V) of its output against stack voltage.
     pub fn linearised(&self, hysteresis_slope_m_per_v: f64) -> StateSpace {
-        let wa = 2.0 * PI * self.amplifier.bandwidth_hz;
-        let amp = Section {
-            num: [
-                0.0,
-                0.0,
-                self.amplifier.gain_v_per_v * wa * hysteresis_slope_m_per_v,
-            ],
-            den: [0.0, 1.0, wa],
-        }
-        .realise()
-        .expect("first-order section");
+        let k = self.amplifier.gain_v_per_v * hysteresis_slope_m_per_v;
+        let amp = match corner_rad_s(self.amplifier.bandwidth_hz) {
+            Some(wa) => Section {
+                num: [0.0, 0.0, k * wa],
+                den: [0.0, 1.0, wa],
+            }
+            .realise()
+            .expect("first-order section"),
+            None => StateSpace::gain(k),
+        };
         let ms = self.mechanics_and_sensor();
         let sensor_only = StateSpace {
             c: ms.c.rows(1, 1).into_owned(),

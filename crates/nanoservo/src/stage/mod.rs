@@ -7,6 +7,7 @@
 //! ```
 
 mod config;
+pub mod twin;
 mod virtual_stage;
 
 pub use config::{

@@ -82,7 +82,7 @@ impl LinearPart {
     pub fn of_stage(cfg: &StageConfig) -> Self {
         Self {
             mechanics: cfg.mechanics_and_sensor(),
-            amplifier_bandwidth_hz: Some(cfg.amplifier.bandwidth_hz),
+            amplifier_bandwidth_hz: Some(cfg.amplifier.bandwidth_hz).filter(|f| f.is_finite()),
         }
     }
 }

@@ -1,14 +1,15 @@
 //! Design models of the sliding-mode controllers (eq. 1), from the linearised command `v` (V,
-//! after inverse-hysteresis compensation) to the position (m): the stage's mechanics, or an
-//! identified model, scaled by the compensated gain.
+//! after inverse-hysteresis compensation) to the position (m): the design stage's mechanics
+//! (the stage itself, another stage, or a twin built from identified models), scaled by the
+//! compensated gain.
 //!
-//! - For the paper's order 10 (ideal sensing) it is the mechanics' ten poles, all-pole; for
-//!   lower orders the dominant poles: pole-zero pairs that nearly cancel are dropped first, then
-//!   the lowest-frequency poles are kept.
+//! - For the paper's order 10 (ideal sensing) it is the mechanics' ten poles; for lower orders
+//!   the dominant poles: pole-zero pairs that nearly cancel are dropped first, then the
+//!   lowest-frequency poles are kept. The zeros among the kept poles go into `B(s)`.
 //! - Time scale `ω_s`: the first mode's natural frequency.
 //! - Ideal sensing simulates the design model itself as the plant ([`ideal_linear_part`]).
 
-use super::super::{DesignSource, param_err};
+use super::super::param_err;
 use crate::error::{Error, Result, Setting};
 use crate::lti::{C64, StateSpace, Zpk};
 use crate::stage::{LinearPart, StageConfig};
@@ -34,73 +35,12 @@ pub struct DesignSpec {
     pub time_scale: f64,
 }
 
-/// Static gain of the compensated plant, from the linearised command (V) to the position (m):
-/// the saturation slope `d` of the element the inverse hysteresis uses, referred to the
-/// amplifier input and the position. Identified element: `d` (V/V) over the nominal sensor
-/// sensitivity; configured: amplifier gain times `d` times the mechanics' static gain.
-pub fn compensated_gain_m_per_v(stage: &StageConfig, source: &DesignSource) -> Result<f64> {
-    Ok(match &source.hysteresis {
-        Some(h) => h.d / stage.sensor_v_per_m(),
-        None => {
-            let d = stage
-                .bouc_wen_params()
-                .map_err(param_err("stage hysteresis"))?
-                .d();
-            stage.amplifier.gain_v_per_v * d * stage.mechanics.dc_gain
-        }
-    })
-}
-
-/// Design model of order `n` from an identified model: its dominant poles (see
-/// [`dominant_poles`]; the identified amplifier, sensor and high modes are lumped into the
-/// disturbance like the stage's), time scale at its lowest uncancelled resonance, static gain
-/// of the compensated plant.
-pub fn identified_design(
-    stage: &StageConfig,
-    source: &DesignSource,
-    n: usize,
-) -> Result<DesignSpec> {
-    let file = source.model.as_ref().ok_or_else(|| Error::Argument {
-        setting: Setting::DesignModel,
-        value: String::new(),
-        reason: "no identified model given".into(),
-    })?;
-    let fs = stage.timing.sample_rate_hz;
-    if (file.sample_rate_hz / fs - 1.0).abs() > 1e-9 {
-        return Err(Error::Argument {
-            setting: Setting::DesignModel,
-            value: format!("identified at {} Hz", file.sample_rate_hz),
-            reason: format!("the stage's loop runs at {fs} Hz; identify at the loop's rate"),
-        });
-    }
-    let g = file.zpk();
-    let poles = dominant_poles(&g, n).ok_or_else(|| Error::Argument {
-        setting: Setting::DesignModel,
-        value: format!("{} poles", g.poles().len()),
-        reason: format!("cannot give {n} dominant poles"),
-    })?;
-    let first = poles
-        .iter()
-        .filter(|p| p.im > 0.0)
-        .map(|p| p.norm())
-        .fold(f64::INFINITY, f64::min);
-    let time_scale = if first.is_finite() {
-        first
-    } else {
-        poles.iter().map(|p| p.norm()).fold(f64::INFINITY, f64::min)
-    };
-    let model = Zpk::with_dc_gain(vec![], poles, compensated_gain_m_per_v(stage, source)?)
-        .map_err(lti_err("design model"))?;
-    Ok(DesignSpec {
-        order: n,
-        model,
-        time_scale,
-    })
-}
-
-/// The stage's compensated design model of order `n`, all-pole (see [`dominant_poles`] of the
-/// mechanics): from the linearised command (V) to the position (m), with the compensated gain
-/// `g d`.
+/// The stage's compensated design model of order `n` (eq. 1): the mechanics' dominant poles
+/// ([`dominant_poles`]), the zeros that belong to them ([`design_zeros`], through the `1/B(s)`
+/// filter of eq. 33), from the linearised command (V) to the position (m), with the static
+/// gain `g d κ` of the compensated plant (amplifier gain, the element's `d` that the inverse
+/// hysteresis linearises to, the mechanics' static gain). The loop's delay is the stage's
+/// (`timing.computational_delay_samples`).
 pub fn stage_design(stage: &StageConfig, n: usize) -> Result<DesignSpec> {
     let d = stage
         .bouc_wen_params()
@@ -114,14 +54,55 @@ pub fn stage_design(stage: &StageConfig, n: usize) -> Result<DesignSpec> {
         value: n.to_string(),
         reason: format!("must be between 2 and {}", chain.poles().len()),
     })?;
+    let zeros = design_zeros(&chain, &poles, n);
     let g0 = stage.amplifier.gain_v_per_v * d * stage.mechanics.dc_gain;
-    let model = Zpk::with_dc_gain(vec![], poles, g0).map_err(lti_err("design model"))?;
+    let model = Zpk::with_dc_gain(zeros, poles, g0).map_err(lti_err("design model"))?;
     let i = stage.first_mode_index();
     Ok(DesignSpec {
         order: n,
         model,
         time_scale: 2.0 * PI * stage.mechanics.modes[i].freq_hz,
     })
+}
+
+/// The zeros of `g` that belong to the dominant poles `kept`: minimum phase (`B(s)` must be),
+/// no higher than the highest kept pole (out-of-band zeros act with the out-of-band poles that
+/// the disturbance lumps), not beside a pole that [`dominant_poles`] set aside as cancelled
+/// (within 15 %), lowest first, fewer than `n` in all. On the reference stage at order 2 (the
+/// 716 Hz mode) there are none: its zeros sit at 4.3 and 7.3 kHz, beside the modes they
+/// cancel.
+pub fn design_zeros(g: &Zpk, kept: &[C64], n: usize) -> Vec<C64> {
+    let top = kept.iter().map(|p| p.norm()).fold(0.0, f64::max);
+    let set_aside: Vec<C64> = g
+        .poles()
+        .iter()
+        .copied()
+        .filter(|p| {
+            !kept
+                .iter()
+                .any(|k| (k - p).norm() < 1e-9 * p.norm().max(1.0))
+        })
+        .collect();
+    let mut cand: Vec<C64> = g
+        .zeros()
+        .iter()
+        .copied()
+        .filter(|z| z.im >= 0.0 && z.re < 0.0 && z.norm() <= top)
+        .filter(|z| !set_aside.iter().any(|p| (z - p).norm() < 0.15 * p.norm()))
+        .collect();
+    cand.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
+    let mut out = Vec::new();
+    for z in cand {
+        let width = if z.im != 0.0 { 2 } else { 1 };
+        if out.len() + width >= n {
+            continue;
+        }
+        out.push(z);
+        if z.im != 0.0 {
+            out.push(z.conj());
+        }
+    }
+    out
 }
 
 /// `n` poles for an all-pole approximation of `g`: pole pairs within 15 % of a zero pair

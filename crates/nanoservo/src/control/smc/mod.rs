@@ -9,17 +9,14 @@ pub mod design_model;
 pub mod observer;
 
 pub use design_model::{
-    DesignSpec, compensated_gain_m_per_v, core_design_model, dominant_poles, ideal_linear_part,
-    identified_design, stage_design,
+    DesignSpec, core_design_model, design_zeros, dominant_poles, ideal_linear_part, stage_design,
 };
 pub use observer::{ObserverTuning, observer};
 
-use super::{DesignSource, Params, SensingMode, knob, output_limits, param_err};
-use crate::error::{Error, Result, Setting};
-use crate::lti::Zpk;
+use super::{Params, SensingMode, knob, output_limits, param_err};
+use crate::error::Result;
 use crate::stage::StageConfig;
 use crate::util::field_check::FieldCheck;
-use design_model::lti_err;
 use nanoservo_core::smc::{InverseHysteresis, MAX_ORDER, Sensing, SmcCoreParams};
 use serde::{Deserialize, Serialize};
 
@@ -105,6 +102,8 @@ pub struct SmcPlan {
     pub spec: DesignSpec,
     /// Shared core parameters.
     pub core: SmcCoreParams,
+    /// What the design used.
+    pub summary: DesignSummary,
 }
 
 /// Design order of the sliding-mode controllers: the paper's (one more than the printed
@@ -116,51 +115,18 @@ pub fn design_order(params: &Params, sensing: SensingMode) -> usize {
     }
 }
 
-/// The shared design for `sensing` on `stage`, the models taken from `source` (or from the
-/// stage's description where it has none). The design order is the paper's 10 under ideal
-/// sensing, `smc.measured_order` under measured sensing.
+/// The shared design for `sensing` on the design stage `stage` (its mechanics, delay,
+/// converters, limits and hysteresis element; identified models come as a twin, see
+/// [`super::DesignSource`]). The design order is the paper's 10 under ideal sensing,
+/// `smc.measured_order` under measured sensing.
 ///
 /// # Errors
-/// Identified models under ideal sensing, a design order the models cannot give, an identified
-/// model at another sample rate, a hysteresis element with no inverse, or a parameter the core
-/// refuses.
-pub fn plan(
-    params: &Params,
-    stage: &StageConfig,
-    sensing: SensingMode,
-    source: &DesignSource,
-) -> Result<SmcPlan> {
+/// A design order the stage cannot give, a hysteresis element with no inverse, or a parameter
+/// the core refuses.
+pub fn plan(params: &Params, stage: &StageConfig, sensing: SensingMode) -> Result<SmcPlan> {
     let choices = &params.smc;
     let n = design_order(params, sensing);
-    if sensing == SensingMode::Ideal && source.hysteresis.is_some() {
-        return Err(Error::Argument {
-            setting: Setting::Hysteresis,
-            value: "under ideal sensing".into(),
-            reason: "ideal sensing simulates the design model itself as the plant; design from \
-                     identified models under measured sensing"
-                .into(),
-        });
-    }
-    let spec = match (&source.model, sensing) {
-        (Some(_), SensingMode::Measured) => identified_design(stage, source, n)?,
-        (Some(_), SensingMode::Ideal) => {
-            return Err(Error::Argument {
-                setting: Setting::DesignModel,
-                value: "under ideal sensing".into(),
-                reason: "ideal sensing simulates the design model itself as the plant; design from identified models under measured sensing".into(),
-            });
-        }
-        (None, _) => {
-            let mut spec = stage_design(stage, n)?;
-            if source.hysteresis.is_some() {
-                let poles = spec.model.poles().to_vec();
-                spec.model =
-                    Zpk::with_dc_gain(vec![], poles, compensated_gain_m_per_v(stage, source)?)
-                        .map_err(lti_err("design model"))?;
-            }
-            spec
-        }
-    };
+    let spec = stage_design(stage, n)?;
     let t = stage.sample_period_s();
     let design = core_design_model(&spec, t)?;
     let delay = stage.timing.computational_delay_samples as usize;
@@ -184,29 +150,20 @@ pub fn plan(
             }
         }
     };
-    let inverse = match (choices.inverse_hysteresis, &source.hysteresis) {
-        (false, _) => None,
-        // identified in record units: the element's input is the amplifier input itself
-        (true, Some(h)) => Some(InverseHysteresis {
-            element: h.params(),
-            amp_gain: 1.0,
-        }),
-        (true, None) => Some(InverseHysteresis {
+    let inverse = if choices.inverse_hysteresis {
+        Some(InverseHysteresis {
             element: stage
                 .bouc_wen_params()
                 .map_err(param_err("stage hysteresis"))?,
             amp_gain: stage.amplifier.gain_v_per_v,
-        }),
+        })
+    } else {
+        None
     };
     if let Some(inv) = inverse {
         nanoservo_core::bouc_wen::InverseBoucWen::new(inv.element, 0.0).map_err(param_err(
-            if source.hysteresis.is_some() {
-                "inverse of the identified hysteresis element (set `[smc] inverse_hysteresis = \
-                 false` in a parameter file to run without it)"
-            } else {
-                "inverse of the stage's hysteresis element (set `[smc] inverse_hysteresis = \
-                 false` in a parameter file to run without it)"
-            },
+            "inverse of the design stage's hysteresis element (set `[smc] inverse_hysteresis = \
+             false` in a parameter file to run without it)",
         ))?;
     }
     let core = SmcCoreParams::new(design, output_limits(stage)?, sense, delay, inverse)
@@ -221,7 +178,44 @@ pub fn plan(
         SensingMode::Ideal => params.proposed.beta,
         SensingMode::Measured => choices.measured_beta,
     };
-    Ok(SmcPlan { beta, spec, core })
+    let summary = DesignSummary::of(&spec, delay);
+    Ok(SmcPlan {
+        beta,
+        spec,
+        core,
+        summary,
+    })
+}
+
+/// What a sliding-mode design used, for reports (`track --json`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DesignSummary {
+    /// Design order `n`.
+    pub order: usize,
+    /// Poles `[re, im]` (rad/s), conjugates listed.
+    pub poles: Vec<[f64; 2]>,
+    /// Zeros of `B(s)` `[re, im]` (rad/s), conjugates listed.
+    pub zeros: Vec<[f64; 2]>,
+    /// Static gain of the compensated plant, linearised command (V) to position (m).
+    pub static_gain_m_per_v: f64,
+    /// The loop's delay the TDE and the prediction use (samples).
+    pub delay_samples: usize,
+    /// Time scale `ω_s` (rad/s).
+    pub time_scale_rad_s: f64,
+}
+
+impl DesignSummary {
+    fn of(spec: &DesignSpec, delay: usize) -> Self {
+        let pairs = |v: &[crate::lti::C64]| v.iter().map(|r| [r.re, r.im]).collect();
+        Self {
+            order: spec.order,
+            poles: pairs(spec.model.poles()),
+            zeros: pairs(spec.model.zeros()),
+            static_gain_m_per_v: spec.model.eval(crate::lti::C64::new(0.0, 0.0)).re,
+            delay_samples: delay,
+            time_scale_rad_s: spec.time_scale,
+        }
+    }
 }
 
 /// The sliding-mode controllers' shared knob: `β` of the measured-sensing design.
