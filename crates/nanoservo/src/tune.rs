@@ -8,7 +8,7 @@
 //! linearised loop inside the unit circle at every hysteresis slope.
 
 use crate::analysis;
-use crate::control::{ControllerKind, DesignSource, Knob, LoopBuilder, Params};
+use crate::control::{ControllerKind, Knob, LoopBuilder, Params, Setup};
 use crate::error::{Error, Result, Setting};
 use crate::optimize::Optimizer;
 use crate::sim::{self, RunSpec};
@@ -87,29 +87,22 @@ pub struct Tuned {
 /// Score a parameter set: infeasible (`cost: None`) when a linear controller's linearised
 /// loop has a closed-loop pole outside the unit circle at any hysteresis slope, or when the
 /// controller cannot be built or any run diverges or saturates.
-pub fn score(
-    spec: &TuneSpec,
-    params: &Params,
-    stage: &StageConfig,
-    source: &DesignSource,
-) -> Scored {
+pub fn score(spec: &TuneSpec, params: &Params, setup: Setup<'_>) -> Scored {
     let infeasible = Scored {
         cells: vec![],
         cost: None,
     };
-    // linear controllers: closed-loop stability of the linearised loop at every slope
-    match spec.controller.spec().feedback(params, stage) {
-        Ok(Some(k)) => match analysis::analyse_over_hysteresis(stage, &k) {
+    // linear controllers: closed-loop stability of the linearised loop at every slope (the
+    // controller designed from the design stage, on the plant)
+    match spec.controller.spec().feedback(params, setup.design) {
+        Ok(Some(k)) => match analysis::analyse_over_hysteresis(setup.plant, &k) {
             Ok(r) if r.iter().all(|x| x.stable()) => {}
             _ => return infeasible,
         },
         Ok(None) => {}
         Err(_) => return infeasible,
     }
-    let Ok(lp) = LoopBuilder::new(spec.controller, params, stage)
-        .design_source(source)
-        .build()
-    else {
+    let Ok(lp) = LoopBuilder::for_setup(spec.controller, params, setup).build() else {
         return infeasible;
     };
     let mut cells = Vec::new();
@@ -127,6 +120,122 @@ pub fn score(
     Scored {
         cells,
         cost: Some(cost),
+    }
+}
+
+/// Triangle frequencies (Hz) at which a scaled sliding-mode start must hold.
+pub const HOLD_CHECK_FREQS_HZ: [f64; 3] = [25.0, 50.0, 100.0];
+/// Factor on a linear controller's gains per back-off step.
+pub const GAIN_BACK_OFF: f64 = 0.7;
+/// Factor on a sliding-mode controller's observer disturbance step per back-off step (the
+/// observer's bandwidth is what an unmodelled in-band mode destabilises first).
+pub const OBSERVER_BACK_OFF: f64 = 0.4;
+/// Factor on a sliding-mode controller's `β` every third back-off step.
+pub const BETA_BACK_OFF: f64 = 1.5;
+/// Most back-off steps.
+pub const MAX_BACK_OFF: usize = 12;
+
+/// Starting parameters for a design stage.
+#[derive(Clone, Debug)]
+pub struct StartingPoint {
+    /// The parameters.
+    pub params: Params,
+    /// How the design stage differs from the reference.
+    pub scale: crate::control::scaling::StageScale,
+    /// What was done to make each loop hold (one sentence per controller changed).
+    pub notes: Vec<String>,
+}
+
+/// The paper's parameters for `design` when none are given: unchanged for the reference
+/// stage; for any other, scaled from its first mode and gain
+/// ([`Params::scaled_for`](crate::control::Params::scaled_for)), then each loop checked on
+/// `design` and backed off until it holds: a linear controller's gains times
+/// [`GAIN_BACK_OFF`] until its linearised loop has every closed-loop pole inside the unit
+/// circle at every hysteresis slope, a sliding-mode controller's observer disturbance step
+/// times [`OBSERVER_BACK_OFF`] (and every third step its `β` times [`BETA_BACK_OFF`]) until
+/// triangles at [`HOLD_CHECK_FREQS_HZ`] run without diverging. A loop that still does not hold
+/// is left as scaled and said so.
+pub fn starting_params(base: &Params, design: &StageConfig) -> StartingPoint {
+    let (mut params, scale) = base.scaled_for(design);
+    let mut notes = Vec::new();
+    if *design == StageConfig::reference() {
+        return StartingPoint {
+            params,
+            scale,
+            notes,
+        };
+    }
+    for kind in ControllerKind::ALL {
+        let holds = |p: &Params| -> bool {
+            match kind.spec().feedback(p, design) {
+                Ok(Some(k)) => analysis::analyse_over_hysteresis(design, &k)
+                    .is_ok_and(|r| r.iter().all(|x| x.stable())),
+                Ok(None) => LoopBuilder::new(kind, p, design).build().is_ok_and(|lp| {
+                    HOLD_CHECK_FREQS_HZ
+                        .iter()
+                        .all(|&f| lp.run(&RunSpec::triangle(&p.reference, f)).is_ok())
+                }),
+                Err(_) => false,
+            }
+        };
+        let mut steps = 0;
+        while !holds(&params) && steps < MAX_BACK_OFF {
+            steps += 1;
+            back_off(kind, &mut params, steps);
+        }
+        let label = kind.name();
+        if !holds(&params) {
+            notes.push(format!(
+                "{label}: no loop that holds on the design stage after {MAX_BACK_OFF} back-off \
+                 steps; its figures will say so"
+            ));
+        } else if steps > 0 {
+            notes.push(format!(
+                "{label}: backed off {steps} step(s) ({}) until the loop holds on the design stage",
+                if kind.is_sliding_mode() {
+                    format!(
+                        "observer disturbance step x {OBSERVER_BACK_OFF}, beta x {BETA_BACK_OFF} \
+                         every third"
+                    )
+                } else {
+                    format!("gains x {GAIN_BACK_OFF}")
+                }
+            ));
+        }
+    }
+    StartingPoint {
+        params,
+        scale,
+        notes,
+    }
+}
+
+/// Back-off step `step` (from 1) of `kind`'s parameters (see [`starting_params`]).
+fn back_off(kind: ControllerKind, p: &mut Params, step: usize) {
+    let g = GAIN_BACK_OFF;
+    match kind {
+        ControllerKind::Pid => {
+            p.pid.kp *= g;
+            p.pid.ki *= g;
+            p.pid.kd *= g;
+        }
+        ControllerKind::NotchPid => {
+            p.notch_pid.kp *= g;
+            p.notch_pid.ki *= g;
+            p.notch_pid.kd *= g;
+        }
+        ControllerKind::Ppfi => {
+            p.ppf_i.ki *= g;
+            for b in &mut p.ppf_i.ppf_num {
+                *b *= g;
+            }
+        }
+        ControllerKind::Lsmc | ControllerKind::Fotsmc => {
+            p.smc.observer_disturbance_step_nm *= OBSERVER_BACK_OFF;
+            if step % 3 == 0 {
+                p.smc.measured_beta *= BETA_BACK_OFF;
+            }
+        }
     }
 }
 
@@ -157,8 +266,7 @@ pub fn check_budget(setting: Setting, budget: usize) -> Result<()> {
 pub fn tune(
     spec: &TuneSpec,
     base: &Params,
-    stage: &StageConfig,
-    source: &DesignSource,
+    setup: Setup<'_>,
     optimizer: &dyn Optimizer,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Tuned> {
@@ -173,13 +281,11 @@ pub fn tune(
     // what no candidate can fix is an error now, not "infeasible" after the search
     for &f in &spec.freqs_hz {
         sim::check_run(
-            stage.timing.sample_rate_hz,
+            setup.plant.timing.sample_rate_hz,
             &RunSpec::triangle(&base.reference, f),
         )?;
     }
-    LoopBuilder::new(spec.controller, base, stage)
-        .design_source(source)
-        .build()?;
+    LoopBuilder::for_setup(spec.controller, base, setup).build()?;
     let ks: Vec<Knob> = spec.controller.spec().knobs();
     let start_values: Vec<f64> = ks.iter().map(|k| (k.get)(base)).collect();
     if let Some((k, v)) = ks
@@ -200,16 +306,12 @@ pub fn tune(
         }
         p
     };
-    let start = score(spec, base, stage, source);
+    let start = score(spec, base, setup);
     let bounds: Vec<(f64, f64)> = ks
         .iter()
         .map(|k| (k.factors.0.ln(), k.factors.1.ln()))
         .collect();
-    let cost = |x: &[f64]| {
-        score(spec, &apply(x), stage, source)
-            .cost
-            .unwrap_or(f64::INFINITY)
-    };
+    let cost = |x: &[f64]| score(spec, &apply(x), setup).cost.unwrap_or(f64::INFINITY);
     let best = optimizer.minimise(
         &bounds,
         &[vec![0.0; ks.len()]],
@@ -218,7 +320,7 @@ pub fn tune(
         progress,
     );
     let params = apply(&best.x);
-    let tuned = score(spec, &params, stage, source);
+    let tuned = score(spec, &params, setup);
     if tuned.cost.is_none() {
         return Err(Error::NoSolution(format!(
             "tuning found no feasible {} parameters in {} evaluations: the start and every \

@@ -157,8 +157,21 @@ pub fn controller_margins(
     params: &Params,
     stage: &StageConfig,
 ) -> Result<Option<[LoopReport; 3]>> {
-    match kind.spec().feedback(params, stage)? {
-        Some(k) => analyse_over_hysteresis(stage, &k).map(Some),
+    controller_margins_on(kind, params, stage, stage)
+}
+
+/// [`controller_margins`] of the controller designed from `design`, in the loop with `plant`.
+///
+/// # Errors
+/// The controller cannot be built for the design stage, or the analysis fails.
+pub fn controller_margins_on(
+    kind: ControllerKind,
+    params: &Params,
+    design: &StageConfig,
+    plant: &StageConfig,
+) -> Result<Option<[LoopReport; 3]>> {
+    match kind.spec().feedback(params, design)? {
+        Some(k) => analyse_over_hysteresis(plant, &k).map(Some),
         None => Ok(None),
     }
 }

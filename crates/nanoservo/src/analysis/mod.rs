@@ -6,6 +6,7 @@ pub mod loop_margins;
 pub mod smc_stability;
 
 pub use loop_margins::{
-    LoopReport, analyse, analyse_over_hysteresis, controller_margins, discrete_plant,
+    LoopReport, analyse, analyse_over_hysteresis, controller_margins, controller_margins_on,
+    discrete_plant,
 };
 pub use smc_stability::{StabilityReport, emulation_spectral_radius, stability_report};

@@ -189,21 +189,39 @@ pub fn describe_source(r: &nanoservo::ident::ReadRecord) -> String {
     )
 }
 
-/// `--design-model` and `--hysteresis`: identified models for the sliding-mode controllers.
+/// `--design-from`, `--design-model` and `--hysteresis`: what the controllers are designed from.
 #[derive(clap::Args, Debug, Default)]
 pub struct DesignArgs {
-    /// Identified linear model (`nanoservo identify --out`) to design the sliding-mode
-    /// controllers from; the stage stays the truth that is simulated.
+    /// Stage the controllers are designed and tuned from (a stage file, e.g. a twin from
+    /// `stage build`, or the same stage as `--stage`); default: the simulated stage.
+    #[arg(long)]
+    design_from: Option<std::path::PathBuf>,
+    /// Identified linear model (`nanoservo identify --out`) to design from: with the design
+    /// stage's datasheet values it becomes the design stage (a twin); the simulated stage
+    /// stays the truth.
     #[arg(long)]
     design_model: Option<std::path::PathBuf>,
-    /// Identified Bouc-Wen element (`nanoservo identify-hysteresis --out`) for the inverse
-    /// hysteresis and the compensated gain.
+    /// Identified Bouc-Wen element (`nanoservo identify-hysteresis --out`) for the design
+    /// (the inverse hysteresis and the compensated gain), likewise.
     #[arg(long)]
     hysteresis: Option<std::path::PathBuf>,
 }
 
+/// What a loop is designed from, resolved.
+pub struct Design {
+    /// The design stage (identified models already turned into their twin).
+    pub stage: StageConfig,
+    /// Its name in reports.
+    pub name: String,
+    /// The parameters: the file given, or the paper's scaled for the design stage.
+    pub params: Params,
+    /// What the scaling did (`None`: a parameter file was given, or the design stage is the
+    /// reference).
+    pub start: Option<nanoservo::tune::StartingPoint>,
+}
+
 impl DesignArgs {
-    /// Load the files given.
+    /// Load the identified models given.
     pub fn source(&self) -> nanoservo::Result<DesignSource> {
         Ok(DesignSource {
             model: self
@@ -217,6 +235,75 @@ impl DesignArgs {
                 .map(HysteresisFile::from_file)
                 .transpose()?,
         })
+    }
+
+    /// The design stage for `plant` (named `plant_name`) and the parameters to design with.
+    pub fn resolve(
+        &self,
+        setup: &SetupArgs,
+        plant: &StageConfig,
+        plant_name: &str,
+    ) -> nanoservo::Result<Design> {
+        let (mut stage, mut name) = match &self.design_from {
+            Some(p) => (StageConfig::from_file(p)?, p.display().to_string()),
+            None => (plant.clone(), plant_name.to_string()),
+        };
+        let source = self.source()?;
+        if !source.is_empty() {
+            stage = source.design_stage(&stage)?;
+            let files: Vec<String> = [&self.design_model, &self.hysteresis]
+                .iter()
+                .filter_map(|p| p.as_ref().map(|p| p.display().to_string()))
+                .collect();
+            name = format!("{} (with the datasheet of {name})", files.join(" and "));
+        }
+        let (params, start) = match &setup.params {
+            Some(p) => (Params::from_file(p)?, None),
+            None if stage == StageConfig::reference() => (Params::paper(), None),
+            None => {
+                let s = nanoservo::tune::starting_params(&Params::paper(), &stage);
+                (s.params.clone(), Some(s))
+            }
+        };
+        Ok(Design {
+            stage,
+            name,
+            params,
+            start,
+        })
+    }
+
+    /// Identified models were given (refused under ideal sensing).
+    pub fn has_models(&self) -> bool {
+        self.design_model.is_some() || self.hysteresis.is_some()
+    }
+}
+
+/// How the starting parameters were made, for the human reports.
+pub fn print_start(d: &Design) {
+    if let Some(s) = &d.start {
+        out!(
+            "  start       the paper's gains scaled for the design stage: first mode x {:.3}, \
+             small-signal gain x {:.3}",
+            s.scale.first_mode_ratio,
+            s.scale.gain_ratio
+        );
+        for n in &s.notes {
+            out!("              {n}");
+        }
+    }
+}
+
+/// The same for JSON.
+pub fn start_json(d: &Design) -> serde_json::Value {
+    match &d.start {
+        Some(s) => serde_json::json!({
+            "scaled_from_reference": true,
+            "first_mode_ratio": s.scale.first_mode_ratio,
+            "gain_ratio": s.scale.gain_ratio,
+            "notes": s.notes,
+        }),
+        None => serde_json::json!({"scaled_from_reference": false}),
     }
 }
 

@@ -2,7 +2,7 @@
 
 use super::{CliResult, choice};
 use clap::Args;
-use nanoservo::control::SensingMode;
+use nanoservo::control::{NO_SOURCE, SensingMode, Setup};
 use nanoservo::paper::table1;
 
 /// Arguments of `table1`.
@@ -14,7 +14,7 @@ pub struct Table1Args {
     /// Stage and parameter files.
     #[command(flatten)]
     setup: super::SetupArgs,
-    /// Identified models for the sliding-mode controllers.
+    /// What the controllers are designed from.
     #[command(flatten)]
     design: super::DesignArgs,
     /// Noise seed.
@@ -26,15 +26,35 @@ pub struct Table1Args {
 }
 
 pub fn run(a: &Table1Args) -> CliResult {
-    let params = a.setup.params()?;
     let stage = a.setup.stage()?;
-    let cells = table1::run(&params, &stage, a.sensing, a.seed, &a.design.source()?)?;
+    let d = a.design.resolve(&a.setup, &stage, &a.setup.stage_name())?;
+    if a.sensing == SensingMode::Ideal && a.design.has_models() {
+        return Err(nanoservo::Error::Argument {
+            setting: nanoservo::Setting::DesignModel,
+            value: "under ideal sensing".into(),
+            reason: "ideal sensing simulates the design model itself as the plant; design from \
+                     identified models under measured sensing"
+                .into(),
+        }
+        .into());
+    }
+    let setup = Setup {
+        plant: &stage,
+        design: &d.stage,
+        source: &NO_SOURCE,
+    };
+    let cells = table1::run(&d.params, setup, a.sensing, a.seed)?;
     if a.json {
         out!(
             "{}",
             serde_json::to_string(&cells).expect("cells serialise")
         );
         return Ok(());
+    }
+    if d.name != a.setup.stage_name() || d.start.is_some() {
+        out!("Stage {}, designed from {}.", a.setup.stage_name(), d.name);
+        super::print_start(&d);
+        out!("");
     }
     out_raw!("{}", table1::markdown(&cells, &table1::title(a.sensing)));
     Ok(())

@@ -34,7 +34,7 @@ pub struct TrackArgs {
     /// Stage and parameter files.
     #[command(flatten)]
     setup: super::SetupArgs,
-    /// Identified models for the sliding-mode controllers.
+    /// What the controllers are designed from.
     #[command(flatten)]
     design: super::DesignArgs,
     /// Noise seed.
@@ -56,7 +56,9 @@ pub fn run(a: &TrackArgs) -> CliResult {
             reason: "must be a finite frequency > 0 Hz".into(),
         });
     }
-    let params = a.setup.params()?;
+    let base = a.setup.stage()?;
+    let d = a.design.resolve(&a.setup, &base, &a.setup.stage_name())?;
+    let params = &d.params;
     let amplitude_um = a.amplitude.unwrap_or(params.reference.amplitude_um);
     if !(amplitude_um.is_finite() && amplitude_um > 0.0) {
         return Err(CliError::Flag {
@@ -65,7 +67,16 @@ pub fn run(a: &TrackArgs) -> CliResult {
             reason: "must be a finite amplitude > 0 um".into(),
         });
     }
-    let base = a.setup.stage()?;
+    if a.sensing == SensingMode::Ideal && a.design.has_models() {
+        return Err(nanoservo::Error::Argument {
+            setting: nanoservo::Setting::DesignModel,
+            value: "under ideal sensing".into(),
+            reason: "ideal sensing simulates the design model itself as the plant; design from \
+                     identified models under measured sensing"
+                .into(),
+        }
+        .into());
+    }
     let stage = base.with_mode1_shift(a.mode1_shift)?;
     let spec = RunSpec {
         shape: a.reference,
@@ -76,17 +87,19 @@ pub fn run(a: &TrackArgs) -> CliResult {
         seed: a.seed,
         record: a.csv.is_some(),
     };
-    // designed for the stage as configured, run on the shifted one
-    let source = a.design.source()?;
-    let lp = LoopBuilder::new(a.controller, &params, &stage)
-        .design_stage(&base)
+    // designed for the design stage (the stage as configured, unshifted, by default), run on
+    // the shifted stage
+    let lp = LoopBuilder::new(a.controller, params, &stage)
+        .design_stage(&d.stage)
         .sensing(a.sensing)
-        .design_source(&source)
         .build()?;
     let out = lp.run(&spec)?;
-    // the linearised loop on the simulated stage (measured sensing: the loop as deployed)
+    // the linearised loop: the controller designed from the design stage on the simulated
+    // stage (measured sensing: the loop as deployed)
     let margins = match a.sensing {
-        SensingMode::Measured => analysis::controller_margins(a.controller, &params, &stage)?,
+        SensingMode::Measured => {
+            analysis::controller_margins_on(a.controller, params, &d.stage, &stage)?
+        }
         SensingMode::Ideal => None,
     };
     if let Some(path) = &a.csv {
@@ -113,10 +126,14 @@ pub fn run(a: &TrackArgs) -> CliResult {
             "sensing": a.sensing,
             "order": lp.order,
             "loop": margins,
+            "stage": a.setup.stage_name(),
+            "design_from": d.name,
+            "design_model": lp.design,
+            "start": super::start_json(&d),
         });
         out!("{obj}");
     } else {
-        print_human(a, amplitude_um, &spec, &out, margins.as_ref(), lp.order);
+        print_human(a, amplitude_um, &spec, &out, margins.as_ref(), &lp, &d);
     }
     Ok(())
 }
@@ -163,13 +180,44 @@ fn print_human(
     spec: &RunSpec,
     out: &RunOutcome,
     m: Option<&[LoopReport; 3]>,
-    order: Option<usize>,
+    lp: &nanoservo::ClosedLoop,
+    d: &super::Design,
 ) {
+    let order = lp.order;
     out!(
         "nanoservo track: {} on {}",
         a.controller.name(),
         a.setup.stage_name()
     );
+    if d.name != a.setup.stage_name() {
+        out!("  design from {}", d.name);
+    }
+    super::print_start(d);
+    if let Some(dm) = &lp.design {
+        let hz = |v: &[[f64; 2]]| {
+            v.iter()
+                .filter(|r| r[1] >= 0.0)
+                .map(|r| {
+                    format!(
+                        "{:.1} Hz",
+                        (r[0] * r[0] + r[1] * r[1]).sqrt() / (2.0 * std::f64::consts::PI)
+                    )
+                })
+                .collect::<Vec<_>>()
+        };
+        let zeros = hz(&dm.zeros);
+        out!(
+            "  design      poles at {}, zeros of B(s) {}, static gain {:.4} um/V, delay {} sample(s)",
+            hz(&dm.poles).join(", "),
+            if zeros.is_empty() {
+                "none".to_string()
+            } else {
+                zeros.join(", ")
+            },
+            dm.static_gain_m_per_v * 1e6,
+            dm.delay_samples
+        );
+    }
     out!(
         "  reference   {}, {} Hz, {} um peak ({} um peak-to-peak) about y0 = {:.3} um",
         a.reference.name(),

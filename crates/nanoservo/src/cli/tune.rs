@@ -34,7 +34,7 @@ pub struct TuneArgs {
     /// Stage and parameter files.
     #[command(flatten)]
     setup: super::SetupArgs,
-    /// Identified models for the sliding-mode controllers.
+    /// What the controllers are designed and tuned from.
     #[command(flatten)]
     design: super::DesignArgs,
     /// Print one JSON object.
@@ -54,15 +54,15 @@ fn fmt_cells(s: &Scored) -> String {
 }
 
 pub fn run(a: &TuneArgs) -> CliResult {
-    let base = a.setup.params()?;
     let stage = a.setup.stage()?;
+    let d = a.design.resolve(&a.setup, &stage, &a.setup.stage_name())?;
+    let base = d.params.clone();
     let spec = TuneSpec {
         controller: a.controller,
         objective: a.objective,
         freqs_hz: a.freqs.clone(),
         budget: a.budget,
     };
-    let source = a.design.source()?;
     let bar = if std::io::stderr().is_terminal() && !a.json {
         let b = ProgressBar::new(a.budget as u64);
         b.set_style(
@@ -76,8 +76,11 @@ pub fn run(a: &TuneArgs) -> CliResult {
     let t = tune::tune(
         &spec,
         &base,
-        &stage,
-        &source,
+        nanoservo::control::Setup {
+            plant: &stage,
+            design: &d.stage,
+            source: &nanoservo::control::NO_SOURCE,
+        },
         &DifferentialEvolution { seed: a.seed },
         &|done, total| {
             bar.set_length(total as u64);
@@ -86,7 +89,8 @@ pub fn run(a: &TuneArgs) -> CliResult {
     )?;
     bar.finish_and_clear();
     // the tuned loop's margins (linear controllers), on the stage it was tuned on
-    let margins = nanoservo::analysis::controller_margins(a.controller, &t.params, &stage)?;
+    let margins =
+        nanoservo::analysis::controller_margins_on(a.controller, &t.params, &d.stage, &stage)?;
     let (c0, c1) = (t.start.cost, t.tuned.cost);
     let improvement = match (c0, c1) {
         (Some(a), Some(b)) => Some(100.0 * (a - b) / a),
@@ -127,6 +131,9 @@ pub fn run(a: &TuneArgs) -> CliResult {
                 "tuned": t.tuned,
                 "improvement_pct": improvement,
                 "loop": margins,
+                "stage": a.setup.stage_name(),
+                "design_from": d.name,
+                "start_scaling": super::start_json(&d),
                 "parameters": t.knobs.iter().map(|(n, v0, v1)| serde_json::json!({"name": n, "start": v0, "tuned": v1})).collect::<Vec<_>>(),
             })
         );
@@ -141,6 +148,10 @@ pub fn run(a: &TuneArgs) -> CliResult {
         a.objective.label(),
         freqs.join(", ")
     );
+    if d.name != a.setup.stage_name() {
+        out!("  design from {}", d.name);
+    }
+    super::print_start(&d);
     for (name, v0, v1) in &t.knobs {
         out!("  {name:<36} {v0:>12.5e} -> {v1:>12.5e}");
     }

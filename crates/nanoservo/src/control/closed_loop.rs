@@ -11,6 +11,35 @@ use crate::error::{Error, Result, Setting};
 use crate::sim::{self, RunOutcome, RunSpec, StagePlant};
 use crate::stage::StageConfig;
 
+/// The plant that is simulated, the stage the controllers are designed from, and identified
+/// models to design from (which then replace the design stage by their twin).
+#[derive(Clone, Copy, Debug)]
+pub struct Setup<'a> {
+    /// The plant (the stand-in for the hardware).
+    pub plant: &'a StageConfig,
+    /// The stage the controllers are designed and tuned from.
+    pub design: &'a StageConfig,
+    /// Identified models to design from.
+    pub source: &'a DesignSource,
+}
+
+/// No identified model.
+pub static NO_SOURCE: DesignSource = DesignSource {
+    model: None,
+    hysteresis: None,
+};
+
+impl<'a> Setup<'a> {
+    /// Designed for and run on `stage`.
+    pub fn on(stage: &'a StageConfig) -> Self {
+        Self {
+            plant: stage,
+            design: stage,
+            source: &NO_SOURCE,
+        }
+    }
+}
+
 /// How a loop is to be built: which controller, designed for which stage and models, run on
 /// which stage, sensing how.
 ///
@@ -47,6 +76,14 @@ impl<'a> LoopBuilder<'a> {
             sensing: SensingMode::Measured,
             source: None,
         }
+    }
+
+    /// `kind` with `params` on a [`Setup`]: designed from its design stage (or its identified
+    /// models), run on its plant.
+    pub fn for_setup(kind: ControllerKind, params: &'a Params, setup: Setup<'a>) -> Self {
+        Self::new(kind, params, setup.plant)
+            .design_stage(setup.design)
+            .design_source(setup.source)
     }
 
     /// Design for `design` while `stage` stays the plant that is simulated (robustness: the

@@ -23,10 +23,11 @@ pub mod notch_pid;
 mod params;
 pub mod pid;
 pub mod ppfi;
+pub mod scaling;
 pub mod smc;
 
 pub use crate::sim::reference::{MAX_PERIODS, ReferenceConfig};
-pub use closed_loop::{ClosedLoop, LoopBuilder};
+pub use closed_loop::{ClosedLoop, LoopBuilder, NO_SOURCE, Setup};
 pub use design_source::DesignSource;
 pub use params::DEFAULT_PARAMETERS_TOML;
 

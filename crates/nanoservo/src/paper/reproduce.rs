@@ -5,7 +5,7 @@ use super::protocol::{FREQUENCIES_HZ, INCREMENTS_PCT, SEED, SHOWCASE_FREQ_HZ};
 use super::report::{self, Outputs};
 use super::table1::{self, Cell, tuned_cells, tuned_title};
 use crate::analysis;
-use crate::control::{ControllerKind, DesignSource, Params, SensingMode};
+use crate::control::{ControllerKind, Params, SensingMode, Setup};
 use crate::error::{Result, Setting};
 use crate::optimize::DifferentialEvolution;
 use crate::stage::StageConfig;
@@ -60,22 +60,20 @@ pub fn run(
         }};
     }
     step!("Table 1, measured sensing", {
-        o.table_measured = table1::run(
+        o.table_measured = held(table1::run(
             params,
-            stage,
+            Setup::on(stage),
             SensingMode::Measured,
             SEED,
-            &DesignSource::default(),
-        )?;
+        )?)?;
     });
     step!("Table 1, ideal sensing", {
-        o.table_ideal = table1::run(
+        o.table_ideal = held(table1::run(
             params,
-            stage,
+            Setup::on(stage),
             SensingMode::Ideal,
             SEED,
-            &DesignSource::default(),
-        )?;
+        )?)?;
     });
     step!("Auto-tuning every controller", {
         for k in ControllerKind::ALL {
@@ -88,8 +86,7 @@ pub fn run(
             let t = tune::tune(
                 &spec,
                 params,
-                stage,
-                &DesignSource::default(),
+                Setup::on(stage),
                 &DifferentialEvolution { seed: SEED },
                 &|_, _| {},
             )?;
@@ -151,6 +148,23 @@ pub fn run(
     Ok(o)
 }
 
+/// The cells, or the first loop that did not hold as an error (the paper's evaluation needs
+/// every cell).
+fn held(cells: Vec<Cell>) -> Result<Vec<Cell>> {
+    if let Some(c) = cells.iter().find(|c| c.diverged.is_some()) {
+        return Err(crate::error::Error::Diverged {
+            t_s: 0.0,
+            reason: format!(
+                "{} at {} Hz: {}",
+                c.controller.name(),
+                c.freq_hz,
+                c.diverged.as_deref().unwrap_or("")
+            ),
+        });
+    }
+    Ok(cells)
+}
+
 fn save(fig: &super::plot::Figure, out: &Path, stem: &str) -> Result<Vec<PathBuf>> {
     let p = out.join(stem);
     fig.save(&p)?;
@@ -170,11 +184,11 @@ pub fn table_csv(measured: &[Cell], ideal: &[Cell], tuned: &[Cell]) -> String {
         for c in cells {
             let _ = writeln!(
                 s,
-                "{mode},{},{},{:.4},{:.4},{},{},{}",
+                "{mode},{},{},{},{},{},{},{}",
                 c.controller.name(),
                 c.freq_hz,
-                c.rms_pct,
-                c.max_pct,
+                c.rms_pct.map_or(String::new(), |v| format!("{v:.4}")),
+                c.max_pct.map_or(String::new(), |v| format!("{v:.4}")),
                 c.paper_rms_pct.map_or(String::new(), |v| format!("{v:.2}")),
                 c.paper_max_pct.map_or(String::new(), |v| format!("{v:.2}")),
                 c.order.map_or(String::new(), |n| n.to_string())

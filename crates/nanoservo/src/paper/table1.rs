@@ -1,10 +1,9 @@
 //! Table 1: every controller at 25, 50 and 100 Hz, beside the paper's figures.
 
 use super::protocol::{FREQUENCIES_HZ, paper_cell};
-use crate::control::{ControllerKind, DesignSource, LoopBuilder, Params, SensingMode};
+use crate::control::{ControllerKind, LoopBuilder, Params, SensingMode, Setup};
 use crate::error::{Error, Result};
 use crate::sim::RunSpec;
-use crate::stage::StageConfig;
 use crate::tune::Tuned;
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -18,10 +17,13 @@ pub struct Cell {
     pub sensing: SensingMode,
     /// Triangle frequency (Hz).
     pub freq_hz: f64,
-    /// eq. (57) (%).
-    pub rms_pct: f64,
-    /// eq. (58) (%).
-    pub max_pct: f64,
+    /// eq. (57) (%); `null` when the loop did not hold.
+    pub rms_pct: Option<f64>,
+    /// eq. (58) (%); `null` when the loop did not hold.
+    pub max_pct: Option<f64>,
+    /// Why the loop did not hold (`null` when it did): a loop that diverges is reported as
+    /// such, never as numbers.
+    pub diverged: Option<String>,
     /// Design order (sliding-mode controllers; `null` for the linear ones).
     pub order: Option<usize>,
     /// The paper's eq. (57) figure (`null` beyond the paper).
@@ -31,16 +33,15 @@ pub struct Cell {
 }
 
 /// Run every controller of the registry at Table 1's frequencies (in parallel) for a sensing
-/// mode, the sliding-mode controllers designed from `source` (empty: from the stage).
+/// mode, designed from the setup's design stage (or identified models) and run on its plant.
 ///
 /// # Errors
-/// A controller cannot be built, or a run diverges (named with the controller and frequency).
+/// A controller cannot be built. A run that diverges is a cell with [`Cell::diverged`].
 pub fn run(
     params: &Params,
-    stage: &StageConfig,
+    setup: Setup<'_>,
     sensing: SensingMode,
     seed: u64,
-    source: &DesignSource,
 ) -> Result<Vec<Cell>> {
     let jobs: Vec<(ControllerKind, f64)> = ControllerKind::ALL
         .iter()
@@ -48,28 +49,28 @@ pub fn run(
         .collect();
     jobs.par_iter()
         .map(|&(kind, freq_hz)| {
-            let lp = LoopBuilder::new(kind, params, stage)
+            let lp = LoopBuilder::for_setup(kind, params, setup)
                 .sensing(sensing)
-                .design_source(source)
                 .build()?;
             let spec = RunSpec {
                 seed,
                 ..RunSpec::triangle(&params.reference, freq_hz)
             };
-            let out = lp.run(&spec).map_err(|e| match e {
-                Error::Diverged { t_s, reason } => Error::Diverged {
-                    t_s,
-                    reason: format!("{} at {freq_hz} Hz: {reason}", kind.name()),
-                },
-                other => other,
-            })?;
             let paper = paper_cell(kind, freq_hz);
+            let (rms, max, diverged) = match lp.run(&spec) {
+                Ok(out) => (Some(out.metrics.rms_pct), Some(out.metrics.max_pct), None),
+                Err(Error::Diverged { t_s, reason }) => {
+                    (None, None, Some(format!("at t = {t_s:.4} s: {reason}")))
+                }
+                Err(e) => return Err(e),
+            };
             Ok(Cell {
                 controller: kind,
                 sensing,
                 freq_hz,
-                rms_pct: out.metrics.rms_pct,
-                max_pct: out.metrics.max_pct,
+                rms_pct: rms,
+                max_pct: max,
+                diverged,
                 order: lp.order,
                 paper_rms_pct: paper.map(|p| p.0),
                 paper_max_pct: paper.map(|p| p.1),
@@ -112,12 +113,13 @@ pub fn markdown(cells: &[Cell], title: &str) -> String {
                         } else {
                             (c.rms_pct, c.paper_rms_pct)
                         };
+                        let ours = ours.map_or("diverged".to_string(), |v| format!("{v:.2}"));
                         match paper {
                             Some(p) => {
-                                let _ = write!(s, " {ours:.2} ({p:.2}) |");
+                                let _ = write!(s, " {ours} ({p:.2}) |");
                             }
                             None => {
-                                let _ = write!(s, " {ours:.2} |");
+                                let _ = write!(s, " {ours} |");
                             }
                         }
                     }
@@ -130,6 +132,15 @@ pub fn markdown(cells: &[Cell], title: &str) -> String {
     if beyond {
         s.push_str(
             "\nRows beyond the paper have no printed figure: they are nanoservo's benchmarks.\n",
+        );
+    }
+    for c in cells.iter().filter(|c| c.diverged.is_some()) {
+        let _ = writeln!(
+            s,
+            "\n{} at {} Hz does not hold: {}.",
+            c.controller.label(),
+            c.freq_hz,
+            c.diverged.as_deref().unwrap_or("")
         );
     }
     if let Some(n) = cells.iter().find_map(|c| c.order) {
@@ -155,8 +166,9 @@ pub fn tuned_cells(tuned: &[(ControllerKind, Tuned)], reference: &[Cell]) -> Vec
                 controller: *k,
                 sensing: SensingMode::Measured,
                 freq_hz: f,
-                rms_pct: rms,
-                max_pct: max,
+                rms_pct: Some(rms),
+                max_pct: Some(max),
+                diverged: None,
                 order: paper.and_then(|c| c.order),
                 paper_rms_pct: paper.and_then(|c| c.paper_rms_pct),
                 paper_max_pct: paper.and_then(|c| c.paper_max_pct),

@@ -1,0 +1,112 @@
+//! Starting parameters for a stage other than the reference: the paper's gains belong to the
+//! reference stage (716 Hz first mode, small-signal gain 0.54 V/V). For another design stage
+//! they are scaled by its first mode (`r_f = f1 / 716 Hz`) and its small-signal gain
+//! (`r_g = G(0) / 0.54`), so that every loop keeps its shape relative to the plant:
+//!
+//! - PID and notch-PID (`C(s) = kp + ki/s + kd s`, the loop gain `C G` scaled in frequency by
+//!   `r_f` and in gain by `1/r_g`): `kp/r_g`, `ki r_f/r_g`, `kd/(r_f r_g)`, the derivative
+//!   corner times `r_f` (below 40 % of Nyquist);
+//! - PPF+I: the PPF's natural frequency times `r_f`, its static gain over `r_g`, `ki r_f/r_g`;
+//! - sliding-mode controllers: `β/r_f` (the surface's bandwidth follows the first mode) and the
+//!   reaching rates `φ1`, `φ2` and the LSMC's `k_linear` times `r_f`; the design model carries
+//!   the plant's gain itself.
+//!
+//! The loop's delay does not scale, so a scaled loop need not hold: [`crate::tune`] checks it
+//! and backs the gains off until it does.
+
+use super::Params;
+use super::smc::dominant_poles;
+use crate::lti::C64;
+use crate::stage::StageConfig;
+use std::f64::consts::PI;
+
+/// How a design stage differs from the reference stage.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct StageScale {
+    /// First dominant mode over the reference's (716 Hz).
+    pub first_mode_ratio: f64,
+    /// Small-signal static gain (amplifier input to sensor, centred minor loop) over the
+    /// reference's.
+    pub gain_ratio: f64,
+}
+
+/// The first dominant mode (Hz) of a stage's mechanics: the lowest pole pair that no zero
+/// cancels.
+pub fn first_mode_hz(stage: &StageConfig) -> f64 {
+    let g = stage.mechanics_zpk();
+    dominant_poles(&g, 2)
+        .and_then(|p| p.first().copied())
+        .map_or_else(
+            || stage.mechanics.modes[stage.first_mode_index()].freq_hz,
+            |p| p.norm() / (2.0 * PI),
+        )
+}
+
+/// Small-signal static gain (amplifier input V to sensor V) on the centred minor loop.
+pub fn small_signal_gain(stage: &StageConfig) -> f64 {
+    stage
+        .chain_zpk(stage.hysteresis_slopes().1)
+        .eval(C64::new(0.0, 0.0))
+        .re
+}
+
+impl StageScale {
+    /// `stage` against the reference stage.
+    pub fn of(stage: &StageConfig) -> Self {
+        let reference = StageConfig::reference();
+        Self {
+            first_mode_ratio: first_mode_hz(stage) / first_mode_hz(&reference),
+            gain_ratio: small_signal_gain(stage) / small_signal_gain(&reference),
+        }
+    }
+}
+
+impl Params {
+    /// These parameters (the paper's, for the reference stage) scaled for `stage` (see the
+    /// module docs); unchanged for the reference stage itself.
+    pub fn scaled_for(&self, stage: &StageConfig) -> (Params, StageScale) {
+        let sc = StageScale::of(stage);
+        if *stage == StageConfig::reference() {
+            return (self.clone(), sc);
+        }
+        let (rf, rg) = (sc.first_mode_ratio, sc.gain_ratio);
+        let corner_cap = 0.4 * 0.5 * stage.timing.sample_rate_hz;
+        let mut p = self.clone();
+        for (kp, ki, kd, corner) in [
+            (
+                &mut p.pid.kp,
+                &mut p.pid.ki,
+                &mut p.pid.kd,
+                &mut p.pid.derivative_cutoff_hz,
+            ),
+            (
+                &mut p.notch_pid.kp,
+                &mut p.notch_pid.ki,
+                &mut p.notch_pid.kd,
+                &mut p.notch_pid.derivative_cutoff_hz,
+            ),
+        ] {
+            *kp /= rg;
+            *ki *= rf / rg;
+            *kd /= rf * rg;
+            *corner = (*corner * rf).min(corner_cap);
+        }
+        // C_PPF(s) = b/(s² + a1 s + a0): ω² = a0 times rf², static gain b/a0 over rg
+        let den = &mut p.ppf_i.ppf_den;
+        if den.len() == 3 {
+            den[1] *= rf;
+            den[2] *= rf * rf;
+        }
+        let n = p.ppf_i.ppf_num.len();
+        for (i, b) in p.ppf_i.ppf_num.iter_mut().enumerate() {
+            // coefficient of s^(n-1-i) against s^0 of the denominator
+            *b *= rf.powi(2 - (n - 1 - i) as i32) / rg;
+        }
+        p.ppf_i.ki *= rf / rg;
+        p.smc.measured_beta /= rf;
+        p.proposed.phi1 *= rf;
+        p.proposed.phi2 *= rf;
+        p.lsmc.k_linear *= rf;
+        (p, sc)
+    }
+}
