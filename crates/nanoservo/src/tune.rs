@@ -56,6 +56,32 @@ pub struct TuneSpec {
     pub freqs_hz: Vec<f64>,
     /// Cost evaluations (approximate).
     pub budget: usize,
+    /// Demand that every candidate also holds on [`robust_variants`] of the design stage (for
+    /// a stage that is a model of the hardware, such as a twin: the tuned loop must survive
+    /// the model's error); the cost stays the nominal stage's.
+    pub robust: bool,
+}
+
+/// Static-gain factor of the robustness variants (`x 1.25` and `/ 1.25`: 1.9 dB).
+pub const ROBUST_GAIN: f64 = 1.25;
+
+/// Variants of a stage a robustly tuned loop must also hold on: its static gain times and over
+/// [`ROBUST_GAIN`], and an extra first-order lag at the Nyquist frequency (a model's error
+/// grows above its band: the lag is 27° at half of Nyquist, a third of a sample there).
+pub fn robust_variants(stage: &StageConfig) -> Vec<StageConfig> {
+    let mut out = Vec::new();
+    for f in [ROBUST_GAIN, 1.0 / ROBUST_GAIN] {
+        let mut s = stage.clone();
+        s.mechanics.dc_gain *= f;
+        out.push(s);
+    }
+    let mut s = stage.clone();
+    let nyquist = 0.5 * stage.timing.sample_rate_hz;
+    let bw = s.amplifier.bandwidth_hz;
+    // two first-order lags as one with the sum of their time constants
+    s.amplifier.bandwidth_hz = 1.0 / (1.0 / bw + 1.0 / nyquist);
+    out.push(s);
+    out
 }
 
 /// Metrics of one parameter set.
@@ -93,14 +119,40 @@ pub fn score(spec: &TuneSpec, params: &Params, setup: Setup<'_>) -> Scored {
         cost: None,
     };
     // linear controllers: closed-loop stability of the linearised loop at every slope (the
-    // controller designed from the design stage, on the plant)
-    match spec.controller.spec().feedback(params, setup.design) {
-        Ok(Some(k)) => match analysis::analyse_over_hysteresis(setup.plant, &k) {
-            Ok(r) if r.iter().all(|x| x.stable()) => {}
-            _ => return infeasible,
-        },
-        Ok(None) => {}
+    // controller designed from the design stage, on the plant and, robust, its variants)
+    let variants = if spec.robust {
+        robust_variants(setup.plant)
+    } else {
+        vec![]
+    };
+    let stable_on = |k: &crate::lti::StateSpace, st: &StageConfig| {
+        analysis::analyse_over_hysteresis(st, k).is_ok_and(|r| r.iter().all(|x| x.stable()))
+    };
+    let linear = match spec.controller.spec().feedback(params, setup.design) {
+        Ok(Some(k)) => {
+            if !(stable_on(&k, setup.plant) && variants.iter().all(|v| stable_on(&k, v))) {
+                return infeasible;
+            }
+            true
+        }
+        Ok(None) => false,
         Err(_) => return infeasible,
+    };
+    // sliding-mode controllers, robust: the loop must hold on every variant
+    if !linear {
+        for v in &variants {
+            let Ok(lp) =
+                LoopBuilder::for_setup(spec.controller, params, Setup { plant: v, ..setup })
+                    .build()
+            else {
+                return infeasible;
+            };
+            for &f in &spec.freqs_hz {
+                if lp.run(&RunSpec::triangle(&params.reference, f)).is_err() {
+                    return infeasible;
+                }
+            }
+        }
     }
     let Ok(lp) = LoopBuilder::for_setup(spec.controller, params, setup).build() else {
         return infeasible;
@@ -149,7 +201,8 @@ pub struct StartingPoint {
 /// The paper's parameters for `design` when none are given: unchanged for the reference
 /// stage; for any other, scaled from its first mode and gain
 /// ([`Params::scaled_for`](crate::control::Params::scaled_for)), then each loop checked on
-/// `design` and backed off until it holds: a linear controller's gains times
+/// `design` (and its [`robust_variants`]) and backed off until it holds: a linear controller's
+/// gains times
 /// [`GAIN_BACK_OFF`] until its linearised loop has every closed-loop pole inside the unit
 /// circle at every hysteresis slope, a sliding-mode controller's observer disturbance step
 /// times [`OBSERVER_BACK_OFF`] (and every third step its `β` times [`BETA_BACK_OFF`]) until
@@ -166,14 +219,25 @@ pub fn starting_params(base: &Params, design: &StageConfig) -> StartingPoint {
         };
     }
     for kind in ControllerKind::ALL {
+        // the design stage and its robustness variants: a start that a robust tuning accepts
+        let plants: Vec<StageConfig> = std::iter::once(design.clone())
+            .chain(robust_variants(design))
+            .collect();
         let holds = |p: &Params| -> bool {
             match kind.spec().feedback(p, design) {
-                Ok(Some(k)) => analysis::analyse_over_hysteresis(design, &k)
-                    .is_ok_and(|r| r.iter().all(|x| x.stable())),
-                Ok(None) => LoopBuilder::new(kind, p, design).build().is_ok_and(|lp| {
-                    HOLD_CHECK_FREQS_HZ
-                        .iter()
-                        .all(|&f| lp.run(&RunSpec::triangle(&p.reference, f)).is_ok())
+                Ok(Some(k)) => plants.iter().all(|st| {
+                    analysis::analyse_over_hysteresis(st, &k)
+                        .is_ok_and(|r| r.iter().all(|x| x.stable()))
+                }),
+                Ok(None) => plants.iter().all(|st| {
+                    LoopBuilder::new(kind, p, st)
+                        .design_stage(design)
+                        .build()
+                        .is_ok_and(|lp| {
+                            HOLD_CHECK_FREQS_HZ
+                                .iter()
+                                .all(|&f| lp.run(&RunSpec::triangle(&p.reference, f)).is_ok())
+                        })
                 }),
                 Err(_) => false,
             }

@@ -4,6 +4,8 @@ mod cli;
 mod control;
 mod ident;
 mod lti;
+mod own_stage;
+mod records;
 mod sim;
 mod smc;
 mod stage;

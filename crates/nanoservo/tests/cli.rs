@@ -92,8 +92,10 @@ fn a_stage_file_with_a_missing_field_is_named() {
 
 #[test]
 fn a_diverging_stage_is_an_error_not_a_number() {
-    // three times the gain: the PPF's positive feedback loses its static margin
+    // three times the gain: the PPF's positive feedback loses its static margin with the
+    // paper's gains as printed (the scaled start, without --params, holds: see own_stage.rs)
     let p = crate::reference_stage_with("hot.toml", "dc_gain = 1.0 ", "dc_gain = 3.0 ");
+    let printed = concat!(env!("CARGO_MANIFEST_DIR"), "/data/default_parameters.toml");
     let (code, out, err) = run_cli(&[
         "track",
         "--controller",
@@ -103,6 +105,8 @@ fn a_diverging_stage_is_an_error_not_a_number() {
         "--json",
         "--stage",
         p.to_str().unwrap(),
+        "--params",
+        printed,
     ]);
     assert_ne!(code, 0);
     assert!(err.contains("simulation failed"), "{err}");

@@ -27,6 +27,12 @@ fn stage_c() -> StageConfig {
     StageConfig::example("stage_c").expect("shipped example stage")
 }
 
+/// Stage D: `data/stages/stage_d.toml`, a 25 kHz loop with a bipolar amplifier and a second
+/// mode beside an anti-resonance (the end-to-end tests' own stage).
+pub fn stage_d() -> StageConfig {
+    StageConfig::example("stage_d").expect("shipped example stage")
+}
+
 fn settings(estimator: Estimator) -> LinearSettings {
     LinearSettings {
         poles: Some(10),
@@ -76,20 +82,37 @@ fn check_frf_acceptance(stage: &StageConfig, name: &str) {
         0,
         "{name}: {faults:?}"
     );
-    let m = identify(&rec, &settings(Estimator::Auto), name).unwrap();
+    // default options: orders and delay from the data
+    let m = identify(&rec, &defaults(), name).unwrap();
     assert_eq!(
         m.fit.estimator,
         Estimator::Fourier,
         "{name}: protocol record is at rest"
     );
-    assert_eq!((m.zpk.poles().len(), m.zpk.zeros().len()), (10, 4));
+    assert_eq!(
+        m.delay_samples, stage.timing.computational_delay_samples,
+        "{name}: {:?}",
+        m.fit.delay_candidates
+    );
     assert!(m.zpk.poles().iter().all(|p| p.re < 0.0), "{name}: stable");
+    // the virtual stage's own experiment: nothing to warn about
+    assert!(m.warnings.is_empty(), "{name}: {:?}", m.warnings);
     let (med, max) = errors_against_truth(stage, &m);
-    // acceptance: median <= 3 %, max <= 10 %
+    // acceptance (issue 9): median <= 1 %, max <= 5 %; achieved 0.02-0.15 % / 0.16-1.0 %
     assert!(
-        med <= 0.03 && max <= 0.10,
+        med <= 0.005 && max <= 0.02,
         "{name}: median {med}, max {max}"
     );
+}
+
+/// `identify`'s default options (orders and delay found from the data).
+fn defaults() -> LinearSettings {
+    LinearSettings {
+        poles: None,
+        zeros: None,
+        delay: DelaySpec::Auto { max: 4 },
+        ..settings(Estimator::Auto)
+    }
 }
 
 #[test]
@@ -105,6 +128,11 @@ fn stage_b_frf_matches_the_true_small_signal_plant() {
 #[test]
 fn stage_c_frf_matches_the_true_small_signal_plant() {
     check_frf_acceptance(&stage_c(), "stage C");
+}
+
+#[test]
+fn stage_d_frf_matches_the_true_small_signal_plant() {
+    check_frf_acceptance(&stage_d(), "stage D");
 }
 
 #[test]
@@ -251,6 +279,8 @@ fn check_hysteresis_acceptance(stage: &StageConfig, name: &str) {
         rms <= 1.0 && max <= 3.0,
         "{name}: element RMS {rms} %, max {max} %"
     );
+    // the virtual stage's own experiment: nothing to warn about
+    assert!(m.warnings.is_empty(), "{name}: {:?}", m.warnings);
     // the bounded class holds (BoucWenParams::new enforced it)
     let p = m.params;
     assert!(p.alpha1() > 0.0 && p.alpha2() + p.alpha3() > 0.0 && p.alpha2() >= p.alpha3());
@@ -272,6 +302,11 @@ fn stage_c_bouc_wen_is_identified() {
 }
 
 #[test]
+fn stage_d_bouc_wen_is_identified() {
+    check_hysteresis_acceptance(&stage_d(), "stage D");
+}
+
+#[test]
 fn hysteresis_identification_is_reproducible_for_a_seed() {
     let st = StageConfig::reference();
     let mut cycle = HysteresisCycle::for_stage(&st);
@@ -290,11 +325,15 @@ fn hysteresis_identification_is_reproducible_for_a_seed() {
 
 #[test]
 fn record_round_trips_and_accepts_any_column_order() {
-    let text = "# comment\ny,extra,t,u\n1.5,x,0.0,2\n1.25,y,0.5,3\n\n1.0,z,1.0,4\n";
+    let text = "# comment\ny,extra,t,u\n1.5,x,0.0,2\n1.25,y,0.0005,3\n\n1.0,z,0.0010,4\n";
     let r = Record::from_csv_str(text, "mine.csv").unwrap();
     assert_eq!(r.u, vec![2.0, 3.0, 4.0]);
     assert_eq!(r.y, vec![1.5, 1.25, 1.0]);
-    assert_eq!(r.sample_period_s, 0.5);
+    assert!(
+        (r.sample_period_s - 5e-4).abs() < 1e-15,
+        "{}",
+        r.sample_period_s
+    );
     let rec = Record {
         t0_s: 0.0,
         sample_period_s: 1.0 / 20_000.0,
@@ -548,7 +587,10 @@ fn cli_chirp_experiment_and_identify_json() {
 
 #[test]
 fn cli_identify_rejects_bad_arguments_clearly() {
-    let rec = tmp("cli_small.csv", "t,u,y\n0,5,1\n0.00005,5,1\n0.0001,5,1\n");
+    let rec = tmp(
+        "cli_small.csv",
+        "t,u,y\n0,5,1\n0.00005,5.1,1.1\n0.0001,5.2,1.05\n",
+    );
     let r = rec.to_str().unwrap();
     let no_y = tmp("cli_no_y.csv", "t,u,x\n0,5,1\n0.00005,5,1\n");
     for (args, needle) in [
@@ -707,49 +749,41 @@ fn near_cancelling_pole_zero_pairs_are_reported() {
 }
 
 #[test]
-fn automatic_delay_gives_a_sampled_model_that_matches_whatever_it_picks() {
-    // In band a rational G trades samples of delay against its own lag (or the lag of the
-    // plant's out-of-band dynamics it leaves out), so the delay is not identifiable from a
-    // band-limited record: `auto` keeps the largest that fits within 1.2 of the best, and the
-    // sampled model z^-d ZOH{G} matches the true plant whichever it is. Only the known delay
-    // makes G itself the continuous plant (the default, 1, is the virtual stage's).
+fn the_delay_is_found_from_the_data_by_default() {
+    // A high-order G can trade samples of delay against its own lag; the simplest structure
+    // that fits cannot, so the default (orders and delay from the data) finds the record's
+    // delay, and told it, G is the continuous plant either way.
     for true_delay in [0, 2] {
         let mut st = StageConfig::reference();
         st.timing.computational_delay_samples = true_delay;
         let (rec, _) = run_chirp(&st, 4, &Chirp::paper()).unwrap();
-        let s = LinearSettings {
-            delay: DelaySpec::Auto { max: 4 },
-            ..settings(Estimator::Auto)
-        };
-        let m = identify(&rec, &s, "delay").unwrap();
+        let m = identify(&rec, &defaults(), "delay").unwrap();
         assert_eq!(m.fit.delay_candidates.len(), 5);
+        assert_eq!(m.delay_samples, true_delay, "{:?}", m.fit.delay_candidates);
+        let (med, max) = errors_against_truth(&st, &m);
         assert!(
-            m.delay_samples >= true_delay,
-            "{:?}",
-            m.fit.delay_candidates
-        );
-        let truth = discrete_plant(&st, st.hysteresis_slopes().1).unwrap();
-        let e: Vec<f64> = (0..2000)
-            .map(|i| {
-                let f = 10.0 * 150f64.powf(i as f64 / 1999.0);
-                let t = truth.freq_response_hz(f).unwrap();
-                (m.sampled_response_hz(f) - t).norm() / t.norm()
-            })
-            .collect();
-        let max = e.iter().cloned().fold(0.0, f64::max);
-        assert!(
-            median(&e) <= 0.03 && max <= 0.10,
-            "delay {true_delay}: {max}"
-        );
-        // told the delay, G is the continuous plant
-        let s = LinearSettings {
-            delay: DelaySpec::Samples(true_delay),
-            ..settings(Estimator::Auto)
-        };
-        let (med, max) = errors_against_truth(&st, &identify(&rec, &s, "delay").unwrap());
-        assert!(
-            med <= 0.03 && max <= 0.10,
+            med <= 0.005 && max <= 0.02,
             "delay {true_delay}: {med} {max}"
         );
+        // with the paper's fixed delay of 1 the record with none is fitted far worse (a
+        // rational G cannot lead by a sample)
+        if true_delay == 0 {
+            let fixed = identify(&rec, &settings(Estimator::Auto), "delay").unwrap();
+            let (_, max1) = errors_against_truth_sampled(&st, &fixed);
+            assert!(max1 > 5.0 * max, "fixed delay 1: max {max1} vs {max}");
+        }
     }
+}
+
+/// Sampled-model errors only (a model with the wrong delay has a `G` that is not the plant).
+fn errors_against_truth_sampled(stage: &StageConfig, m: &IdentifiedModel) -> (f64, f64) {
+    let truth = discrete_plant(stage, stage.hysteresis_slopes().1).unwrap();
+    let e: Vec<f64> = (0..2000)
+        .map(|i| {
+            let f = 10.0 * 150f64.powf(i as f64 / 1999.0);
+            let t = truth.freq_response_hz(f).unwrap();
+            (m.sampled_response_hz(f) - t).norm() / t.norm()
+        })
+        .collect();
+    (median(&e), e.iter().cloned().fold(0.0, f64::max))
 }

@@ -6,6 +6,7 @@ use nanoservo::analysis;
 use nanoservo::control::smc::{self, DesignSpec, ObserverTuning};
 use nanoservo::control::{
     AnyController, ClosedLoop, ControllerKind, DesignSource, LoopBuilder, Params, SensingMode,
+    Setup,
 };
 use nanoservo::lti::{C64, Zpk};
 use nanoservo::paper::protocol::FREQUENCIES_HZ;
@@ -35,12 +36,12 @@ fn cell(cells: &[Cell], k: ControllerKind, f: f64) -> &Cell {
 /// PPF+I and LSMC at 25, 50, 100 Hz, and none of its figures exceeds twice the paper's.
 #[test]
 fn measured_sensing_table1_acceptance() {
+    let reference = StageConfig::reference();
     let cells = table1::run(
         &Params::paper(),
-        &StageConfig::reference(),
+        Setup::on(&reference),
         SensingMode::Measured,
         1,
-        &DesignSource::default(),
     )
     .unwrap();
     for f in FREQUENCIES_HZ {
@@ -53,20 +54,19 @@ fn measured_sensing_table1_acceptance() {
         ] {
             let o = cell(&cells, other, f);
             assert!(
-                p.max_pct < o.max_pct && p.rms_pct < o.rms_pct,
+                p.max_pct.unwrap() < o.max_pct.unwrap() && p.rms_pct.unwrap() < o.rms_pct.unwrap(),
                 "{f} Hz: proposed {p:?} vs {o:?}"
             );
         }
         let (paper_max, paper_rms) = (p.paper_max_pct.unwrap(), p.paper_rms_pct.unwrap());
+        let (max, rms) = (p.max_pct.unwrap(), p.rms_pct.unwrap());
         assert!(
-            p.max_pct <= 2.0 * paper_max,
-            "{f} Hz MAX {} vs paper {paper_max}",
-            p.max_pct
+            max <= 2.0 * paper_max,
+            "{f} Hz MAX {max} vs paper {paper_max}"
         );
         assert!(
-            p.rms_pct <= 2.0 * paper_rms,
-            "{f} Hz RMS {} vs paper {paper_rms}",
-            p.rms_pct
+            rms <= 2.0 * paper_rms,
+            "{f} Hz RMS {rms} vs paper {paper_rms}"
         );
     }
 }

@@ -50,6 +50,10 @@ struct ChirpArgs {
     /// Noise seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Record layout: `csv` (`t,u,y` in s and V) or `labview` (a LabVIEW-style tab file with
+    /// a preamble, time in ms and voltages in mV, as a lab's DAQ writes it).
+    #[arg(long, value_parser = ["csv", "labview"], default_value = "csv")]
+    format: String,
 }
 
 /// Arguments of `experiment hysteresis`.
@@ -73,6 +77,10 @@ struct HysteresisArgs {
     /// Noise seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Record layout: `csv` (`t,u,y` in s and V) or `labview` (a LabVIEW-style tab file with
+    /// a preamble, time in ms and voltages in mV, as a lab's DAQ writes it).
+    #[arg(long, value_parser = ["csv", "labview"], default_value = "csv")]
+    format: String,
 }
 
 fn stage(path: &Option<PathBuf>) -> Result<StageConfig> {
@@ -94,7 +102,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult {
                 sweep: c.sweep,
             };
             let (rec, faults) = run_chirp(&st, c.seed, &chirp)?;
-            rec.write_csv(&c.out)?;
+            write(&rec, &c.out, &c.format)?;
             out!(
                 "nanoservo experiment chirp: {:?} sweep {}-{} Hz over {} s, {} V about the bias \
                  {} V (precondition: the sweep once, then rest; recorded: rest, sweep, rest)",
@@ -116,7 +124,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult {
             cycle.period_s = h.period;
             cycle.levels = h.levels;
             let (rec, faults) = run_hysteresis(&st, h.seed, &cycle)?;
-            rec.write_csv(&h.out)?;
+            write(&rec, &h.out, &h.format)?;
             let b = st.operating_point.bias_v;
             out!(
                 "nanoservo experiment hysteresis: {} levels x {} periods of {} s, up to {} V \
@@ -132,6 +140,13 @@ pub fn run(a: &ExperimentArgs) -> CliResult {
         }
     }
     Ok(())
+}
+
+fn write(rec: &Record, path: &std::path::Path, format: &str) -> Result<()> {
+    match format {
+        "labview" => rec.write_labview(path),
+        _ => rec.write_csv(path),
+    }
 }
 
 fn report(path: &std::path::Path, rec: &Record, f: Faults) {

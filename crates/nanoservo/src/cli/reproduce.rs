@@ -17,6 +17,10 @@ pub struct ReproduceArgs {
     /// Evaluations per controller for the auto-tuned row of Table 1.
     #[arg(long, default_value_t = TUNE_BUDGET)]
     tune_budget: usize,
+    /// Stage file (e.g. a twin from `stage build`) instead of the embedded reference stage; the
+    /// paper's parameters are then scaled for it (see `track`).
+    #[arg(long)]
+    stage: Option<PathBuf>,
 }
 
 /// A bar on a terminal, a plain log otherwise.
@@ -44,8 +48,15 @@ impl Progress for Log {
 }
 
 pub fn run(a: &ReproduceArgs) -> CliResult {
-    let params = Params::paper();
-    let stage = StageConfig::reference();
+    let stage = match &a.stage {
+        Some(p) => StageConfig::from_file(p)?,
+        None => StageConfig::reference(),
+    };
+    let start = nanoservo::tune::starting_params(&Params::paper(), &stage);
+    for n in &start.notes {
+        eprintln!("[reproduce] starting parameters: {n}");
+    }
+    let params = start.params;
     let mut log = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         let b = indicatif::ProgressBar::new(reproduce::STEPS as u64);
         b.set_style(

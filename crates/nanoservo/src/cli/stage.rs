@@ -37,7 +37,7 @@ struct BuildArgs {
     #[arg(long, allow_negative_numbers = true)]
     amp_gain: Option<f64>,
     /// Amplifier output range MIN,MAX (V); default 0,200.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     amp_range: Option<String>,
     /// Sensor sensitivity (V/um); default 0.2.
     #[arg(long, allow_negative_numbers = true)]
@@ -53,13 +53,13 @@ struct BuildArgs {
     #[arg(long)]
     dac_bits: Option<u32>,
     /// DAC range MIN,MAX (V); default -10,10.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     dac_range: Option<String>,
     /// ADC resolution (bits); default 16.
     #[arg(long)]
     adc_bits: Option<u32>,
     /// ADC range MIN,MAX (V); default -10,10.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     adc_range: Option<String>,
     /// Loop delay: samples from reading the ADC to the command reaching the DAC; default: the
     /// model's record delay.

@@ -37,6 +37,11 @@ pub struct TuneArgs {
     /// What the controllers are designed and tuned from.
     #[command(flatten)]
     design: super::DesignArgs,
+    /// Robustness demanded of every candidate: `auto` (default) demands it of any stage but
+    /// the embedded reference (a stage file, a twin above all, is a model of hardware, and the
+    /// tuned loop must survive the model's error), `on` or `off` always.
+    #[arg(long, value_parser = ["auto", "on", "off"], default_value = "auto")]
+    robust: String,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -62,6 +67,11 @@ pub fn run(a: &TuneArgs) -> CliResult {
         objective: a.objective,
         freqs_hz: a.freqs.clone(),
         budget: a.budget,
+        robust: match a.robust.as_str() {
+            "on" => true,
+            "off" => false,
+            _ => d.stage != nanoservo::stage::StageConfig::reference(),
+        },
     };
     let bar = if std::io::stderr().is_terminal() && !a.json {
         let b = ProgressBar::new(a.budget as u64);

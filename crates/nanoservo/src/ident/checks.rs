@@ -217,6 +217,20 @@ pub const MIN_PERIODS: f64 = 20.0;
 
 /// Checks of a chirp record before estimating (clipping, excitation, noise, drift, length).
 pub fn record_findings(record: &Record, s: &LinearSettings) -> Vec<Finding> {
+    let moves = |v: &[f64]| v.iter().any(|x| *x != v[0]);
+    if !moves(&record.u) || !moves(&record.y) {
+        return vec![Finding::unusable(
+            format!(
+                "excitation: the {} column is constant: nothing to identify",
+                if moves(&record.u) {
+                    "output"
+                } else {
+                    "command"
+                }
+            ),
+            "a chirp of the command over the band, with the sensor's output recorded",
+        )];
+    }
     let mut out = clipping_findings(record);
     let n = record.len();
     let drift = output_drift(record, s.fmin_hz);
@@ -532,28 +546,14 @@ pub fn model_findings(m: &IdentifiedModel, est: &FrfEstimate, s: &LinearSettings
         )));
     }
     // a requested order the data do not support: the selection's parsimonious structure
-    if let (Some(n), Some(z)) = (s.poles, s.zeros) {
-        if m.fit.order_converged {
-            if let Some(t) = m
-                .fit
-                .structures
-                .iter()
-                .filter(|t| t.clean && t.weighted_sse.is_some_and(|e| e <= m.fit.order_threshold))
-                .min_by_key(|t| (t.poles + t.zeros, t.poles))
-            {
-                let dirty = !far.is_empty() || !m.fit.cancelling_pairs.is_empty();
-                if t.poles + t.zeros < n + z && dirty {
-                    out.push(Finding::warning(format!(
-                        "order: {n} poles and {z} zeros were asked for, but the data support \
-                         {} poles and {} zeros (within {:.0} % of the best weighted error, \
-                         with no root the data do not determine): let the orders be chosen \
-                         from the data",
-                        t.poles,
-                        t.zeros,
-                        100.0 * super::structure::ORDER_TOLERANCE
-                    )));
-                }
-            }
+    if let (Some(n), Some(z), Some((sp, sz))) = (s.poles, s.zeros, m.fit.supported_orders) {
+        let dirty = !far.is_empty() || !m.fit.cancelling_pairs.is_empty();
+        if sp + sz < n + z && dirty {
+            out.push(Finding::warning(format!(
+                "order: {n} poles and {z} zeros were asked for, but the data support {sp} poles \
+                 and {sz} zeros (the simplest structure that fits as well, with no root the data \
+                 do not determine): let the orders be chosen from the data"
+            )));
         }
     }
     if !m.fit.order_converged {

@@ -122,6 +122,8 @@ pub struct FitReport {
     pub order_threshold: f64,
     /// A structure within the threshold was found (else the best tried was kept).
     pub order_converged: bool,
+    /// The simplest clean structure the data support (poles, zeros), if found.
+    pub supported_orders: Option<(usize, usize)>,
     /// Pole-zero pairs that nearly cancel (see [`cancelling_pairs`]).
     pub cancelling_pairs: Vec<CancellingPair>,
 }
@@ -302,6 +304,30 @@ pub(super) fn fit_structure(
     )
 }
 
+/// Median relative error of `vf` (with `d` samples of delay) against the smoothed estimate on
+/// every `step`-th bin.
+pub(super) fn median_rel_error(
+    est: &FrfEstimate,
+    sample_rate_hz: f64,
+    vf: &vector_fit::VectorFit,
+    d: u32,
+    step: usize,
+) -> f64 {
+    let Ok(z) = Zpk::new(vf.zeros.clone(), vf.poles.clone(), vf.gain) else {
+        return f64::INFINITY;
+    };
+    let rel: Vec<f64> = (0..est.freq_hz.len())
+        .step_by(step.max(1))
+        .map(|i| {
+            let f = est.freq_hz[i];
+            let h = est.h_smooth[i];
+            (z.freq_response_hz(f) * sampling_factor(f, sample_rate_hz, d) - h).norm()
+                / h.norm().max(1e-300)
+        })
+        .collect();
+    median(&rel)
+}
+
 /// [`vector_fit::refine`] of `start` on every bin of `est` with `d` samples of delay.
 pub(super) fn refine_structure(
     est: &FrfEstimate,
@@ -439,6 +465,7 @@ pub fn fit_estimate(
         structures: sel.tried.clone(),
         order_threshold: sel.threshold,
         order_converged: sel.converged,
+        supported_orders: sel.parsimonious,
         cancelling_pairs: cancelling_pairs(&zpk),
     };
     Ok(IdentifiedModel {

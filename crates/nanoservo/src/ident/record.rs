@@ -26,9 +26,10 @@ pub struct Record {
 }
 
 impl Record {
-    /// Sample rate (Hz).
+    /// Sample rate (Hz): `1/T`, to nine significant digits when it is that close to them (a
+    /// period of 4e-5 s is 25 kHz, not 24999.999999999996 Hz).
     pub fn sample_rate_hz(&self) -> f64 {
-        1.0 / self.sample_period_s
+        super::record_format::snap_rate(1.0 / self.sample_period_s)
     }
 
     /// Number of samples.
@@ -63,6 +64,34 @@ impl Record {
         RecordFormat::default()
             .parse(text, origin)
             .map(|r| r.record)
+    }
+
+    /// Write as a LabVIEW-style measurement file: a `.lvm` preamble, a `%` comment, then tab
+    /// separated `X_Value`, `Command`, `Sensor` with time in ms and voltages in mV (what a
+    /// lab's DAQ export looks like; `identify` reads it with `--time-scale 0.001 --u-scale
+    /// 0.001 --y-scale 0.001`). Values to 1e-6 mV (`u`) and 1e-4 mV (`y`).
+    ///
+    /// # Errors
+    /// The file cannot be created or written.
+    pub fn write_labview(&self, path: &Path) -> Result<()> {
+        let mut w = std::io::BufWriter::new(
+            std::fs::File::create(path).map_err(crate::util::file_io::io_error("create", path))?,
+        );
+        let io = crate::util::file_io::io_error("write", path);
+        write!(
+            w,
+            "LabVIEW Measurement\t\r\nWriter_Version\t2\r\nReader_Version\t2\r\nSeparator\tTab\r\n\
+             Decimal_Separator\t.\r\n***End_of_Header***\t\r\n\
+             % channels: X_Value = time (ms), Command = amplifier input (mV), Sensor = capacitive sensor (mV)\r\n\
+             X_Value\tCommand\tSensor\r\n"
+        )
+        .map_err(io)?;
+        let fs = self.sample_rate_hz();
+        for (k, (u, y)) in self.u.iter().zip(&self.y).enumerate() {
+            let t = (self.t0_s + k as f64 / fs) * 1e3;
+            write!(w, "{t:.5}\t{:.6}\t{:.4}\r\n", u * 1e3, y * 1e3).map_err(io)?;
+        }
+        w.flush().map_err(io)
     }
 
     /// Write as CSV `t,u,y` (s, V, V). Values are written to 1e-9 V (`u`) and 1e-7 V (`y`),

@@ -839,23 +839,6 @@ impl RecordFormat {
                     suggestion: fix,
                 });
             }
-            let (mn, mx) = v
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-                    (a.min(x), b.max(x))
-                });
-            if mx <= mn {
-                return Err(record_err(
-                    origin,
-                    None,
-                    format!(
-                        "column `{}` (the {}) is constant ({} V): nothing to identify",
-                        cu.name,
-                        role.what(),
-                        crate::error::sig(mx)
-                    ),
-                ));
-            }
         }
         if jitter_rms > JITTER_WARNING {
             let tname = time.as_ref().map_or("", |t| t.name.as_str());
@@ -902,6 +885,27 @@ impl RecordFormat {
     }
 }
 
+/// A period whose rate is within 1e-9 of a rate of nine significant digits (25 kHz from
+/// timestamps printed as multiples of 4e-5 s) is that rate's: the least-squares slope of
+/// printed timestamps carries their rounding.
+fn snap_period(dt: f64) -> f64 {
+    1.0 / snap_rate(1.0 / dt)
+}
+
+/// A rate within 1e-9 of a rate of nine significant digits is that rate.
+pub fn snap_rate(fs: f64) -> f64 {
+    if !(fs.is_finite() && fs > 0.0) {
+        return fs;
+    }
+    let mag = 10f64.powf(fs.log10().floor() - 8.0);
+    let round = (fs / mag).round() * mag;
+    if ((round - fs) / fs).abs() < 1e-9 {
+        round
+    } else {
+        fs
+    }
+}
+
 /// `(t0, period, rms and largest deviation in periods)` of increasing timestamps on a uniform
 /// grid (least-squares line through `t` against the sample number).
 fn time_grid(
@@ -932,7 +936,7 @@ fn time_grid(
         sxy += x * (v - tm);
         sxx += x * x;
     }
-    let dt = sxy / sxx;
+    let dt = snap_period(sxy / sxx);
     let t0 = tm - km * dt;
     let (mut ss, mut worst, mut worst_k) = (0.0f64, 0.0f64, 0);
     for (k, &v) in t.iter().enumerate() {

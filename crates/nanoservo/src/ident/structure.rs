@@ -6,7 +6,9 @@
 //! spare poles on pole-zero pairs that cancel. So the structure is chosen by parsimony:
 //!
 //! 1. a generous reference structure (the orders asked for, else [`REFERENCE_ORDER`]) is fitted
-//!    at every delay, which gives the best weighted error `E` the data allow;
+//!    at every delay, which gives the best weighted error `E` the data allow (the ladder's own
+//!    fits do not lower `E`: the more structures are tried, the more noise the best of them
+//!    fits);
 //! 2. structures of growing complexity `N + M` (`N - M` from 2 to [`MAX_RELATIVE_DEGREE`],
 //!    `N <= MAX_AUTO_POLES`; only the orders left open vary) are fitted at every delay, level by
 //!    level, and the first level where a *clean* fit (no near-cancelling pole-zero pair, no root
@@ -19,7 +21,9 @@
 //! bins; the chosen structure is then fitted on every bin.
 
 use super::frf::FrfEstimate;
-use super::linear_model::{DelaySpec, LinearSettings, cancelling_pairs, fit_structure};
+use super::linear_model::{
+    DelaySpec, LinearSettings, cancelling_pairs, fit_structure, median, median_rel_error,
+};
 use super::vector_fit::VectorFit;
 use crate::error::{Error, Result};
 use crate::lti::{C64, Zpk};
@@ -28,10 +32,15 @@ use std::f64::consts::PI;
 
 /// Most bins the selection's fits use (evenly decimated).
 pub const SCAN_POINTS: usize = 1000;
-/// A structure is accepted when its weighted error is within this fraction above the best
-/// (0.5: RMS error within 22 % of the best achievable; the next simpler structure is several
-/// times worse on every stage tried, so the choice does not hinge on the value).
-pub const ORDER_TOLERANCE: f64 = 0.5;
+/// A structure is accepted when its weighted error is within this fraction above the
+/// reference structure's best (1: RMS error within 41 %). The generous reference fits part of
+/// the record's noise: on the reference stage its error is 0.6-0.9 times the simplest clean
+/// fit's, depending on the noise seed, while the next simpler structure is 2.5 (stage B) to 10
+/// (reference) times worse, so the choice does not hinge on the value.
+pub const ORDER_TOLERANCE: f64 = 1.0;
+/// ... and its median relative error within this fraction above the best median of the
+/// reference structure (or the estimate's own noise, if larger).
+pub const MEDIAN_TOLERANCE: f64 = 0.5;
 /// Most poles `--poles auto` tries.
 pub const MAX_AUTO_POLES: usize = 12;
 /// Largest relative degree `N - M` tried (the reference stage's chain has 8: amplifier,
@@ -54,6 +63,8 @@ pub struct Tried {
     pub delay_samples: u32,
     /// `Σ w² |G - H|²` on the decimated bins (`None`: the fit failed).
     pub weighted_sse: Option<f64>,
+    /// Median relative error against the estimate on the decimated bins.
+    pub median_rel_error: Option<f64>,
     /// No near-cancelling pole-zero pair and no far root.
     pub clean: bool,
 }
@@ -75,6 +86,9 @@ pub struct Selection {
     pub threshold: f64,
     /// A clean structure within the threshold was found (else the best fit was kept).
     pub converged: bool,
+    /// The ladder's choice (poles, zeros), when it converged: with orders given, the structure
+    /// the data support.
+    pub parsimonious: Option<(usize, usize)>,
 }
 
 impl Selection {
@@ -187,6 +201,9 @@ pub fn select(
                     zeros: m,
                     delay_samples: d,
                     weighted_sse: fit.as_ref().map(|f| f.weighted_sse),
+                    median_rel_error: fit
+                        .as_ref()
+                        .map(|f| median_rel_error(est, sample_rate_hz, f, d, step)),
                     clean: fit.as_ref().is_some_and(|f| clean(f, fmin, fmax)),
                 };
                 (tried, fit)
@@ -215,6 +232,19 @@ pub fn select(
             .filter_map(|(t, _)| t.weighted_sse)
             .fold(f64::INFINITY, f64::min)
     };
+    let reference_best = best(&done);
+    // the typical bin, not only the weighted sum: a structure may meet the sum while missing
+    // most bins by several times the best's error (the sum is dominated by a few heavy bins)
+    let noise = median(&est.rel_std);
+    let reference_median = done
+        .iter()
+        .filter_map(|(t, _)| t.median_rel_error)
+        .fold(f64::INFINITY, f64::min)
+        .max(noise);
+    let median_ok = |t: &Tried| {
+        t.median_rel_error
+            .is_some_and(|e| e <= (1.0 + MEDIAN_TOLERANCE) * reference_median)
+    };
     // step 2: the ladder, free in the orders the settings leave open; with both given, free
     // in both (it finds the delay)
     let both_given = s.poles.is_some() && s.zeros.is_some();
@@ -224,6 +254,7 @@ pub fn select(
         (s.poles, s.zeros)
     };
     let mut chosen: Option<usize> = None;
+    let mut threshold = (1.0 + ORDER_TOLERANCE) * reference_best;
     for level in ladder(lp, lz) {
         let jobs: Vec<(usize, usize, u32)> = level
             .iter()
@@ -235,9 +266,10 @@ pub fn select(
         }
         let first = done.len();
         done.extend(run(jobs));
-        let threshold = (1.0 + ORDER_TOLERANCE) * best(&done);
+        // (a level that fits better than the reference, stuck in a poor optimum, sets it)
+        threshold = (1.0 + ORDER_TOLERANCE) * reference_best.min(best(&done[first..]));
         chosen = (first..done.len())
-            .filter(|&i| done[i].0.clean)
+            .filter(|&i| done[i].0.clean && median_ok(&done[i].0))
             .filter(|&i| done[i].0.weighted_sse.is_some_and(|e| e <= threshold))
             .min_by(|&a, &b| {
                 let e = |i: usize| done[i].0.weighted_sse.unwrap_or(f64::INFINITY);
@@ -247,7 +279,6 @@ pub fn select(
             break;
         }
     }
-    let threshold = (1.0 + ORDER_TOLERANCE) * best(&done);
     let converged = chosen.is_some();
     // not converged: the best fit of all
     let pick = chosen.or_else(|| {
@@ -268,6 +299,7 @@ pub fn select(
             ),
         });
     };
+    let parsimonious = chosen.map(|i| (done[i].0.poles, done[i].0.zeros));
     let mut delay = done[pick].0.delay_samples;
     let (mut poles, mut zeros) = (done[pick].0.poles, done[pick].0.zeros);
     let mut start = done[pick].1.clone();
@@ -315,5 +347,6 @@ pub fn select(
         tried: done.into_iter().map(|(t, _)| t).collect(),
         threshold,
         converged,
+        parsimonious,
     })
 }

@@ -60,20 +60,16 @@ pub fn run(
         }};
     }
     step!("Table 1, measured sensing", {
-        o.table_measured = held(table1::run(
-            params,
-            Setup::on(stage),
-            SensingMode::Measured,
-            SEED,
-        )?)?;
+        o.table_measured = held(
+            table1::run(params, Setup::on(stage), SensingMode::Measured, SEED)?,
+            stage,
+        )?;
     });
     step!("Table 1, ideal sensing", {
-        o.table_ideal = held(table1::run(
-            params,
-            Setup::on(stage),
-            SensingMode::Ideal,
-            SEED,
-        )?)?;
+        o.table_ideal = held(
+            table1::run(params, Setup::on(stage), SensingMode::Ideal, SEED)?,
+            stage,
+        )?;
     });
     step!("Auto-tuning every controller", {
         for k in ControllerKind::ALL {
@@ -82,6 +78,8 @@ pub fn run(
                 objective: Objective::Max,
                 freqs_hz: FREQUENCIES_HZ.to_vec(),
                 budget: tune_budget,
+                // the reference stage is the truth the simulator runs: no model error to survive
+                robust: *stage != StageConfig::reference(),
             };
             let t = tune::tune(
                 &spec,
@@ -148,9 +146,12 @@ pub fn run(
     Ok(o)
 }
 
-/// The cells, or the first loop that did not hold as an error (the paper's evaluation needs
-/// every cell).
-fn held(cells: Vec<Cell>) -> Result<Vec<Cell>> {
+/// The cells; on the reference stage, the first loop that did not hold is an error (the
+/// paper's evaluation needs every cell; on another stage the table says which did not hold).
+fn held(cells: Vec<Cell>, stage: &StageConfig) -> Result<Vec<Cell>> {
+    if *stage != StageConfig::reference() {
+        return Ok(cells);
+    }
     if let Some(c) = cells.iter().find(|c| c.diverged.is_some()) {
         return Err(crate::error::Error::Diverged {
             t_s: 0.0,
