@@ -19,8 +19,12 @@
 //! | [`linear`] | section 5.3 benchmarks (PID, PPF+I) and the notch-PID |
 //! | [`smc`] | eq. (12), (19)-(33), (49)-(56): the proposed controller and the LSMC |
 //! | [`metrics`] | eq. (57), (58) |
+//! | [`any_controller`], [`deploy`] | any controller by value; the export image and the loop around a deployed controller |
+//! | [`recorder`], [`chirp`] | on-target tools: a ring-buffer data recorder, a swept-sine generator |
+//! | [`learn`] | beyond the paper: learned feedforward (ILC, repetitive control) on any controller |
 //!
-//! Modules depend one way: `error` → `controller`, `filter`, `bouc_wen` → `linear`, `smc`.
+//! Modules depend one way: `error` → `controller`, `filter`, `bouc_wen`, `reference`,
+//! `chirp` → `linear`, `smc`, `learn` → `any_controller` → `deploy` → `recorder`.
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -30,14 +34,20 @@
 #[cfg(any(feature = "std", test))]
 extern crate std;
 
+pub mod any_controller;
 pub mod bouc_wen;
+pub mod chirp;
 pub mod controller;
+pub mod deploy;
 pub mod error;
 pub mod filter;
+pub mod learn;
 pub mod linear;
 pub mod metrics;
+pub mod recorder;
 pub mod reference;
 pub mod smc;
 
+pub use any_controller::AnyController;
 pub use controller::{Controller, Fault, OperatingPoint, OutputLimits, StepInput};
 pub use error::ParamError;

@@ -110,12 +110,22 @@ pub enum Error {
         /// what to record instead
         advice: String,
     },
+    /// An export image was refused (or a loop could not be deployed).
+    #[error("{origin}: {source}")]
+    Image {
+        /// The file, or the controller being exported.
+        origin: String,
+        /// Why.
+        source: nanoservo_core::deploy::LoadError,
+    },
 }
 
 /// A setting the library can refuse, named in words (the command line maps each to its flag;
 /// the library never knows flag names).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Setting {
+    /// Which controller.
+    Controller,
     /// Frequency of the tracked reference (Hz).
     ReferenceFrequency,
     /// Peak amplitude of the tracked reference.
@@ -196,11 +206,29 @@ pub enum Setting {
     LoopDelay,
     /// The stage the controllers are designed from.
     DesignStage,
+    /// Samples of closed-loop vectors to export.
+    VectorSteps,
+    /// Stages drawn in an ensemble.
+    EnsembleSamples,
+    /// Spread of an ensemble's distributions (%).
+    EnsembleSpread,
+    /// Probability of one more sample of delay in an ensemble.
+    EnsembleExtraDelay,
+    /// Stages a robust tuning scores on.
+    RobustSamples,
+    /// Learning iterations before the metrics window.
+    LearnIterations,
+    /// Learning gain.
+    LearnGain,
+    /// Q-filter bandwidth of the learner.
+    QBandwidth,
+    /// The period a learner learns (the reference frequency at the loop rate).
+    LearnPeriod,
 }
 
 impl Setting {
     /// Every setting.
-    pub const ALL: [Setting; 40] = [
+    pub const ALL: [Setting; 50] = [
         Setting::ReferenceFrequency,
         Setting::ReferenceAmplitude,
         Setting::Reference,
@@ -241,12 +269,23 @@ impl Setting {
         Setting::AdcRange,
         Setting::LoopDelay,
         Setting::DesignStage,
+        Setting::Controller,
+        Setting::VectorSteps,
+        Setting::EnsembleSamples,
+        Setting::EnsembleSpread,
+        Setting::EnsembleExtraDelay,
+        Setting::RobustSamples,
+        Setting::LearnIterations,
+        Setting::LearnGain,
+        Setting::QBandwidth,
+        Setting::LearnPeriod,
     ];
 }
 
 impl std::fmt::Display for Setting {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
+            Setting::Controller => "controller",
             Setting::ReferenceFrequency => "reference frequency",
             Setting::ReferenceAmplitude => "reference amplitude",
             Setting::Reference => "reference",
@@ -287,6 +326,15 @@ impl std::fmt::Display for Setting {
             Setting::AdcRange => "ADC range",
             Setting::LoopDelay => "loop delay",
             Setting::DesignStage => "design stage",
+            Setting::VectorSteps => "number of vector samples",
+            Setting::EnsembleSamples => "ensemble size",
+            Setting::EnsembleSpread => "ensemble spread",
+            Setting::EnsembleExtraDelay => "probability of one more sample of delay",
+            Setting::RobustSamples => "stages of the robust tuning",
+            Setting::LearnIterations => "learning iterations",
+            Setting::LearnGain => "learning gain",
+            Setting::QBandwidth => "Q-filter bandwidth",
+            Setting::LearnPeriod => "learned period",
         })
     }
 }

@@ -6,13 +6,25 @@
 //! (eq. 57 or 58) on the triangle with measured sensing; a run that diverges or saturates costs
 //! infinity, and the linear controllers must also have every closed-loop pole of their
 //! linearised loop inside the unit circle at every hysteresis slope.
+//!
+//! Robust tuning ([`RobustSpec`]) scores a candidate over `N` stages of an ensemble
+//! ([`crate::analysis::ensemble`]) instead of the one stage: each stage's cost as above, then
+//! their worst or 95th percentile. A stage on which the loop does not hold costs
+//! [`FAILED_STAGE_COST_PCT`] (the whole reference range, where a run is stopped), and each such
+//! stage adds `FAILED_STAGE_COST_PCT / N` on top, so that fewer failures always score better
+//! and a search starting where some stages fail can still climb (the 95th percentile alone
+//! would be flat once two stages fail); the tuned set reports on how many of the `N` stages it
+//! holds. The stages (and their runs' noise) are drawn once and shared by
+//! every candidate (common random numbers), so two candidates differ only by their
+//! parameters.
 
-use crate::analysis;
+use crate::analysis::{EnsembleSpec, SlopePlants, ensemble};
 use crate::control::{ControllerKind, Knob, LoopBuilder, Params, Setup};
 use crate::error::{Error, Result, Setting};
 use crate::optimize::Optimizer;
 use crate::sim::{self, RunSpec};
 use crate::stage::StageConfig;
+use rayon::prelude::*;
 
 /// Which metric to minimise.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
@@ -45,6 +57,46 @@ impl Objective {
     }
 }
 
+/// How a robust tuning reduces the stages' costs to one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RobustStatistic {
+    /// The largest.
+    Worst,
+    /// The 95th percentile (linear interpolation; with 20 stages it lies between the two
+    /// largest).
+    P95,
+}
+
+impl RobustStatistic {
+    /// Both.
+    pub const ALL: [RobustStatistic; 2] = [RobustStatistic::Worst, RobustStatistic::P95];
+
+    /// Name as in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            RobustStatistic::Worst => "worst",
+            RobustStatistic::P95 => "p95",
+        }
+    }
+
+    fn reduce(self, costs: &[f64]) -> Option<f64> {
+        match self {
+            RobustStatistic::Worst => costs.iter().copied().reduce(f64::max),
+            RobustStatistic::P95 => ensemble::quantile(costs, 0.95),
+        }
+    }
+}
+
+/// Robust tuning: the cost over an ensemble of stages.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct RobustSpec {
+    /// The stages (drawn once).
+    pub ensemble: EnsembleSpec,
+    /// How their costs reduce to one.
+    pub statistic: RobustStatistic,
+}
+
 /// What to tune.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TuneSpec {
@@ -56,18 +108,41 @@ pub struct TuneSpec {
     pub freqs_hz: Vec<f64>,
     /// Cost evaluations (approximate).
     pub budget: usize,
-    /// Demand that every candidate also holds on [`robust_variants`] of the design stage (for
-    /// a stage that is a model of the hardware, such as a twin: the tuned loop must survive
-    /// the model's error); the cost stays the nominal stage's.
-    pub robust: bool,
+    /// Score over an ensemble of stages instead of the one stage.
+    pub robust: Option<RobustSpec>,
+    /// Demand that every candidate also holds on [`robust_variants`] of the simulated stage
+    /// (for a stage that is a model of the hardware, such as a twin: the tuned loop must
+    /// survive the model's error); the cost stays the stage's own.
+    pub hold_on_variants: bool,
+}
+
+impl TuneSpec {
+    /// Tune `controller` for `objective` at `freqs_hz` with `budget` evaluations, on the one
+    /// stage.
+    pub fn new(
+        controller: ControllerKind,
+        objective: Objective,
+        freqs_hz: Vec<f64>,
+        budget: usize,
+    ) -> Self {
+        Self {
+            controller,
+            objective,
+            freqs_hz,
+            budget,
+            robust: None,
+            hold_on_variants: false,
+        }
+    }
 }
 
 /// Static-gain factor of the robustness variants (`x 1.25` and `/ 1.25`: 1.9 dB).
 pub const ROBUST_GAIN: f64 = 1.25;
 
-/// Variants of a stage a robustly tuned loop must also hold on: its static gain times and over
-/// [`ROBUST_GAIN`], and an extra first-order lag at the Nyquist frequency (a model's error
-/// grows above its band: the lag is 27° at half of Nyquist, a third of a sample there).
+/// Variants of a stage a loop tuned with [`TuneSpec::hold_on_variants`] must also hold on: its
+/// static gain times and over [`ROBUST_GAIN`], and an extra first-order lag at the Nyquist
+/// frequency (a model's error grows above its band: the lag is 27° at half of Nyquist, a third
+/// of a sample there).
 pub fn robust_variants(stage: &StageConfig) -> Vec<StageConfig> {
     let mut out = Vec::new();
     for f in [ROBUST_GAIN, 1.0 / ROBUST_GAIN] {
@@ -87,10 +162,24 @@ pub fn robust_variants(stage: &StageConfig) -> Vec<StageConfig> {
 /// Metrics of one parameter set.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Scored {
-    /// `(freq_hz, rms_pct, max_pct)`.
+    /// `(freq_hz, rms_pct, max_pct)` on the stage itself.
     pub cells: Vec<(f64, f64, f64)>,
-    /// The cost (mean metric), `None` if infeasible.
+    /// The cost (mean metric on the stage), `None` if infeasible.
     pub cost: Option<f64>,
+    /// Robust tuning: the cost over the ensemble's stages (their worst or 95th percentile),
+    /// `None` if the controller cannot be built.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robust_cost: Option<f64>,
+    /// Robust tuning: the stages on which the loop holds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robust_holds: Option<usize>,
+}
+
+impl Scored {
+    /// What the search minimises: the robust cost when there is one.
+    pub fn objective(&self, robust: bool) -> Option<f64> {
+        if robust { self.robust_cost } else { self.cost }
+    }
 }
 
 /// Outcome of a tuning run.
@@ -108,29 +197,76 @@ pub struct Tuned {
     pub evaluations: usize,
     /// Search method.
     pub method: &'static str,
+    /// The robust tuning's settings, if robust.
+    pub robust: Option<RobustSpec>,
 }
 
 /// Score a parameter set: infeasible (`cost: None`) when a linear controller's linearised
 /// loop has a closed-loop pole outside the unit circle at any hysteresis slope, or when the
 /// controller cannot be built or any run diverges or saturates.
 pub fn score(spec: &TuneSpec, params: &Params, setup: Setup<'_>) -> Scored {
+    match ScorePlants::new(spec, setup.plant) {
+        Ok(plants) => score_on(spec, params, setup, &plants, f64::INFINITY),
+        Err(_) => Scored {
+            cells: vec![],
+            cost: None,
+            robust_cost: None,
+            robust_holds: None,
+        },
+    }
+}
+
+/// The plants a candidate's stability is checked on, discretised once: the simulated stage at
+/// its three hysteresis slopes and, with [`TuneSpec::hold_on_variants`], its
+/// [`robust_variants`].
+struct ScorePlants {
+    plant: SlopePlants,
+    variants: Vec<(StageConfig, SlopePlants)>,
+}
+
+impl ScorePlants {
+    fn new(spec: &TuneSpec, plant: &StageConfig) -> Result<Self> {
+        let variants = if spec.hold_on_variants {
+            robust_variants(plant)
+                .into_iter()
+                .map(|v| SlopePlants::new(&v).map(|p| (v, p)))
+                .collect::<Result<_>>()?
+        } else {
+            vec![]
+        };
+        Ok(Self {
+            plant: SlopePlants::new(plant)?,
+            variants,
+        })
+    }
+}
+
+/// [`score`] with the plants discretised once (`plants`, of `setup.plant`): the stability
+/// test is the closed-loop poles at each slope, no margin sweep (the same test as
+/// [`crate::analysis::LoopReport::stable`], so the same decisions).
+///
+/// The runs go shortest first (highest frequency: the run length is a number of periods),
+/// and once the cost is sure to exceed `bound` the rest are skipped and the set is reported
+/// infeasible: the metrics are `>= 0` and rounding is monotone, so the mean over the runs done
+/// (the others counted as 0) never exceeds the full mean. A cost at most `bound` is exact.
+fn score_on(
+    spec: &TuneSpec,
+    params: &Params,
+    setup: Setup<'_>,
+    plants: &ScorePlants,
+    bound: f64,
+) -> Scored {
     let infeasible = Scored {
         cells: vec![],
         cost: None,
+        robust_cost: None,
+        robust_holds: None,
     };
     // linear controllers: closed-loop stability of the linearised loop at every slope (the
-    // controller designed from the design stage, on the plant and, robust, its variants)
-    let variants = if spec.robust {
-        robust_variants(setup.plant)
-    } else {
-        vec![]
-    };
-    let stable_on = |k: &crate::lti::StateSpace, st: &StageConfig| {
-        analysis::analyse_over_hysteresis(st, k).is_ok_and(|r| r.iter().all(|x| x.stable()))
-    };
+    // controller designed from the design stage, on the plant and its variants)
     let linear = match spec.controller.spec().feedback(params, setup.design) {
         Ok(Some(k)) => {
-            if !(stable_on(&k, setup.plant) && variants.iter().all(|v| stable_on(&k, v))) {
+            if !(plants.plant.stable(&k) && plants.variants.iter().all(|(_, v)| v.stable(&k))) {
                 return infeasible;
             }
             true
@@ -138,9 +274,34 @@ pub fn score(spec: &TuneSpec, params: &Params, setup: Setup<'_>) -> Scored {
         Ok(None) => false,
         Err(_) => return infeasible,
     };
-    // sliding-mode controllers, robust: the loop must hold on every variant
+    let Ok(lp) = LoopBuilder::for_setup(spec.controller, params, setup).build() else {
+        return infeasible;
+    };
+    let metric = |rms: f64, max: f64| match spec.objective {
+        Objective::Rms => rms,
+        Objective::Max => max,
+    };
+    let n = spec.freqs_hz.len();
+    let mut done: Vec<Option<(f64, f64)>> = vec![None; n];
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| spec.freqs_hz[b].total_cmp(&spec.freqs_hz[a]));
+    for i in order {
+        match lp.run(&RunSpec::triangle(&params.reference, spec.freqs_hz[i])) {
+            Ok(o) => done[i] = Some((o.metrics.rms_pct, o.metrics.max_pct)),
+            Err(_) => return infeasible,
+        }
+        let partial = done
+            .iter()
+            .map(|c| c.map_or(0.0, |(r, m)| metric(r, m)))
+            .sum::<f64>()
+            / n.max(1) as f64;
+        if partial > bound {
+            return infeasible;
+        }
+    }
+    // sliding-mode controllers on the variants: the loop must hold on every one
     if !linear {
-        for v in &variants {
+        for (v, _) in &plants.variants {
             let Ok(lp) =
                 LoopBuilder::for_setup(spec.controller, params, Setup { plant: v, ..setup })
                     .build()
@@ -154,25 +315,81 @@ pub fn score(spec: &TuneSpec, params: &Params, setup: Setup<'_>) -> Scored {
             }
         }
     }
-    let Ok(lp) = LoopBuilder::for_setup(spec.controller, params, setup).build() else {
-        return infeasible;
-    };
-    let mut cells = Vec::new();
-    for &f in &spec.freqs_hz {
-        match lp.run(&RunSpec::triangle(&params.reference, f)) {
-            Ok(o) => cells.push((f, o.metrics.rms_pct, o.metrics.max_pct)),
-            Err(_) => return infeasible,
-        }
-    }
-    let metric = |c: &(f64, f64, f64)| match spec.objective {
-        Objective::Rms => c.1,
-        Objective::Max => c.2,
-    };
-    let cost = cells.iter().map(metric).sum::<f64>() / cells.len().max(1) as f64;
+    let cells: Vec<(f64, f64, f64)> = spec
+        .freqs_hz
+        .iter()
+        .zip(&done)
+        .filter_map(|(&f, c)| c.map(|(r, m)| (f, r, m)))
+        .collect();
+    let cost = cells.iter().map(|c| metric(c.1, c.2)).sum::<f64>() / cells.len().max(1) as f64;
     Scored {
         cells,
         cost: Some(cost),
+        robust_cost: None,
+        robust_holds: None,
     }
+}
+
+/// What a stage on which the loop does not hold costs in a robust tuning (%): the whole
+/// reference range, the error at which a run is stopped.
+pub const FAILED_STAGE_COST_PCT: f64 = 100.0;
+
+/// The robust cost of `params` (designed from `setup.design`) over `stages` (drawn around
+/// `setup.plant`), and
+/// on how many stages the loop holds: each stage's mean metric over the frequencies
+/// ([`FAILED_STAGE_COST_PCT`] where it does not hold), reduced by `statistic`, plus
+/// `FAILED_STAGE_COST_PCT` times the fraction of stages that fail; `None` if the controller
+/// cannot be built.
+pub fn robust_cost(
+    spec: &TuneSpec,
+    statistic: RobustStatistic,
+    params: &Params,
+    setup: Setup<'_>,
+    stages: &[ensemble::DrawnStage],
+) -> Option<(f64, usize)> {
+    let design = ensemble::NominalDesign::for_setup(spec.controller, params, setup).ok()?;
+    let costs: Vec<Option<f64>> = stages
+        .par_iter()
+        .map(|st| {
+            let mut sum = 0.0;
+            for &f in &spec.freqs_hz {
+                let o = design.run_on(st, f).ok()?;
+                sum += match spec.objective {
+                    Objective::Rms => o.rms_pct?,
+                    Objective::Max => o.max_pct?,
+                };
+            }
+            Some(sum / spec.freqs_hz.len().max(1) as f64)
+        })
+        .collect();
+    let holds = costs.iter().filter(|c| c.is_some()).count();
+    let failed = (costs.len() - holds) as f64 / costs.len().max(1) as f64;
+    let costs: Vec<f64> = costs
+        .iter()
+        .map(|c| c.unwrap_or(FAILED_STAGE_COST_PCT))
+        .collect();
+    Some((
+        statistic.reduce(&costs)? + FAILED_STAGE_COST_PCT * failed,
+        holds,
+    ))
+}
+
+/// [`score_on`] (on `plants`, of `setup.plant`), and with `robust` the robust cost over its
+/// stages.
+fn score_both(
+    spec: &TuneSpec,
+    params: &Params,
+    setup: Setup<'_>,
+    plants: &ScorePlants,
+    robust: Option<(RobustStatistic, &[ensemble::DrawnStage])>,
+) -> Scored {
+    let mut s = score_on(spec, params, setup, plants, f64::INFINITY);
+    if let Some((statistic, stages)) = robust {
+        let r = robust_cost(spec, statistic, params, setup, stages);
+        s.robust_cost = r.map(|r| r.0);
+        s.robust_holds = r.map(|r| r.1);
+    }
+    s
 }
 
 /// Triangle frequencies (Hz) at which a scaled sliding-mode start must hold.
@@ -226,7 +443,7 @@ pub fn starting_params(base: &Params, design: &StageConfig) -> StartingPoint {
         let holds = |p: &Params| -> bool {
             match kind.spec().feedback(p, design) {
                 Ok(Some(k)) => plants.iter().all(|st| {
-                    analysis::analyse_over_hysteresis(st, &k)
+                    crate::analysis::analyse_over_hysteresis(st, &k)
                         .is_ok_and(|r| r.iter().all(|x| x.stable()))
                 }),
                 Ok(None) => plants.iter().all(|st| {
@@ -293,6 +510,11 @@ fn back_off(kind: ControllerKind, p: &mut Params, step: usize) {
             for b in &mut p.ppf_i.ppf_num {
                 *b *= g;
             }
+        }
+        ControllerKind::Irc => {
+            p.irc.damping_gain *= g;
+            p.irc.kp *= g;
+            p.irc.ki *= g;
         }
         ControllerKind::Lsmc | ControllerKind::Fotsmc => {
             p.smc.observer_disturbance_step_nm *= OBSERVER_BACK_OFF;
@@ -370,13 +592,41 @@ pub fn tune(
         }
         p
     };
-    let start = score(spec, base, setup);
+    // robust: the stages, drawn once for every candidate (common random numbers)
+    let stages = match &spec.robust {
+        Some(r) => {
+            if r.ensemble.samples == 0 || r.ensemble.samples > ensemble::MAX_SAMPLES {
+                return Err(Error::Argument {
+                    setting: Setting::RobustSamples,
+                    value: r.ensemble.samples.to_string(),
+                    reason: format!("must be between 1 and {}", ensemble::MAX_SAMPLES),
+                });
+            }
+            Some((
+                r.statistic,
+                ensemble::draw_stages(setup.plant, &r.ensemble)?,
+            ))
+        }
+        None => None,
+    };
+    let robust = stages.as_ref().map(|(s, st)| (*s, st.as_slice()));
+    let plants = ScorePlants::new(spec, setup.plant)?;
+    let start = score_both(spec, base, setup, &plants, robust);
     let bounds: Vec<(f64, f64)> = ks
         .iter()
         .map(|k| (k.factors.0.ln(), k.factors.1.ln()))
         .collect();
-    let cost = |x: &[f64]| score(spec, &apply(x), setup).cost.unwrap_or(f64::INFINITY);
-    let best = optimizer.minimise(
+    // `bound`: the cost a trial must not exceed to replace its parent; a single-stage score
+    // stops its runs once it is sure to exceed it (the same search, see `score_on`)
+    let cost = |x: &[f64], bound: f64| {
+        let p = apply(x);
+        let c = match robust {
+            Some((statistic, st)) => robust_cost(spec, statistic, &p, setup, st).map(|r| r.0),
+            None => score_on(spec, &p, setup, &plants, bound).cost,
+        };
+        c.unwrap_or(f64::INFINITY)
+    };
+    let best = optimizer.minimise_bounded(
         &bounds,
         &[vec![0.0; ks.len()]],
         spec.budget,
@@ -384,8 +634,8 @@ pub fn tune(
         progress,
     );
     let params = apply(&best.x);
-    let tuned = score(spec, &params, setup);
-    if tuned.cost.is_none() {
+    let tuned = score_both(spec, &params, setup, &plants, robust);
+    if tuned.objective(robust.is_some()).is_none() {
         return Err(Error::NoSolution(format!(
             "tuning found no feasible {} parameters in {} evaluations: the start and every \
              candidate diverged, saturated or were unstable",
@@ -405,5 +655,6 @@ pub fn tune(
         knobs,
         evaluations: best.evaluations,
         method: optimizer.name(),
+        robust: spec.robust,
     })
 }

@@ -1,11 +1,19 @@
 //! All integration tests in one binary (one link, shared helpers), as nalgebra does.
 
+mod analysis;
 mod cli;
+mod contract;
 mod control;
+mod ensemble;
+mod export;
 mod ident;
+mod learn;
 mod lti;
+mod observer;
 mod own_stage;
+mod precomputed;
 mod records;
+mod sampled_law;
 mod sim;
 mod smc;
 mod stage;
@@ -36,8 +44,14 @@ pub fn reference_stage_with(name: &str, from: &str, to: &str) -> std::path::Path
 
 /// Runs the `nanoservo` binary: (exit code, stdout, stderr).
 pub fn run_cli(args: &[&str]) -> (i32, String, String) {
+    run_cli_env(args, &[])
+}
+
+/// [`run_cli`] with environment variables set.
+pub fn run_cli_env(args: &[&str], env: &[(&str, &str)]) -> (i32, String, String) {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_nanoservo"))
         .args(args)
+        .envs(env.iter().copied())
         .output()
         .expect("binary runs");
     (

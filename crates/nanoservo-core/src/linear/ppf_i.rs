@@ -9,18 +9,33 @@
 //!
 //! Discretised section by section: `C_PPF` by Tustin prewarped at its natural frequency
 //! `sqrt(4.855e7)` rad/s, the integral by the trapezoidal rule. Anti-windup by conditional
-//! integration at the [`OutputLimits`].
+//! integration at the [`OutputLimits`] (the integrator rises only to the headroom the PPF term
+//! leaves, see [`OutputLimits::integrate`]), and the integral is kept inside the actuator range
+//! less the PPF's static output, `[u_min, u_max] - C_PPF(0) y`, with the measurement `y` taken
+//! within one actuator span (through `C_PPF(0)`) of the reference: in steady state that is the
+//! range of integrals that keep the command in range, and one absurd measurement cannot wind
+//! it up by more than a span.
+//!
+//! A step is computed aside and committed only when everything it produced is finite.
 
 use crate::controller::{
-    Controller, Fault, FaultLatch, OperatingPoint, OutputLimits, StepInput, position_input,
+    Controller, Fault, FaultLatch, OperatingPoint, OutputLimits, StepInput, all_finite, clamp,
+    finite_op, position_input,
 };
 use crate::error::{ParamError, non_negative, positive};
 use crate::filter::biquad::{Biquad, BiquadState};
 
-/// Validated PPF+I parameters.
+/// Validated PPF+I parameters (with the values they were built from, for export).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PpfIParams {
+    ppf_num: [f64; 3],
+    ppf_den: [f64; 3],
+    ki: f64,
+    sample_period_s: f64,
     ppf: Biquad,
+    ppf_dc: f64,
+    /// the actuator span over `|C_PPF(0)|` (sensor V; infinite for a PPF without static gain)
+    span_v: f64,
     ki_t2: f64,
     sensor_v_per_m: f64,
     limits: OutputLimits,
@@ -29,6 +44,10 @@ pub struct PpfIParams {
 impl PpfIParams {
     /// `ppf_num = [n2, n1, n0]` and `ppf_den = [d2, d1, d0]` of `C_PPF(s)` (V/V, s in rad/s);
     /// `ki` integral gain (1/s); `sample_period_s` (s); `sensor_v_per_m` (V/m); command `limits`.
+    ///
+    /// # Errors
+    /// A negative `ki`, a non-positive period or sensitivity, a PPF denominator without
+    /// positive coefficients, or a section Tustin refuses.
     pub fn new(
         ppf_num: [f64; 3],
         ppf_den: [f64; 3],
@@ -53,14 +72,44 @@ impl PpfIParams {
             None
         };
         let ppf = Biquad::tustin(ppf_num, ppf_den, t, prewarp)?;
+        let ppf_dc = ppf.dc_gain();
+        if !ppf_dc.is_finite() {
+            return Err(ParamError::Constraint {
+                name: "ppf_num",
+                requirement: "the PPF's static gain must be finite",
+            });
+        }
+        let span_v = (limits.max() - limits.min()) / libm::fabs(ppf_dc);
         Ok(Self {
+            ppf_num,
+            ppf_den,
+            ki,
+            sample_period_s: t,
             ppf,
+            ppf_dc,
+            span_v,
             ki_t2: 0.5 * ki * t,
             sensor_v_per_m,
             limits,
         })
     }
 
+    /// `C_PPF` numerator `[n2, n1, n0]`.
+    pub fn ppf_num(&self) -> [f64; 3] {
+        self.ppf_num
+    }
+    /// `C_PPF` denominator `[d2, d1, d0]`.
+    pub fn ppf_den(&self) -> [f64; 3] {
+        self.ppf_den
+    }
+    /// Integral gain (1/s).
+    pub fn ki(&self) -> f64 {
+        self.ki
+    }
+    /// Sample period (s).
+    pub fn sample_period_s(&self) -> f64 {
+        self.sample_period_s
+    }
     /// The discretised PPF section, for analysis.
     pub fn ppf_section(&self) -> Biquad {
         self.ppf
@@ -107,37 +156,127 @@ impl PpfI {
     pub fn params(&self) -> &PpfIParams {
         &self.p
     }
+    /// The integral (V).
+    pub fn integral(&self) -> f64 {
+        self.integral
+    }
 }
 
 impl Controller for PpfI {
+    #[inline(never)]
     fn step(&mut self, input: &StepInput<'_>) -> f64 {
         let Some((r, y)) = position_input(input) else {
             return self.latch.trip(Fault::BadInput);
         };
-        let s = self.p.sensor_v_per_m;
+        let p = &self.p;
+        let s = p.sensor_v_per_m;
+        let r = r * s;
         let y = y * s;
-        let e = r * s - y;
-        let damping = self.p.ppf.step(&mut self.ppf, y); // positive feedback
-        let incr = self.p.ki_t2 * (e + self.e_prev);
-        self.e_prev = e;
+        let e = r - y;
+        let mut ppf = self.ppf;
+        let damping = p.ppf.step(&mut ppf, y); // positive feedback
+        let incr = p.ki_t2 * (e + self.e_prev);
         let u_free = damping + self.integral + incr;
-        if !self.p.limits.winds_up(u_free, incr) {
-            self.integral += incr;
+        let integral = p.limits.integrate(self.integral, incr, damping, u_free);
+        // the integral keeps the command in range together with the PPF's static output at
+        // the measurement, the measurement taken within one actuator span of the reference
+        // (through the PPF's static gain), so that an absurd reading cannot move the bound
+        let y_plausible = clamp(y, r - p.span_v, r + p.span_v);
+        let held = p.ppf_dc * y_plausible;
+        let integral = clamp(integral, p.limits.min() - held, p.limits.max() - held);
+        let u = damping + integral;
+        // one test for all (a non-finite term makes the sum non-finite)
+        if !(u + e + incr + ppf.sum()).is_finite() {
+            return self.latch.trip(Fault::NonFiniteLaw);
         }
-        self.latch
-            .pass(self.p.limits.clamp(damping + self.integral))
+        self.ppf = ppf;
+        self.integral = integral;
+        self.e_prev = e;
+        self.latch.pass(p.limits.clamp(u))
     }
 
-    fn reset(&mut self, op: OperatingPoint) {
-        let y = op.y * self.p.sensor_v_per_m;
-        let damping = self.p.ppf.dc_gain() * y;
-        self.ppf = self.p.ppf.steady_state(y, damping);
-        self.integral = op.u - damping;
+    fn reset(&mut self, op: OperatingPoint) -> Result<(), Fault> {
+        let Ok(op) = finite_op(op) else {
+            self.latch.trip(Fault::BadInput);
+            return Err(Fault::BadInput);
+        };
+        let p = &self.p;
+        let u = p.limits.clamp(op.u);
+        let y = op.y * p.sensor_v_per_m;
+        let damping = p.ppf_dc * y;
+        let ppf = p.ppf.steady_state(y, damping);
+        let integral = u - damping;
+        if !(all_finite(&[y, damping, integral]) && ppf.is_finite()) {
+            self.latch.trip(Fault::BadInput);
+            return Err(Fault::BadInput);
+        }
+        self.ppf = ppf;
+        self.integral = integral;
         self.e_prev = 0.0;
-        self.latch = FaultLatch::new(self.p.limits.clamp(op.u));
+        self.latch = FaultLatch::new(u);
+        Ok(())
     }
 
     fn fault(&self) -> Option<Fault> {
         self.latch.fault()
+    }
+
+    fn last_step_fault(&self) -> Option<Fault> {
+        self.latch.last_step_fault()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ppfi(ki: f64) -> PpfI {
+        let l = OutputLimits::new(0.0, 10.0).unwrap();
+        let p = PpfIParams::new(
+            [0.0, 0.0, 6.32e7],
+            [1.0, 11740.0, 4.855e7],
+            ki,
+            5e-5,
+            2e5,
+            l,
+        )
+        .unwrap();
+        PpfI::new(p)
+    }
+
+    #[test]
+    fn an_increment_beyond_the_headroom_reaches_the_limit_instead_of_freezing() {
+        // at rest at 9.9 V, then increments of 0.25 V against the 0.1 V left (ki T/2 = 2.5)
+        let mut c = ppfi(1e5);
+        let y = 1e-5; // 2 V of sensor signal, held
+        c.reset(OperatingPoint { y, u: 9.9 }).unwrap();
+        let r = [y + 0.1 / 2e5];
+        let u: std::vec::Vec<f64> = (0..3).map(|_| c.step(&StepInput::new(&r, y))).collect();
+        assert_eq!(u, [10.0, 10.0, 10.0]);
+    }
+
+    #[test]
+    fn an_absurd_measurement_winds_the_integral_by_one_span_at_most() {
+        let mut c = ppfi(1494.0);
+        let y0 = 1.4e-5;
+        c.reset(OperatingPoint { y: y0, u: 5.0 }).unwrap();
+        let dc = c.params().ppf_section().dc_gain();
+        let held = dc * y0 * 2e5;
+        for y in [y0, 1e10, y0, -1e10, y0, y0] {
+            let u = c.step(&StepInput::new(&[y0], y));
+            let i = c.integral();
+            // within [u_min, u_max] - C_PPF(0) (r +- span / C_PPF(0))
+            assert!(
+                i >= -held - 10.0 - 1e-9 && i <= 10.0 - held + 10.0 + 1e-9,
+                "y = {y}: integral {i}"
+            );
+            assert!((0.0..=10.0).contains(&u), "y = {y}: command {u}");
+        }
+        // a reading whose sensor volts overflow is held, the state as it was
+        let i = c.integral();
+        let u = c.step(&StepInput::new(&[y0], 1e305));
+        assert_eq!(c.last_step_fault(), Some(Fault::NonFiniteLaw));
+        assert_eq!(c.integral(), i);
+        assert!(u.is_finite());
     }
 }

@@ -18,10 +18,11 @@
 
 use super::MAX_ORDER;
 use super::design_model::{DesignModel, InverseBState};
-use super::observer::{Observer, ObserverParams};
+use super::observer::{MAX_OBSERVER_DIM, Observer, ObserverParams, ObserverVector};
 use crate::bouc_wen::{BoucWen, BoucWenParams, InverseBoucWen};
 use crate::controller::{
-    Fault, FaultLatch, OperatingPoint, OutputLimits, StepInput, position_input,
+    Fault, FaultLatch, OperatingPoint, OutputLimits, StepInput, all_finite, finite_op,
+    position_input,
 };
 use crate::error::{ParamError, positive};
 
@@ -49,6 +50,24 @@ pub enum Sensing {
     },
 }
 
+/// Where the lumped disturbance `Δ̂` of eq. (32) comes from.
+///
+/// Under measured sensing the TDE is algebraically the observer's disturbance estimate one
+/// sample old: the observer's `ȳ^(n)` row is `C Ā^n x + (V̄ - δ̂)` and Cayley-Hamilton makes
+/// `C Ā^n + Σ ā_k C Ā^k` vanish, so eq. (12) returns the `δ̂` of the previous sample.
+/// [`DisturbanceEstimate::Observer`] uses the current one instead (an ablation).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DisturbanceEstimate {
+    /// Time-delay estimation, eq. (12) (the paper's).
+    #[default]
+    Tde,
+    /// The observer's disturbance state after this sample's correction (measured sensing
+    /// only).
+    Observer,
+    /// None: `Δ̂ = 0` (an ablation).
+    Off,
+}
+
 /// Inverse-hysteresis feedforward: the configured Bouc-Wen element sits behind an amplifier of
 /// gain `amp_gain`, so the element's input is `amp_gain u`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -68,6 +87,7 @@ pub struct SmcCoreParams {
     delay: usize,
     inverse: Option<InverseHysteresis>,
     unit_m: f64,
+    disturbance: DisturbanceEstimate,
 }
 
 impl SmcCoreParams {
@@ -119,7 +139,31 @@ impl SmcCoreParams {
             delay,
             inverse,
             unit_m: 1.0,
+            disturbance: DisturbanceEstimate::Tde,
         })
+    }
+
+    /// Where `Δ̂` comes from (default: the TDE, eq. 12).
+    ///
+    /// # Errors
+    /// [`DisturbanceEstimate::Observer`] under ideal sensing (there is no observer).
+    pub fn with_disturbance_estimate(
+        mut self,
+        source: DisturbanceEstimate,
+    ) -> Result<Self, ParamError> {
+        if source == DisturbanceEstimate::Observer && matches!(self.sensing, Sensing::Ideal) {
+            return Err(ParamError::Constraint {
+                name: "disturbance_estimate",
+                requirement: "the observer's estimate needs measured sensing",
+            });
+        }
+        self.disturbance = source;
+        Ok(self)
+    }
+
+    /// Where `Δ̂` comes from.
+    pub fn disturbance_estimate(&self) -> DisturbanceEstimate {
+        self.disturbance
     }
 
     /// The length unit (m) in which errors, surfaces and the reaching law are expressed
@@ -138,69 +182,129 @@ impl SmcCoreParams {
     pub fn design(&self) -> &DesignModel {
         &self.design
     }
+    /// Command limits.
+    pub fn limits(&self) -> OutputLimits {
+        self.limits
+    }
+    /// How the derivatives are sensed.
+    pub fn sensing(&self) -> &Sensing {
+        &self.sensing
+    }
+    /// The loop's computational delay (samples) the TDE pairs with.
+    pub fn delay(&self) -> usize {
+        self.delay
+    }
+    /// The inverse-hysteresis feedforward, if any.
+    pub fn inverse(&self) -> Option<&InverseHysteresis> {
+        self.inverse.as_ref()
+    }
 }
 
 /// Sensing, TDE and actuation state shared by the sliding-mode controllers.
+///
+/// A step is transactional: `SmcCore::track` reads the state and leaves what the step
+/// would commit in its work buffers, `SmcCore::command` computes the command and commits
+/// only if everything it produced is finite; a held step leaves the core exactly as it was
+/// (the work buffers are scratch, not state).
 #[derive(Clone, Copy, Debug)]
 pub struct SmcCore {
     pub(super) p: SmcCoreParams,
-    obs: Option<Observer>,
+    /// the observer's state (its matrices are in `p`); unused under ideal sensing
+    obs: Observer,
     inv: Option<InverseBoucWen>,
     inv_b: InverseBState,
     /// commanded V̄, newest first: v_hist[i] was computed i+1 steps ago
     v_hist: [f64; MAX_DELAY + 1],
-    prev_y: [f64; MAX_ORDER + 1],
+    /// `ȳ^(n)` and `Σ ā_k ȳ^(k)` of the last sample, for eq. (12)
+    prev_yn: f64,
+    prev_sum_a: f64,
     delta: f64,
     pub(super) latch: FaultLatch,
+    pub(super) w: Work,
 }
 
-/// Scaled measurements at the control instant.
-struct Sensed {
-    y: [f64; MAX_ORDER + 1],
-    delta: f64,
-}
-
-/// What a surface and reaching law need at the control instant, and the rest of eq. (32).
-pub(super) struct Tracking {
+/// A step's work: what a surface and reaching law need at the control instant (`e`, `r_n`,
+/// `sum_a`, `delta`), what the step commits, and scratch. Kept in the controller so that a
+/// step zeroes and copies nothing; not state (its `Debug` shows nothing).
+#[derive(Clone, Copy)]
+pub(super) struct Work {
     /// `(ȳ^(k) - ȳ_d^(k))/unit`, `k < n`.
     pub(super) e: [f64; MAX_ORDER],
     /// `ȳ_d^(n)`.
-    pub(super) r_n: f64,
-    /// `Σ ā_k ȳ^(k)`.
-    pub(super) sum_a: f64,
+    r_n: f64,
+    /// `Σ ā_k ȳ^(k)` at the control instant.
+    sum_a: f64,
     /// `Δ̂`, eq. (12).
-    pub(super) delta: f64,
+    delta: f64,
+    /// `ȳ^(n)` and `Σ ā_k ȳ^(k)` now, for the next step's eq. (12).
+    yn_now: f64,
+    sum_a_now: f64,
+    /// The observer's measurement update (measured sensing).
+    z_corrected: ObserverVector,
+    /// Scratch: derivatives now and at the control instant, scaled reference, predictions,
+    /// the `1/B` filter's next state.
+    now: [f64; MAX_ORDER + 1],
+    at_control: [f64; MAX_ORDER + 1],
+    r: [f64; MAX_ORDER + 1],
+    bank: [ObserverVector; 2],
+    inv_b: InverseBState,
+}
+
+impl Default for Work {
+    fn default() -> Self {
+        Self {
+            e: [0.0; MAX_ORDER],
+            r_n: 0.0,
+            sum_a: 0.0,
+            delta: 0.0,
+            yn_now: 0.0,
+            sum_a_now: 0.0,
+            z_corrected: [0.0; MAX_OBSERVER_DIM],
+            now: [0.0; MAX_ORDER + 1],
+            at_control: [0.0; MAX_ORDER + 1],
+            r: [0.0; MAX_ORDER + 1],
+            bank: [[0.0; MAX_OBSERVER_DIM]; 2],
+            inv_b: InverseBState::default(),
+        }
+    }
+}
+
+impl core::fmt::Debug for Work {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("Work { .. }")
+    }
 }
 
 impl SmcCore {
     pub(super) fn new(p: SmcCoreParams) -> Self {
-        let obs = match p.sensing {
-            Sensing::Measured { observer, .. } => Some(Observer::new(observer)),
-            Sensing::Ideal => None,
-        };
         let inv = p
             .inverse
             .map(|i| InverseBoucWen::new(i.element, 0.0).expect("validated"));
         Self {
             p,
-            obs,
+            obs: Observer::new(),
             inv,
             inv_b: InverseBState::default(),
             v_hist: [0.0; MAX_DELAY + 1],
-            prev_y: [0.0; MAX_ORDER + 1],
+            prev_yn: 0.0,
+            prev_sum_a: 0.0,
             delta: 0.0,
             latch: FaultLatch::default(),
+            w: Work::default(),
         }
     }
 
     /// Is the input complete and finite (position, reference, and in ideal sensing the
     /// derivatives `y^(0..=n)`)?
+    #[inline]
     fn input_ok(&self, input: &StepInput<'_>) -> bool {
         if position_input(input).is_none() {
             return false;
         }
         let n = self.p.design.order();
-        let finite = |x: &[f64]| x.iter().all(|v| v.is_finite());
+        // one test per slice: a non-finite entry makes the sum non-finite (so does a sum of
+        // finite entries beyond 1e308, which no usable reference or state reaches)
+        let finite = |x: &[f64]| x.iter().sum::<f64>().is_finite();
         let reference_ok = finite(&input.reference[..input.reference.len().min(n + 1)])
             && input
                 .reference_ahead
@@ -214,115 +318,125 @@ impl SmcCore {
         reference_ok && derivatives_ok
     }
 
-    /// Fault: hold the last command, keep the TDE history and the observer in time with it,
-    /// touch nothing else.
+    /// Fault: hold the last command; nothing else changes.
+    #[inline]
     pub(super) fn hold(&mut self, f: Fault) -> f64 {
-        let held = self.v_hist[0];
-        for i in (1..=MAX_DELAY).rev() {
-            self.v_hist[i] = self.v_hist[i - 1];
-        }
-        if let Some(obs) = &mut self.obs {
-            obs.predict(held);
-        }
         self.latch.trip(f)
     }
 
-    fn sense(&mut self, input: &StepInput<'_>) -> Sensed {
-        let m = &self.p.design;
+    /// Sense and form the errors into the work buffers (the state is not changed); `false`
+    /// when the input is incomplete or not finite.
+    #[inline]
+    pub(super) fn track(&mut self, input: &StepInput<'_>) -> bool {
+        if !self.input_ok(input) {
+            return false;
+        }
+        let p = &self.p;
+        let w = &mut self.w;
+        let m = &p.design;
         let n = m.order();
         let ws = m.time_scale();
-        let mut now = [0.0; MAX_ORDER + 1];
-        let mut at_control = [0.0; MAX_ORDER + 1];
-        match (&mut self.obs, &self.p.sensing) {
-            (Some(obs), Sensing::Measured { predict_steps, .. }) => {
-                obs.correct(input.y);
-                obs.derivatives(&mut now[..=n]);
-                obs.predicted_derivatives(*predict_steps, &mut at_control[..=n]);
+        match &p.sensing {
+            Sensing::Measured {
+                observer,
+                predict_steps,
+            } => {
+                self.obs.correct_into(observer, input.y, &mut w.z_corrected);
+                Observer::derivatives(observer, &w.z_corrected, &mut w.now[..=n]);
+                Observer::predicted_derivatives(
+                    observer,
+                    &w.z_corrected,
+                    *predict_steps,
+                    &mut w.bank,
+                    &mut w.at_control[..=n],
+                );
+                w.sum_a = m.sum_a(&w.at_control);
+                w.sum_a_now = m.sum_a(&w.now);
             }
-            _ => {
+            Sensing::Ideal => {
                 // input_ok has checked that y^(0..=n) are there
                 let d = input.derivatives.unwrap_or(&[]);
                 let mut scale = 1.0;
                 for (k, v) in d.iter().take(n + 1).enumerate() {
-                    now[k] = v / scale;
+                    w.now[k] = v / scale;
                     scale *= ws;
                 }
-                at_control = now;
+                w.sum_a = m.sum_a(&w.now);
+                w.sum_a_now = w.sum_a;
             }
         }
+        // with true derivatives the control instant is now
+        let at_control = match p.sensing {
+            Sensing::Measured { .. } => &w.at_control,
+            Sensing::Ideal => &w.now,
+        };
+        w.yn_now = w.now[n];
         // eq. (12): Δ̂(t) = V(t-T) - y^(n)(t-T) - Σ a_k y^(k)(t-T). The derivatives of the last
         // sample carry y^(n) with the command in force at that instant: with a delay d >= 1 the
         // one applied from it on (computed d samples before it), with no delay the one applied
         // until it (computed one sample before it).
-        let v_prev = self.v_hist[self.p.delay.max(1)];
-        let delta = v_prev - self.prev_y[n] - m.sum_a(&self.prev_y);
-        self.prev_y = now;
-        self.delta = delta;
-        Sensed {
-            y: at_control,
-            delta,
+        w.delta = match (p.disturbance, &p.sensing) {
+            (DisturbanceEstimate::Observer, Sensing::Measured { observer, .. }) => (0..observer
+                .dim())
+                .map(|i| observer.disturbance[i] * w.z_corrected[i])
+                .sum(),
+            (DisturbanceEstimate::Off, _) => 0.0,
+            _ => {
+                let v_prev = self.v_hist[p.delay.max(1)];
+                v_prev - self.prev_yn - self.prev_sum_a
+            }
+        };
+        reference_bar(input, m, uses_prediction(&p.sensing), &mut w.r);
+        for k in 0..n {
+            w.e[k] = (at_control[k] - w.r[k]) / p.unit_m;
         }
-    }
-
-    /// Sense and form the errors; `None` when the input is incomplete or not finite.
-    pub(super) fn track(&mut self, input: &StepInput<'_>) -> Option<Tracking> {
-        if !self.input_ok(input) {
-            return None;
-        }
-        let m = self.p.design;
-        let sensed = self.sense(input);
-        let r = reference_bar(input, &m, uses_prediction(&self.p.sensing));
-        let mut e = [0.0; MAX_ORDER];
-        for k in 0..m.order() {
-            e[k] = (sensed.y[k] - r[k]) / self.p.unit_m;
-        }
-        Some(Tracking {
-            e,
-            r_n: r[m.order()],
-            sum_a: m.sum_a(&sensed.y),
-            delta: sensed.delta,
-        })
+        w.r_n = w.r[n];
+        true
     }
 
     /// eq. (35)-(37): the `e^(n)` that makes `ds_{n-1}/dt = rate` (1/s), with `k` the rest of
     /// `ds_{n-1}/dτ` and `gain` the coefficient of `ē^(n)` in it; then eq. (32)-(33) to the
-    /// command.
-    pub(super) fn command(&mut self, t: &Tracking, rate: f64, k: f64, gain: f64) -> f64 {
+    /// command, for the step [`SmcCore::track`] prepared. `Some(command)` with the step
+    /// committed, or `None` with the core untouched when a value on the way is not finite.
+    #[inline]
+    pub(super) fn command(&mut self, rate: f64, k: f64, gain: f64) -> Option<f64> {
+        let w = &self.w;
         let en = self.p.unit_m * (rate / self.p.design.time_scale() - k) / gain;
-        self.actuate(t.r_n + en + t.sum_a + t.delta) // eq. (32)
+        self.actuate(w.r_n + en + w.sum_a + w.delta) // eq. (32)
     }
 
-    /// `V̄_c` → command; returns the command (V) and records what was applied. A non-finite
-    /// value anywhere on the way holds the last command with every state as it was.
-    fn actuate(&mut self, v_bar: f64) -> f64 {
+    /// `V̄_c` → command; commits the step and returns the command (V), or `None` (nothing
+    /// committed) if a value on the way is not finite.
+    fn actuate(&mut self, v_bar: f64) -> Option<f64> {
         if !v_bar.is_finite() {
-            return self.hold(Fault::NonFiniteLaw);
+            return None;
         }
-        let m = self.p.design;
-        let (inv_b_before, inv_before) = (self.inv_b, self.inv);
-        let v = self.inv_b.step(&m, v_bar);
-        let (u_free, before) = match (&mut self.inv, self.p.inverse) {
-            (Some(inv), Some(cfg)) if v.is_finite() => {
-                let before = *inv.model();
+        let p = &self.p;
+        let w = &mut self.w;
+        let m = &p.design;
+        let v = self.inv_b.step_into(m, v_bar, &mut w.inv_b)?;
+        // the inverse hysteresis's new state (element input, h), to commit
+        let (u_free, mut inv_state) = match (&self.inv, &p.inverse) {
+            (Some(inv), Some(cfg)) => {
                 let g = cfg.amp_gain;
-                (inv.step(cfg.element.d() * g * v) / g, Some(before))
+                let (u_el, h) = inv.solve(cfg.element.d() * g * v);
+                (u_el / g, Some((u_el, h)))
             }
             _ => (v, None),
         };
         if !u_free.is_finite() {
-            self.inv_b = inv_b_before;
-            self.inv = inv_before;
-            return self.hold(Fault::NonFiniteLaw);
+            return None;
         }
-        let u = self.p.limits.clamp(u_free);
+        let u = p.limits.clamp(u_free);
         let mut v_applied = v;
         if u != u_free {
-            v_applied = match (before, self.p.inverse, &mut self.inv) {
-                (Some(mut model), Some(cfg), Some(inv)) => {
+            v_applied = match (&self.inv, &p.inverse) {
+                (Some(inv), Some(cfg)) => {
                     let g = cfg.amp_gain;
-                    let w = model.step(g * u);
-                    inv.set_state(model.input(), model.h());
-                    w / (cfg.element.d() * g)
+                    let mut model = *inv.model();
+                    let wv = model.step(g * u);
+                    inv_state = Some((model.input(), model.h()));
+                    wv / (cfg.element.d() * g)
                 }
                 _ => u,
             };
@@ -336,60 +450,130 @@ impl SmcCore {
         } else {
             v_bar
         };
+        let inv_ok = inv_state.is_none_or(|(a, b)| a.is_finite() && b.is_finite());
+        if !(inv_ok && (w.delta + w.yn_now + w.sum_a_now).is_finite()) {
+            return None;
+        }
+        if let Sensing::Measured { observer, .. } = &p.sensing {
+            if !self
+                .obs
+                .predict_pending(observer, &w.z_corrected, v_bar_applied)
+            {
+                return None;
+            }
+            self.obs.commit();
+        }
+        // commit
+        self.inv_b.commit(m, &w.inv_b);
+        if let (Some(inv), Some((u_el, h))) = (&mut self.inv, inv_state) {
+            inv.set_state(u_el, h);
+        }
         for i in (1..=MAX_DELAY).rev() {
             self.v_hist[i] = self.v_hist[i - 1];
         }
         self.v_hist[0] = v_bar_applied;
-        if let Some(obs) = &mut self.obs {
-            obs.predict(v_bar_applied);
-        }
-        self.latch.pass(u)
+        self.prev_yn = w.yn_now;
+        self.prev_sum_a = w.sum_a_now;
+        self.delta = w.delta;
+        Some(self.latch.pass(u))
     }
 
-    pub(super) fn reset(&mut self, op: OperatingPoint) {
-        let m = self.p.design;
-        let v0 = match (&mut self.inv, self.p.inverse) {
-            (Some(inv), Some(cfg)) => {
+    /// At rest at `op` (see [`crate::Controller::reset`]): nothing changes unless every new
+    /// state is finite.
+    pub(super) fn reset(&mut self, op: OperatingPoint) -> Result<(), Fault> {
+        let fresh = finite_op(op).ok().and_then(|op| self.at_rest(op));
+        match fresh {
+            Some(()) => Ok(()),
+            None => {
+                self.latch.trip(Fault::BadInput);
+                Err(Fault::BadInput)
+            }
+        }
+    }
+
+    fn at_rest(&mut self, op: OperatingPoint) -> Option<()> {
+        let p = &self.p;
+        let m = &p.design;
+        let u = p.limits.clamp(op.u);
+        let mut inv_state = None;
+        let v0 = match (&self.inv, &p.inverse) {
+            (Some(_), Some(cfg)) => {
                 let g = cfg.amp_gain;
                 let mut model = BoucWen::new(cfg.element, 0.0);
-                let w = model.step(g * op.u);
-                inv.set_state(model.input(), model.h());
+                let w = model.step(g * u);
+                inv_state = Some((model.input(), model.h()));
                 w / (cfg.element.d() * g)
             }
-            _ => op.u,
+            _ => u,
         };
         let v_bar0 = m.b0_bar() * v0;
-        self.inv_b.settle(&m, v_bar0);
-        self.v_hist = [v_bar0; MAX_DELAY + 1];
-        self.prev_y = [0.0; MAX_ORDER + 1];
-        self.prev_y[0] = op.y;
-        if let Some(obs) = &mut self.obs {
-            obs.settle(v_bar0, op.y);
+        let mut inv_b = InverseBState::default();
+        inv_b.settle(m, v_bar0);
+        let mut prev_y = [0.0; MAX_ORDER + 1];
+        prev_y[0] = op.y;
+        let prev_sum_a = m.sum_a(&prev_y);
+        let delta = v_bar0 - m.a_bar()[0] * op.y;
+        let mut obs = Observer::new();
+        if let Sensing::Measured { observer, .. } = &p.sensing {
+            if !obs.settle(observer, v_bar0, op.y) {
+                return None;
+            }
         }
-        self.delta = v_bar0 - m.a_bar()[0] * op.y;
-        self.latch = FaultLatch::new(self.p.limits.clamp(op.u));
+        let inv_ok = inv_state.is_none_or(|(a, b): (f64, f64)| a.is_finite() && b.is_finite());
+        if !(inv_ok && inv_b.is_finite(m) && all_finite(&[v_bar0, prev_sum_a, delta])) {
+            return None;
+        }
+        if let (Some(inv), Some((u_el, h))) = (&mut self.inv, inv_state) {
+            inv.set_state(u_el, h);
+        }
+        self.inv_b = inv_b;
+        self.v_hist = [v_bar0; MAX_DELAY + 1];
+        self.prev_yn = prev_y[m.order()];
+        self.prev_sum_a = prev_sum_a;
+        self.obs = obs;
+        self.delta = delta;
+        self.latch = FaultLatch::new(u);
+        Some(())
     }
 
     /// Last TDE estimate `Δ̂` (scaled V̄ units).
     pub fn disturbance_estimate(&self) -> f64 {
         self.delta
     }
+
+    /// The parameters.
+    pub fn params(&self) -> &SmcCoreParams {
+        &self.p
+    }
+
+    /// The observer's current disturbance estimate `δ̂` (scaled V̄ units), under measured
+    /// sensing.
+    pub fn observer_disturbance(&self) -> Option<f64> {
+        match &self.p.sensing {
+            Sensing::Measured { observer, .. } => Some(self.obs.disturbance(observer)),
+            Sensing::Ideal => None,
+        }
+    }
 }
 
-/// Scaled reference derivatives at the control instant.
-fn reference_bar(input: &StepInput<'_>, m: &DesignModel, ahead: bool) -> [f64; MAX_ORDER + 1] {
+/// Scaled reference derivatives at the control instant into `out[..=n]`.
+#[inline]
+fn reference_bar(
+    input: &StepInput<'_>,
+    m: &DesignModel,
+    ahead: bool,
+    out: &mut [f64; MAX_ORDER + 1],
+) {
     let r = if ahead {
         input.reference_ahead.unwrap_or(input.reference)
     } else {
         input.reference
     };
-    let mut out = [0.0; MAX_ORDER + 1];
     let mut scale = 1.0;
     for (k, o) in out.iter_mut().enumerate().take(m.order() + 1) {
         *o = r.get(k).copied().unwrap_or(0.0) / scale;
         scale *= m.time_scale();
     }
-    out
 }
 
 /// The coefficient `(β ω_s)^(n-1)` of `e^(n)` in `ds_{n-1}/dτ` is divided by each step: it

@@ -2,9 +2,8 @@
 //! recursive terminal manifold (19)-(22), the fractional fast fixed-time reaching law (23) and
 //! the shared sensing, TDE and actuation of [`SmcCore`].
 
-use super::MAX_ORDER;
 use super::core::{SmcCore, SmcCoreParams, usable_gain};
-use super::manifold::ManifoldParams;
+use super::manifold::{ManifoldParams, ManifoldWork};
 use super::reaching::ReachingLaw;
 use crate::controller::{Controller, Fault, OperatingPoint, StepInput};
 use crate::error::ParamError;
@@ -64,7 +63,7 @@ pub struct Fotsmc {
     manifold: ManifoldParams,
     reaching: ReachingLaw,
     core: SmcCore,
-    surfaces: [f64; MAX_ORDER],
+    work: ManifoldWork,
 }
 
 impl Fotsmc {
@@ -74,50 +73,79 @@ impl Fotsmc {
             manifold: p.manifold,
             reaching: p.reaching,
             core: SmcCore::new(p.core),
-            surfaces: [0.0; MAX_ORDER],
+            work: ManifoldWork::default(),
         }
     }
     /// Surfaces `s_0 .. s_{n-1}` of the last step.
     pub fn surfaces(&self) -> &[f64] {
-        &self.surfaces[..self.manifold.order()]
+        &self.work.committed()[..self.manifold.order()]
     }
     /// Last TDE estimate.
     pub fn disturbance_estimate(&self) -> f64 {
         self.core.disturbance_estimate()
     }
+    /// The shared core (parameters and sensing state).
+    pub fn core(&self) -> &SmcCore {
+        &self.core
+    }
+    /// The manifold.
+    pub fn manifold(&self) -> &ManifoldParams {
+        &self.manifold
+    }
+    /// The reaching law with its fractional memory.
+    pub fn reaching(&self) -> &ReachingLaw {
+        &self.reaching
+    }
+    /// The observer's current disturbance estimate (measured sensing).
+    pub fn observer_disturbance(&self) -> Option<f64> {
+        self.core.observer_disturbance()
+    }
 }
 
 impl Controller for Fotsmc {
+    #[inline(never)]
     fn step(&mut self, input: &StepInput<'_>) -> f64 {
-        let Some(t) = self.core.track(input) else {
+        if !self.core.track(input) {
             return self.core.hold(Fault::BadInput);
-        };
+        }
         let n = self.manifold.order();
-        let surf = self
-            .manifold
-            .evaluate(&t.e[..n], self.core.p.design.time_scale()); // eq. (19)-(22)
-        self.surfaces = surf.s;
-        if !(surf.s[n - 1].is_finite() && surf.k.is_finite()) {
+        let (k, gain) = self.manifold.evaluate_into(
+            &self.core.w.e[..n],
+            self.core.p.design.time_scale(),
+            &mut self.work,
+        ); // eq. (19)-(22)
+        let s_last = self.work.pending()[n - 1];
+        if !(s_last.is_finite() && k.is_finite()) {
             // the terminal terms overflowed: keep NaN out of the fractional integrals
             return self.core.hold(Fault::NonFiniteLaw);
         }
-        let reaching_before = self.reaching;
-        let rate = self.reaching.rate(surf.s[n - 1]); // eq. (23)
+        let rate = self.reaching.rate_pending(s_last); // eq. (23)
         if !rate.is_finite() {
-            self.reaching = reaching_before;
             return self.core.hold(Fault::NonFiniteLaw);
         }
-        self.core.command(&t, rate, surf.k, surf.gain)
+        match self.core.command(rate, k, gain) {
+            Some(u) => {
+                self.reaching.commit();
+                self.work.commit();
+                u
+            }
+            None => self.core.hold(Fault::NonFiniteLaw),
+        }
     }
 
-    fn reset(&mut self, op: OperatingPoint) {
-        self.core.reset(op);
+    fn reset(&mut self, op: OperatingPoint) -> Result<(), Fault> {
+        self.core.reset(op)?;
         self.reaching.reset();
-        self.surfaces = [0.0; MAX_ORDER];
+        self.work.reset();
+        Ok(())
     }
 
     fn fault(&self) -> Option<Fault> {
         self.core.latch.fault()
+    }
+
+    fn last_step_fault(&self) -> Option<Fault> {
+        self.core.latch.last_step_fault()
     }
 }
 
@@ -165,7 +193,7 @@ mod tests {
     #[test]
     fn missing_derivatives_under_ideal_sensing_are_a_fault_not_zeros() {
         let mut c = Fotsmc::new(FotsmcParams::new(core(), manifold(), law(T)).unwrap());
-        c.reset(OperatingPoint { y: 0.0, u: 1.0 });
+        c.reset(OperatingPoint { y: 0.0, u: 1.0 }).unwrap();
         let r = [0.0; 3];
         let d = [0.0; 3];
         let ok = StepInput {

@@ -23,9 +23,11 @@ pub mod observer;
 pub mod reaching;
 pub mod stability;
 
-pub use self::core::{InverseHysteresis, MAX_DELAY, Sensing, SmcCore, SmcCoreParams};
+pub use self::core::{
+    DisturbanceEstimate, InverseHysteresis, MAX_DELAY, Sensing, SmcCore, SmcCoreParams,
+};
 pub use fotsmc::{Fotsmc, FotsmcParams};
-pub use lsmc::{Lsmc, LsmcParams};
+pub use lsmc::{Lsmc, LsmcLaw, LsmcParams};
 
 /// Largest design order `n` (the paper's: 10).
 pub const MAX_ORDER: usize = 10;

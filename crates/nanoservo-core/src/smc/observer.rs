@@ -16,16 +16,16 @@ pub const MAX_OBSERVER_DIM: usize = 14;
 /// Observer matrices (all in scaled time, see [`crate::smc::design_model`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ObserverParams {
-    dim: usize,
-    n: usize,
-    phi: [[f64; MAX_OBSERVER_DIM]; MAX_OBSERVER_DIM],
-    gamma: [f64; MAX_OBSERVER_DIM],
-    c: [f64; MAX_OBSERVER_DIM],
-    gain: [f64; MAX_OBSERVER_DIM],
-    deriv: [[f64; MAX_OBSERVER_DIM]; MAX_ORDER + 1],
-    rest_per_input: [f64; MAX_OBSERVER_DIM],
-    rest_per_disturbance: [f64; MAX_OBSERVER_DIM],
-    disturbance: [f64; MAX_OBSERVER_DIM],
+    pub(crate) dim: usize,
+    pub(crate) n: usize,
+    pub(crate) phi: [[f64; MAX_OBSERVER_DIM]; MAX_OBSERVER_DIM],
+    pub(crate) gamma: [f64; MAX_OBSERVER_DIM],
+    pub(crate) c: [f64; MAX_OBSERVER_DIM],
+    pub(crate) gain: [f64; MAX_OBSERVER_DIM],
+    pub(crate) deriv: [[f64; MAX_OBSERVER_DIM]; MAX_ORDER + 1],
+    pub(crate) rest_per_input: [f64; MAX_OBSERVER_DIM],
+    pub(crate) rest_per_disturbance: [f64; MAX_OBSERVER_DIM],
+    pub(crate) disturbance: [f64; MAX_OBSERVER_DIM],
 }
 
 /// Row-major matrix view used to pass matrices in.
@@ -130,29 +130,53 @@ impl ObserverParams {
     }
 }
 
-/// Observer state.
-#[derive(Clone, Copy, Debug)]
+/// A state vector of the observer.
+pub type ObserverVector = [f64; MAX_OBSERVER_DIM];
+
+/// Observer state; its matrices are the [`ObserverParams`] each call borrows (they are kept
+/// once, in the controller's parameters).
+///
+/// A step is transactional: [`Observer::correct_into`] writes the measurement update into a
+/// buffer of the caller's and [`Observer::predict_pending`] the time update into a spare
+/// bank, which [`Observer::commit`] makes current; until then the observer is as it was. The
+/// spare bank is scratch (its `Debug` shows the current estimate only).
+#[derive(Clone, Copy, PartialEq)]
 pub struct Observer {
-    p: ObserverParams,
-    z: [f64; MAX_OBSERVER_DIM],
+    z: [ObserverVector; 2],
+    cur: usize,
+}
+
+impl core::fmt::Debug for Observer {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Observer").field("z", self.state()).finish()
+    }
+}
+
+impl Default for Observer {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 impl Observer {
     /// At zero.
-    pub fn new(p: ObserverParams) -> Self {
+    pub fn new() -> Self {
         Self {
-            p,
-            z: [0.0; MAX_OBSERVER_DIM],
+            z: [[0.0; MAX_OBSERVER_DIM]; 2],
+            cur: 0,
         }
     }
 
+    /// The current estimate.
+    pub fn state(&self) -> &ObserverVector {
+        &self.z[self.cur]
+    }
+
     /// Equilibrium with input `v_bar` and measured position `y`: the disturbance state takes up
-    /// any static mismatch.
-    pub fn settle(&mut self, v_bar: f64, y: f64) {
-        let p = &self.p;
-        let dot = |a: &[f64; MAX_OBSERVER_DIM], b: &[f64; MAX_OBSERVER_DIM]| {
-            (0..p.dim).map(|i| a[i] * b[i]).sum::<f64>()
-        };
+    /// any static mismatch. Returns `false` (and leaves the state) if it is not finite.
+    pub fn settle(&mut self, p: &ObserverParams, v_bar: f64, y: f64) -> bool {
+        let dot =
+            |a: &ObserverVector, b: &ObserverVector| (0..p.dim).map(|i| a[i] * b[i]).sum::<f64>();
         let y_in = dot(&p.c, &p.rest_per_input) * v_bar;
         let per_d = dot(&p.c, &p.rest_per_disturbance);
         let d = if per_d != 0.0 {
@@ -160,80 +184,172 @@ impl Observer {
         } else {
             0.0
         };
+        let mut z = [0.0; MAX_OBSERVER_DIM];
         for i in 0..p.dim {
-            self.z[i] = p.rest_per_input[i] * v_bar + p.rest_per_disturbance[i] * d;
+            z[i] = p.rest_per_input[i] * v_bar + p.rest_per_disturbance[i] * d;
         }
+        if !z.iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        self.z = [z, z];
+        true
     }
 
-    /// Measurement update with position `y`.
+    /// Measurement update of the current estimate with position `y` into `out` (entries
+    /// `..dim`); the observer is not changed.
     #[inline]
-    pub fn correct(&mut self, y: f64) {
-        let dim = self.p.dim;
-        let mut yh = 0.0;
-        for i in 0..dim {
-            yh += self.p.c[i] * self.z[i];
-        }
-        let r = y - yh;
-        for i in 0..dim {
-            self.z[i] += self.p.gain[i] * r;
-        }
+    pub fn correct_into(&self, p: &ObserverParams, y: f64, out: &mut ObserverVector) {
+        let z = &self.z[self.cur];
+        with_dim!(p.dim, correct::<D>(p, z, y, out))
     }
 
-    /// Time update with the virtual control `v_bar` just commanded.
+    /// Time update of `z` with the virtual control `v_bar` just commanded, into the spare
+    /// bank; `false` if the result is not finite. [`Observer::commit`] makes it current.
     #[inline]
-    pub fn predict(&mut self, v_bar: f64) {
-        let dim = self.p.dim;
-        let mut next = [0.0; MAX_OBSERVER_DIM];
-        for (i, nx) in next.iter_mut().enumerate().take(dim) {
-            let row = &self.p.phi[i];
-            let mut acc = self.p.gamma[i] * v_bar;
-            for j in 0..dim {
-                acc += row[j] * self.z[j];
-            }
-            *nx = acc;
-        }
-        self.z = next;
+    pub fn predict_pending(&mut self, p: &ObserverParams, z: &ObserverVector, v_bar: f64) -> bool {
+        let next = &mut self.z[1 - self.cur];
+        with_dim!(p.dim, predict::<D>(p, z, v_bar, next))
     }
 
-    /// `ȳ^(k)`, `k = 0..=n`, of the current estimate into `out`.
+    /// The pending time update becomes the current estimate.
     #[inline]
-    pub fn derivatives(&self, out: &mut [f64]) {
-        Self::apply(&self.p, &self.z, out);
+    pub fn commit(&mut self) {
+        self.cur = 1 - self.cur;
     }
 
-    /// `ȳ^(k)` of the state predicted `steps` samples ahead with no new input (the delay line
-    /// already holds the inputs that act until then).
-    pub fn predicted_derivatives(&self, steps: usize, out: &mut [f64]) {
-        let dim = self.p.dim;
-        let mut z = self.z;
-        for _ in 0..steps {
-            let mut next = [0.0; MAX_OBSERVER_DIM];
-            for (i, nx) in next.iter_mut().enumerate().take(dim) {
-                let mut acc = 0.0;
-                for j in 0..dim {
-                    acc += self.p.phi[i][j] * z[j];
-                }
-                *nx = acc;
-            }
-            z = next;
-        }
-        Self::apply(&self.p, &z, out);
+    /// `ȳ^(k)`, `k = 0..=n`, of the estimate `z` into `out` (as many as it holds).
+    #[inline]
+    pub fn derivatives(p: &ObserverParams, z: &ObserverVector, out: &mut [f64]) {
+        with_dim!(p.dim, derivatives::<D>(p, z, out))
+    }
+
+    /// `ȳ^(k)` of `z` predicted `steps` samples ahead with no new input (the delay line
+    /// already holds the inputs that act until then); `bank` is scratch.
+    #[inline]
+    pub fn predicted_derivatives(
+        p: &ObserverParams,
+        z: &ObserverVector,
+        steps: usize,
+        bank: &mut [ObserverVector; 2],
+        out: &mut [f64],
+    ) {
+        with_dim!(p.dim, predicted_derivatives::<D>(p, z, steps, bank, out))
     }
 
     /// Disturbance estimate in V̄ units.
-    pub fn disturbance(&self) -> f64 {
-        (0..self.p.dim)
-            .map(|i| self.p.disturbance[i] * self.z[i])
-            .sum()
+    pub fn disturbance(&self, p: &ObserverParams) -> f64 {
+        let z = self.state();
+        (0..p.dim).map(|i| p.disturbance[i] * z[i]).sum()
     }
+}
 
-    fn apply(p: &ObserverParams, z: &[f64; MAX_OBSERVER_DIM], out: &mut [f64]) {
-        for (k, o) in out.iter_mut().enumerate().take(p.n + 1) {
-            let mut acc = 0.0;
-            for j in 0..p.dim {
-                acc += p.deriv[k][j] * z[j];
-            }
-            *o = acc;
+/// Calls `$f::<D>($args)` with `D` the observer dimension as a constant (1 to 14), so that the
+/// kernels' loops unroll; the arithmetic is the same, term by term, for every `D`.
+macro_rules! with_dim {
+    ($dim:expr, $f:ident::<D>($($arg:expr),*)) => {
+        match $dim {
+            1 => $f::<1>($($arg),*),
+            2 => $f::<2>($($arg),*),
+            3 => $f::<3>($($arg),*),
+            4 => $f::<4>($($arg),*),
+            5 => $f::<5>($($arg),*),
+            6 => $f::<6>($($arg),*),
+            7 => $f::<7>($($arg),*),
+            8 => $f::<8>($($arg),*),
+            9 => $f::<9>($($arg),*),
+            10 => $f::<10>($($arg),*),
+            11 => $f::<11>($($arg),*),
+            12 => $f::<12>($($arg),*),
+            13 => $f::<13>($($arg),*),
+            // ObserverParams::new admits 1..=14 states only
+            _ => $f::<MAX_OBSERVER_DIM>($($arg),*),
+        }
+    };
+}
+use with_dim;
+
+/// `sum_j a_j z_j`, `j < D`, in order.
+#[inline(always)]
+fn dot<const D: usize>(a: &ObserverVector, z: &ObserverVector) -> f64 {
+    let mut acc = 0.0;
+    for j in 0..D {
+        acc += a[j] * z[j];
+    }
+    acc
+}
+
+#[inline(always)]
+fn correct<const D: usize>(
+    p: &ObserverParams,
+    z: &ObserverVector,
+    y: f64,
+    out: &mut ObserverVector,
+) {
+    let r = y - dot::<D>(&p.c, z);
+    for i in 0..D {
+        out[i] = z[i] + p.gain[i] * r;
+    }
+}
+
+#[inline(always)]
+fn predict<const D: usize>(
+    p: &ObserverParams,
+    z: &ObserverVector,
+    v_bar: f64,
+    next: &mut ObserverVector,
+) -> bool {
+    let mut check = 0.0;
+    for i in 0..D {
+        let mut acc = p.gamma[i] * v_bar;
+        for j in 0..D {
+            acc += p.phi[i][j] * z[j];
+        }
+        next[i] = acc;
+        check += acc;
+    }
+    // a non-finite entry makes the sum non-finite (an overflowing sum of finite entries of
+    // ~1e308 is refused too: no estimate is that large)
+    check.is_finite()
+}
+
+#[inline(always)]
+fn derivatives<const D: usize>(p: &ObserverParams, z: &ObserverVector, out: &mut [f64]) {
+    for (o, row) in out.iter_mut().zip(&p.deriv[..=p.n]) {
+        *o = dot::<D>(row, z);
+    }
+}
+
+/// `next = phi z`.
+#[inline(always)]
+fn free_response<const D: usize>(
+    p: &ObserverParams,
+    z: &ObserverVector,
+    next: &mut ObserverVector,
+) {
+    for i in 0..D {
+        next[i] = dot::<D>(&p.phi[i], z);
+    }
+}
+
+#[inline(always)]
+fn predicted_derivatives<const D: usize>(
+    p: &ObserverParams,
+    z: &ObserverVector,
+    steps: usize,
+    bank: &mut [ObserverVector; 2],
+    out: &mut [f64],
+) {
+    if steps == 0 {
+        return derivatives::<D>(p, z, out);
+    }
+    free_response::<D>(p, z, &mut bank[0]);
+    for s in 1..steps {
+        let [a, b] = &mut *bank;
+        if s % 2 == 1 {
+            free_response::<D>(p, a, b);
+        } else {
+            free_response::<D>(p, b, a);
         }
     }
+    derivatives::<D>(p, &bank[(steps - 1) % 2], out);
 }

@@ -18,7 +18,7 @@
 //! `φ3` is not printed in the paper; it only enters eq. (26).
 
 use super::jet::pow_pos;
-use crate::error::{ParamError, finite, positive};
+use crate::error::{ParamError, finite, non_negative, positive};
 use crate::filter::fractional::{Oustaloup, OustaloupParams};
 
 /// Which law.
@@ -36,12 +36,14 @@ pub enum ReachingKind {
     FractionalAsProved,
 }
 
-/// Validated gains and exponents.
+/// Validated gains and exponents (with the integers they were built from, for export).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReachingParams {
     phi1: f64,
     phi2: f64,
     phi3: f64,
+    mu_ratios: [[u32; 2]; 2],
+    lambda: [u32; 4],
     mu1: f64,
     mu2: f64,
     l12: f64,
@@ -64,7 +66,8 @@ fn ratio(name: &'static str, num: u32, den: u32, num_even: bool) -> Result<f64, 
 }
 
 impl ReachingParams {
-    /// `phi1, phi2 > 0` (and `phi3 >= 0`, used by eq. 26 only); `mu1 = [even, odd]` in `(0, 1)`,
+    /// `phi1 > 0`, `phi2 >= 0` (0 switches the second term off: an ablation, not the paper's
+    /// law) and `phi3 >= 0` (eq. 26 only); `mu1 = [even, odd]` in `(0, 1)`,
     /// `mu2 = [even, odd]` in `(0, 1/2)`; `lambda = [λ1, λ2, λ3, λ4]` odd with `λ1/λ2 > 1` and
     /// `0 < λ3/λ4 < 1/2`.
     pub fn new(
@@ -76,7 +79,7 @@ impl ReachingParams {
         lambda: [u32; 4],
     ) -> Result<Self, ParamError> {
         positive("phi1", phi1)?;
-        positive("phi2", phi2)?;
+        non_negative("phi2", phi2)?;
         finite("phi3", phi3)?;
         if phi3 < 0.0 {
             return Err(ParamError::OutOfRange {
@@ -122,6 +125,8 @@ impl ReachingParams {
             phi1,
             phi2,
             phi3,
+            mu_ratios: [mu1, mu2],
+            lambda,
             mu1: mu1v,
             mu2: mu2v,
             l12,
@@ -148,6 +153,14 @@ impl ReachingParams {
     /// `μ2`.
     pub fn mu2(&self) -> f64 {
         self.mu2
+    }
+    /// `μ1` and `μ2` as `[numerator, denominator]`, as given.
+    pub fn mu_ratios(&self) -> [[u32; 2]; 2] {
+        self.mu_ratios
+    }
+    /// `λ1..λ4` as given.
+    pub fn lambda(&self) -> [u32; 4] {
+        self.lambda
     }
     /// `λ1/λ2`.
     pub fn lambda12(&self) -> f64 {
@@ -248,14 +261,28 @@ impl ReachingLaw {
         self.d2.reset();
     }
 
+    /// The Oustaloup operators of `D^-μ1` and `D^-μ2`.
+    pub fn operators(&self) -> [&Oustaloup; 2] {
+        [&self.d1, &self.d2]
+    }
+
     /// Desired `ds/dt` (1/s times the unit of `s`) for the current sample of `s`.
     #[inline]
     pub fn rate(&mut self, s: f64) -> f64 {
+        let r = self.rate_pending(s);
+        self.commit();
+        r
+    }
+
+    /// [`ReachingLaw::rate`] with the fractional memory's new states kept pending: until
+    /// [`ReachingLaw::commit`] the law is as it was. NaN if a new state is not finite.
+    #[inline]
+    pub fn rate_pending(&mut self, s: f64) -> f64 {
         let p = &self.p;
         match self.kind {
             ReachingKind::FractionalFastFixedTime => {
-                let a = self.d1.step(sig(s, p.lambda_check(s)));
-                let b = self.d2.step(sig(s, p.l34));
+                let a = self.d1.step_pending(sig(s, p.lambda_check(s)));
+                let b = self.d2.step_pending(sig(s, p.l34));
                 -(p.phi1 * a + p.phi2 * b)
             }
             ReachingKind::FiniteTime => {
@@ -270,6 +297,15 @@ impl ReachingLaw {
                 -p.phi1 * lemma2_factor(l, p.mu1) * sig(s, l + p.mu1)
                     - p.phi2 * lemma2_factor(p.l34, p.mu2) * sig(s, p.l34 + p.mu2)
             }
+        }
+    }
+
+    /// The pending step of [`ReachingLaw::rate_pending`] becomes current.
+    #[inline]
+    pub fn commit(&mut self) {
+        if self.kind == ReachingKind::FractionalFastFixedTime {
+            self.d1.commit();
+            self.d2.commit();
         }
     }
 }

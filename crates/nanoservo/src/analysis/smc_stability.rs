@@ -4,9 +4,12 @@
 //!   law and a TDE error bound `Δ̄` (eq. 15). `Δ̄` is either given or measured: the largest
 //!   one-sample change of the TDE estimate in an ideal-sensing run, which is the TDE error
 //!   `Δ(t) - Δ(t - T)` when the estimate is exact one sample late.
-//! - Sampling: the linear part of the law (surface poles at `-1/β`, reaching pole at `-φ1`)
-//!   emulated by ZOH on the chain of integrators it imposes, with exact states; its closed-loop
-//!   spectral radius at a sampling rate and delay. Above 1 the printed law cannot be sampled.
+//! - A stand-in, kept for comparison and labelled so: the linear part of the law (surface
+//!   poles at `-1/β`, reaching pole at `-φ1`) emulated by ZOH on a *chain of integrators*, with
+//!   exact states ([`emulation_spectral_radius`]). It is not the loop: the law cancels the
+//!   design model's own dynamics, which a chain of integrators does not have, and on the
+//!   design model itself the sampled loop behaves quite differently
+//!   ([`super::sampled_law`]).
 
 use crate::control::{
     AnyController, ControllerKind, LoopBuilder, Params, SensingMode, fotsmc, smc,
@@ -44,7 +47,8 @@ pub struct StabilityReport {
     pub observed_max_surface_m: Option<f64>,
 }
 
-/// Spectral radius of the ZOH emulation of the law's linear part on an `n`-integrator chain:
+/// The stand-in (not the loop; see [`super::sampled_law`] for the design model and the stage):
+/// spectral radius of the ZOH emulation of the law's linear part on an `n`-integrator chain:
 /// desired closed loop `(s + 1/β)^(n-1) (s + φ1)`, exact states, `delay` samples of
 /// computational delay, sample period `t`. Computed in scaled time `τ = t/β`.
 pub fn emulation_spectral_radius(
@@ -145,7 +149,13 @@ pub fn stability_report(
     let c2 = stability::phi2_prime(&rp, beta_pow, 0.0, 1.0);
     let sigma = stability::convergence_radius(&rp, beta_pow, delta_bar);
     let twice = 2f64.powf(1.0 / e) * sigma;
-    let phi2_at_twice = stability::phi2_prime(&rp, beta_pow, delta_bar, twice);
+    // without disturbance the region is the origin and (50) loses its disturbance term
+    // (0/0 at |s| = 0): the bound to "twice the region" is the nominal one
+    let phi2_at_twice = if delta_bar == 0.0 {
+        c2
+    } else {
+        stability::phi2_prime(&rp, beta_pow, delta_bar, twice)
+    };
     let settling = stability::settling_time_bound(&rp, 1.0, c2);
     let settling_twice = stability::settling_time_bound(&rp, 1.0, phi2_at_twice);
     let finite = [sigma, twice, phi2_at_twice].iter().all(|v| v.is_finite())
@@ -158,8 +168,8 @@ pub fn stability_report(
             setting: Setting::DeltaBar,
             value: crate::error::show(delta_bar),
             reason: format!(
-                "({source}) gives no finite convergence region (54) or bound (56) with these \
-                 gains (sigma = {})",
+                "with these gains it gives no finite convergence region (54) or settling-time \
+                 bound (56): the region's radius would be {}",
                 crate::error::show(sigma),
             ),
         });

@@ -1,27 +1,45 @@
 //! `nanoservo bench`.
 
-use super::CliResult;
+use super::{CliError, CliResult};
+
+/// Fewest steps per controller `bench` accepts.
+const MIN_STEPS: usize = 100_000;
 use clap::Args;
 use nanoservo::bench;
-use nanoservo::control::{ControllerKind, Params, SensingMode};
+use nanoservo::control::{ControllerKind, SensingMode};
 use nanoservo::paper::protocol::SHOWCASE_FREQ_HZ;
-use nanoservo::stage::StageConfig;
 
 /// Arguments of `bench`.
 #[derive(Args, Debug)]
 pub struct BenchArgs {
-    /// Steps per controller (at least 1e5).
+    /// Steps per controller (at least 100000: the median is over batches of 1000).
     #[arg(long, default_value_t = 200_000)]
     steps: usize,
+    /// Stage and parameter files (default: the reference stage; the paper's parameters,
+    /// scaled for another stage).
+    #[command(flatten)]
+    setup: super::SetupArgs,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
 }
 
 pub fn run(a: &BenchArgs) -> CliResult {
-    let params = Params::paper();
-    let stage = StageConfig::reference();
-    let steps = a.steps.max(100_000);
+    let stage = a.setup.stage()?;
+    let params = super::DesignArgs::default()
+        .resolve(&a.setup, &stage, &a.setup.stage_name())?
+        .params;
+    if a.steps < MIN_STEPS {
+        return Err(CliError::Flag {
+            flag: "--steps",
+            value: a.steps.to_string(),
+            reason: format!(
+                "need at least {MIN_STEPS} steps per controller (the median is taken over \
+                 batches of 1000 steps; fewer give a figure dominated by timer noise)"
+            ),
+        });
+    }
+    let steps = a.steps;
     let mut step_ns = serde_json::Map::new();
     let mut detail = Vec::new();
     for kind in ControllerKind::ALL {
@@ -70,7 +88,8 @@ pub fn run(a: &BenchArgs) -> CliResult {
             );
         }
         out!(
-            "Closed loop, fotsmc (measured sensing) on the reference stage: {:.3e} samples/s",
+            "Closed loop, fotsmc (measured sensing) on {}: {:.3e} samples/s",
+            a.setup.stage_name(),
             rate
         );
     }

@@ -32,6 +32,7 @@ impl From<Error> for CliError {
 /// The flag that sets `s` (`None`: no flag sets it, the library chose it).
 pub fn flag(s: Setting) -> Option<&'static str> {
     Some(match s {
+        Setting::Controller => "--controller",
         Setting::ReferenceFrequency => "--freq",
         Setting::ReferenceAmplitude => "--amplitude",
         Setting::Reference => "--freq/--amplitude",
@@ -54,6 +55,10 @@ pub fn flag(s: Setting) -> Option<&'static str> {
         Setting::ExcitationAmplitude => "--amplitude",
         Setting::CyclePeriod => "--period",
         Setting::CycleLevels => "--levels",
+        Setting::EnsembleSamples => "--samples",
+        Setting::EnsembleSpread => "--spread",
+        Setting::EnsembleExtraDelay => "--extra-delay",
+        Setting::RobustSamples => "--robust",
         Setting::SegmentLength => return None,
         Setting::RecordColumns => "--columns",
         Setting::TimeScale => "--time-scale",
@@ -72,6 +77,11 @@ pub fn flag(s: Setting) -> Option<&'static str> {
         Setting::AdcRange => "--adc-range",
         Setting::LoopDelay => "--loop-delay",
         Setting::DesignStage => "--design-from",
+        Setting::VectorSteps => "--steps",
+        Setting::LearnIterations => "--iterations",
+        Setting::LearnGain => "--learn-gain",
+        Setting::QBandwidth => "--q-bandwidth",
+        Setting::LearnPeriod => "--freq",
     })
 }
 
@@ -113,7 +123,7 @@ impl fmt::Display for CliError {
                 value,
                 reason,
             }) => match flag(*setting) {
-                Some(fl) => write!(f, "invalid {fl} {value}: {reason} ({setting})"),
+                Some(fl) => write!(f, "invalid {fl} {value} ({setting}): {reason}"),
                 None => write!(f, "invalid {setting} {value}: {reason}"),
             },
             CliError::Lib(Error::RecordUnits {

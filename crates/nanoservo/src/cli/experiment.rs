@@ -104,9 +104,9 @@ pub fn run(a: &ExperimentArgs) -> CliResult {
             let (rec, faults) = run_chirp(&st, c.seed, &chirp)?;
             write(&rec, &c.out, &c.format)?;
             out!(
-                "nanoservo experiment chirp: {:?} sweep {}-{} Hz over {} s, {} V about the bias \
+                "nanoservo experiment chirp: {} sweep {}-{} Hz over {} s, {} V about the bias \
                  {} V (precondition: the sweep once, then rest; recorded: rest, sweep, rest)",
-                c.sweep,
+                c.sweep.name(),
                 c.fmin,
                 c.fmax,
                 c.duration,

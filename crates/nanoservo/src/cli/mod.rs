@@ -30,8 +30,10 @@ macro_rules! out_raw {
 
 mod analyze;
 mod bench;
+mod ensemble;
 mod error;
 mod experiment;
+mod export;
 mod identify;
 mod identify_hysteresis;
 mod reproduce;
@@ -43,7 +45,7 @@ mod tune;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand};
 pub use error::{CliError, CliResult};
-use nanoservo::control::{DesignSource, Params};
+use nanoservo::control::{DesignSource, Params, SensingMode};
 use nanoservo::model::{HysteresisFile, ModelFile};
 use nanoservo::stage::StageConfig;
 
@@ -75,14 +77,6 @@ pub struct SetupArgs {
 }
 
 impl SetupArgs {
-    /// The parameter file given, or the paper's.
-    pub fn params(&self) -> nanoservo::Result<Params> {
-        match &self.params {
-            Some(p) => Params::from_file(p),
-            None => Ok(Params::paper()),
-        }
-    }
-
     /// The stage file's name, or "the reference stage".
     pub fn stage_name(&self) -> String {
         self.stage
@@ -189,6 +183,43 @@ pub fn describe_source(r: &nanoservo::ident::ReadRecord) -> String {
     )
 }
 
+/// `--freq` and `--amplitude` (µm; default from the parameters) checked, and the paper's run of
+/// that reference (its warm-up and window from the parameters): the run and the amplitude.
+pub fn reference_run(
+    freq_hz: f64,
+    amplitude_um: Option<f64>,
+    shape: nanoservo::sim::Shape,
+    params: &Params,
+    seed: u64,
+    record: bool,
+) -> CliResult<(nanoservo::sim::RunSpec, f64)> {
+    if !(freq_hz.is_finite() && freq_hz > 0.0) {
+        return Err(CliError::Flag {
+            flag: "--freq",
+            value: nanoservo::error::show(freq_hz),
+            reason: "must be a finite frequency > 0 Hz".into(),
+        });
+    }
+    let amplitude_um = amplitude_um.unwrap_or(params.reference.amplitude_um);
+    if !(amplitude_um.is_finite() && amplitude_um > 0.0) {
+        return Err(CliError::Flag {
+            flag: "--amplitude",
+            value: nanoservo::error::show(amplitude_um),
+            reason: "must be a finite amplitude > 0 um".into(),
+        });
+    }
+    let spec = nanoservo::sim::RunSpec {
+        shape,
+        freq_hz,
+        amplitude_m: amplitude_um * 1e-6,
+        warmup_periods: params.reference.warmup_periods,
+        measure_periods: params.reference.measure_periods,
+        seed,
+        record,
+    };
+    Ok((spec, amplitude_um))
+}
+
 /// `--design-from`, `--design-model` and `--hysteresis`: what the controllers are designed from.
 #[derive(clap::Args, Debug, Default)]
 pub struct DesignArgs {
@@ -277,6 +308,24 @@ impl DesignArgs {
     pub fn has_models(&self) -> bool {
         self.design_model.is_some() || self.hysteresis.is_some()
     }
+
+    /// Identified models are refused under ideal sensing (its plant is the design model).
+    pub fn check_sensing(&self, sensing: SensingMode) -> nanoservo::Result<()> {
+        if sensing == SensingMode::Ideal && self.has_models() {
+            return Err(nanoservo::Error::Argument {
+                setting: if self.design_model.is_some() {
+                    nanoservo::Setting::DesignModel
+                } else {
+                    nanoservo::Setting::Hysteresis
+                },
+                value: "under ideal sensing".into(),
+                reason: "ideal sensing simulates the design model itself as the plant; design \
+                         from identified models under measured sensing"
+                    .into(),
+            });
+        }
+        Ok(())
+    }
 }
 
 /// How the starting parameters were made, for the human reports.
@@ -326,6 +375,9 @@ enum Command {
     Analyze(analyze::AnalyzeArgs),
     /// Median cost of one control step per controller and the closed-loop simulation rate.
     Bench(bench::BenchArgs),
+    /// Every controller, designed for the nominal stage, over plausible stages drawn around it:
+    /// fraction that holds, MAX and RMS median and 95th percentile.
+    Ensemble(ensemble::EnsembleArgs),
     /// Regenerate the paper's evaluation: Table 1, Figs. 1B and 4-7, robustness, report.
     Reproduce(reproduce::ReproduceArgs),
     /// Tune a controller's parameters by numerical search (differential evolution), starting
@@ -339,6 +391,9 @@ enum Command {
     IdentifyHysteresis(identify_hysteresis::IdentifyHysteresisArgs),
     /// Stage files: `stage build` makes a digital twin from identified models.
     Stage(stage::StageArgs),
+    /// Export a designed controller with its loop (sample period, limits, operating point,
+    /// reference) for a firmware or a C host, and the host's closed-loop vectors.
+    Export(export::ExportArgs),
 }
 
 /// Parse, run, report; returns the exit status.
@@ -349,12 +404,14 @@ pub fn main() -> i32 {
         Command::Table1(args) => table1::run(&args),
         Command::Analyze(args) => analyze::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Ensemble(args) => ensemble::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Tune(args) => tune::run(&args),
         Command::Experiment(args) => experiment::run(&args),
         Command::Identify(args) => identify::run(&args),
         Command::IdentifyHysteresis(args) => identify_hysteresis::run(&args),
         Command::Stage(args) => stage::run(&args),
+        Command::Export(args) => export::run(&args),
     };
     match result {
         Ok(()) => 0,

@@ -28,16 +28,7 @@ pub struct Table1Args {
 pub fn run(a: &Table1Args) -> CliResult {
     let stage = a.setup.stage()?;
     let d = a.design.resolve(&a.setup, &stage, &a.setup.stage_name())?;
-    if a.sensing == SensingMode::Ideal && a.design.has_models() {
-        return Err(nanoservo::Error::Argument {
-            setting: nanoservo::Setting::DesignModel,
-            value: "under ideal sensing".into(),
-            reason: "ideal sensing simulates the design model itself as the plant; design from \
-                     identified models under measured sensing"
-                .into(),
-        }
-        .into());
-    }
+    a.design.check_sensing(a.sensing)?;
     let setup = Setup {
         plant: &stage,
         design: &d.stage,

@@ -1,10 +1,11 @@
 //! `nanoservo track`.
 
-use super::{CliError, CliResult, choice};
+use super::{CliResult, choice};
 use clap::Args;
 use nanoservo::analysis::{self, LoopReport};
-use nanoservo::control::{ControllerKind, LoopBuilder, SensingMode};
+use nanoservo::control::{ControllerKind, LoopBuilder, NO_SOURCE, SensingMode};
 use nanoservo::error::Result;
+use nanoservo::learn::{self, LearnKind, LearnOutcome, LearnSpec};
 use nanoservo::sim::{RunOutcome, RunSpec, Shape};
 use std::io::Write;
 use std::path::PathBuf;
@@ -46,54 +47,78 @@ pub struct TrackArgs {
     /// Write the time series (t, y_ref, y, e, u; SI units: s, m, m, m, V) to this CSV file.
     #[arg(long)]
     csv: Option<PathBuf>,
+    /// Learn a feedforward added to the controller's command: `ilc` (iterative learning, one
+    /// update per period, frozen after the iterations) or `rc` (repetitive control, never
+    /// stops). The metrics then cover the window after the last iteration.
+    #[arg(long, value_parser = choice(&LearnKind::ALL, LearnKind::name))]
+    learn: Option<LearnKind>,
+    /// Learning iterations (periods) before the metrics window [default: 30].
+    #[arg(long, requires = "learn")]
+    iterations: Option<u32>,
+    /// Learning gain: the learning filter is this times the (robust) inverse of the closed
+    /// loop [default: 0.5].
+    #[arg(long, requires = "learn", allow_negative_numbers = true)]
+    learn_gain: Option<f64>,
+    /// Q-filter bandwidth (Hz, where the zero-phase Q-filter is 1/2) [default: the highest
+    /// that keeps |Q (1 - L P_cl)| <= 0.95 on every model of the design].
+    #[arg(long, requires = "learn", allow_negative_numbers = true)]
+    q_bandwidth: Option<f64>,
+}
+
+impl TrackArgs {
+    /// The learning settings, if `--learn` was given.
+    fn learn_spec(&self) -> Option<LearnSpec> {
+        self.learn.map(|kind| {
+            let mut s = LearnSpec::new(kind);
+            if let Some(n) = self.iterations {
+                s.iterations = n;
+            }
+            if let Some(g) = self.learn_gain {
+                s.gain = g;
+            }
+            s.q_bandwidth_hz = self.q_bandwidth;
+            s
+        })
+    }
 }
 
 pub fn run(a: &TrackArgs) -> CliResult {
-    if !(a.freq.is_finite() && a.freq > 0.0) {
-        return Err(CliError::Flag {
-            flag: "--freq",
-            value: nanoservo::error::show(a.freq),
-            reason: "must be a finite frequency > 0 Hz".into(),
-        });
-    }
     let base = a.setup.stage()?;
     let d = a.design.resolve(&a.setup, &base, &a.setup.stage_name())?;
     let params = &d.params;
-    let amplitude_um = a.amplitude.unwrap_or(params.reference.amplitude_um);
-    if !(amplitude_um.is_finite() && amplitude_um > 0.0) {
-        return Err(CliError::Flag {
-            flag: "--amplitude",
-            value: nanoservo::error::show(amplitude_um),
-            reason: "must be a finite amplitude > 0 um".into(),
-        });
-    }
-    if a.sensing == SensingMode::Ideal && a.design.has_models() {
-        return Err(nanoservo::Error::Argument {
-            setting: nanoservo::Setting::DesignModel,
-            value: "under ideal sensing".into(),
-            reason: "ideal sensing simulates the design model itself as the plant; design from \
-                     identified models under measured sensing"
-                .into(),
-        }
-        .into());
-    }
+    let (spec, amplitude_um) = super::reference_run(
+        a.freq,
+        a.amplitude,
+        a.reference,
+        params,
+        a.seed,
+        a.csv.is_some(),
+    )?;
+    a.design.check_sensing(a.sensing)?;
     let stage = base.with_mode1_shift(a.mode1_shift)?;
-    let spec = RunSpec {
-        shape: a.reference,
-        freq_hz: a.freq,
-        amplitude_m: amplitude_um * 1e-6,
-        warmup_periods: params.reference.warmup_periods,
-        measure_periods: params.reference.measure_periods,
-        seed: a.seed,
-        record: a.csv.is_some(),
-    };
     // designed for the design stage (the stage as configured, unshifted, by default), run on
     // the shifted stage
     let lp = LoopBuilder::new(a.controller, params, &stage)
         .design_stage(&d.stage)
         .sensing(a.sensing)
         .build()?;
-    let out = lp.run(&spec)?;
+    let learned = match a.learn_spec() {
+        Some(ls) => Some(learn::run(
+            a.controller,
+            params,
+            &stage,
+            &d.stage,
+            &NO_SOURCE,
+            a.sensing,
+            &spec,
+            &ls,
+        )?),
+        None => None,
+    };
+    let out = match &learned {
+        Some(l) => l.run.clone(),
+        None => lp.run(&spec)?,
+    };
     // the linearised loop: the controller designed from the design stage on the simulated
     // stage (measured sensing: the loop as deployed)
     let margins = match a.sensing {
@@ -105,8 +130,9 @@ pub fn run(a: &TrackArgs) -> CliResult {
     if let Some(path) = &a.csv {
         write_csv(path, &out)?;
     }
+    let warnings = a.controller.spec().warnings(params, &d.stage);
     if a.json {
-        let obj = serde_json::json!({
+        let mut obj = serde_json::json!({
             "controller": a.controller.name(),
             "freq_hz": a.freq,
             "rms_pct": out.metrics.rms_pct,
@@ -130,12 +156,117 @@ pub fn run(a: &TrackArgs) -> CliResult {
             "design_from": d.name,
             "design_model": lp.design,
             "start": super::start_json(&d),
+            "warnings": warnings,
         });
+        if let Some(l) = &learned {
+            obj["learning"] = learning_json(a, l);
+        }
         out!("{obj}");
     } else {
-        print_human(a, amplitude_um, &spec, &out, margins.as_ref(), &lp, &d);
+        print_human(
+            a,
+            amplitude_um,
+            &spec,
+            &out,
+            margins.as_ref(),
+            &lp,
+            &d,
+            learned.as_ref(),
+        );
+        for w in &warnings {
+            out!("  warning     {w}");
+        }
     }
     Ok(())
+}
+
+/// What `--json` says about the learner.
+fn learning_json(a: &TrackArgs, l: &LearnOutcome) -> serde_json::Value {
+    let d = &l.design;
+    let per =
+        |f: fn(&learn::IterationStats) -> f64| -> Vec<f64> { l.iterations.iter().map(f).collect() };
+    serde_json::json!({
+        "form": a.learn.map(LearnKind::name),
+        "iterations": l.iterations.len().saturating_sub(1),
+        "gain": d.gain,
+        "q_bandwidth_hz": d.q_bandwidth_hz,
+        "q_bandwidth_auto": d.q_bandwidth_auto,
+        "q_filter_taps": d.params.q_filter().taps().len(),
+        "learning_filter_taps": d.l.taps().len(),
+        "lead_samples": d.lead_samples,
+        "model_source": l.model_source,
+        "models": d.models,
+        "convergence": {
+            "condition": "|Q (1 - L P_cl)| < 1 at every bin of the period",
+            "max_nominal": d.convergence.max_nominal,
+            "max_worst": d.convergence.max_worst,
+            "worst_hz": d.convergence.worst_hz,
+            "worst_model": d.convergence.worst_model,
+        },
+        "max_pct_per_iteration": per(|s| s.max_pct),
+        "rms_pct_per_iteration": per(|s| s.rms_pct),
+        "feedforward_peak_v_per_iteration": per(|s| s.peak_feedforward_v),
+        "feedforward_peak_v": l.peak_feedforward_v,
+        "u_min_v": l.command_range_v.0,
+        "u_max_v": l.command_range_v.1,
+        "warnings": l.warnings(),
+    })
+}
+
+fn print_learning(l: &LearnOutcome) {
+    let d = &l.design;
+    let c = &d.convergence;
+    out!(
+        "  learning    {} iterations, gain {}, Q-bandwidth {:.0} Hz{}, learning filter {} taps \
+         looking ahead {} samples, Q-filter {} taps",
+        l.iterations.len().saturating_sub(1),
+        d.gain,
+        d.q_bandwidth_hz,
+        if d.q_bandwidth_auto {
+            format!(
+                " (automatic: the highest keeping |Q (1 - L P_cl)| <= {} on every model)",
+                learn::RHO_TARGET
+            )
+        } else {
+            String::new()
+        },
+        d.l.taps().len(),
+        d.lead_samples,
+        d.params.q_filter().taps().len()
+    );
+    out!(
+        "  models      {} ({})",
+        match l.model_source {
+            learn::ModelSource::Analytic => "analytic P/(1+KP)",
+            learn::ModelSource::Simulated => "identified on a noise-free twin",
+        },
+        d.models.join(", ")
+    );
+    out!(
+        "  convergence max |Q (1 - L P_cl)| {:.3} nominal, {:.3} worst ({} at {:.0} Hz)",
+        c.max_nominal,
+        c.max_worst,
+        c.worst_model,
+        c.worst_hz
+    );
+    let per: Vec<String> = l
+        .iterations
+        .iter()
+        .map(|s| format!("{:.3}", s.max_pct))
+        .collect();
+    out!(
+        "  MAX per iteration (%, 0 = before learning): {}",
+        per.join(" ")
+    );
+    out!(
+        "  after the last iteration: command {:.3} .. {:.3} V, feedforward peak {:.3} V",
+        l.command_range_v.0,
+        l.command_range_v.1,
+        l.peak_feedforward_v
+    );
+    for w in l.warnings() {
+        out!("  warning: {w}");
+    }
 }
 
 fn write_csv(path: &PathBuf, out: &RunOutcome) -> Result<()> {
@@ -174,6 +305,7 @@ fn fmt_opt(v: Option<f64>, unit: &str, f: Option<f64>) -> String {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn print_human(
     a: &TrackArgs,
     amp_um: f64,
@@ -182,6 +314,7 @@ fn print_human(
     m: Option<&[LoopReport; 3]>,
     lp: &nanoservo::ClosedLoop,
     d: &super::Design,
+    learned: Option<&LearnOutcome>,
 ) {
     let order = lp.order;
     out!(
@@ -244,16 +377,28 @@ fn print_human(
         );
     }
     out!(
-        "  window      {} periods after {} warm-up periods ({} samples in all), seed {}",
+        "  window      {} periods after {} warm-up periods{} ({} samples in all), seed {}",
         spec.measure_periods,
         spec.warmup_periods,
+        learned.map_or(String::new(), |l| format!(
+            " and {} learning iterations",
+            l.iterations.len().saturating_sub(1)
+        )),
         out.samples,
         a.seed
     );
+    if let Some(l) = learned {
+        print_learning(l);
+    }
     out!(
-        "  error       RMS {:.3} %   MAX {:.3} %   (eq. 57, 58; measured position)",
+        "  error       RMS {:.3} %   MAX {:.3} %   (eq. 57, 58; measured position{})",
         out.metrics.rms_pct,
-        out.metrics.max_pct
+        out.metrics.max_pct,
+        if learned.is_some() {
+            "; after the last iteration"
+        } else {
+            ""
+        }
     );
     out!(
         "              RMS {:.3} %   MAX {:.3} %   (true position)",

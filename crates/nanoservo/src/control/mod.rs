@@ -12,12 +12,14 @@
 //! # Adding a controller
 //! 1. The real-time part in `nanoservo-core` (a [`Controller`]).
 //! 2. A file here implementing [`ControllerSpec`], with its `[section]` of the parameters.
-//! 3. A variant of [`ControllerKind`] and of [`AnyController`] (this file), the section in
-//!    [`Params`] and in `data/default_parameters.toml`.
+//! 3. A variant of [`ControllerKind`] (this file) and of [`AnyController`] (in the core, with
+//!    its export encoding in `nanoservo_core::deploy`), the section in [`Params`] and in
+//!    `data/default_parameters.toml`.
 
 mod closed_loop;
 mod design_source;
 pub mod fotsmc;
+pub mod irc;
 pub mod lsmc;
 pub mod notch_pid;
 mod params;
@@ -34,9 +36,8 @@ pub use params::DEFAULT_PARAMETERS_TOML;
 use crate::error::{Error, Result};
 use crate::lti::StateSpace;
 use crate::stage::StageConfig;
-use nanoservo_core::linear::{NotchPid, Pid, PpfI};
-use nanoservo_core::smc::{Fotsmc, Lsmc};
-use nanoservo_core::{Controller, Fault, OperatingPoint, OutputLimits, StepInput};
+pub use nanoservo_core::AnyController;
+use nanoservo_core::OutputLimits;
 use serde::{Deserialize, Serialize};
 
 /// All controller and experiment parameters: one section per controller (defined in its
@@ -55,6 +56,8 @@ pub struct Params {
     pub lsmc: lsmc::LsmcConfig,
     /// Notch-PID, beyond the paper: the PID followed by notches placed on the stage's modes.
     pub notch_pid: notch_pid::NotchPidConfig,
+    /// IRC with integral tracking, beyond the paper: the literature's damping baseline.
+    pub irc: irc::IrcConfig,
     /// Reference and measurement window.
     pub reference: ReferenceConfig,
     /// Choices for the sliding-mode controllers that the paper leaves open.
@@ -173,6 +176,11 @@ pub trait ControllerSpec: Sync {
     fn feedback(&self, params: &Params, stage: &StageConfig) -> Result<Option<StateSpace>>;
     /// What `tune` searches.
     fn knobs(&self) -> Vec<Knob>;
+    /// Warnings about a parameter set on a stage that is valid but questionable (printed by the
+    /// commands and listed in their `--json` `warnings`).
+    fn warnings(&self, _params: &Params, _stage: &StageConfig) -> Vec<String> {
+        Vec::new()
+    }
 }
 
 /// The controllers, in Table 1 order, then those beyond the paper.
@@ -188,16 +196,19 @@ pub enum ControllerKind {
     Fotsmc,
     /// The PID followed by notch filters on the stage's modes (beyond the paper).
     NotchPid,
+    /// Integral resonant control with integral tracking (beyond the paper).
+    Irc,
 }
 
 impl ControllerKind {
     /// The registry: every controller, Table 1's first, then those beyond the paper.
-    pub const ALL: [ControllerKind; 5] = [
+    pub const ALL: [ControllerKind; 6] = [
         ControllerKind::Pid,
         ControllerKind::Ppfi,
         ControllerKind::Lsmc,
         ControllerKind::Fotsmc,
         ControllerKind::NotchPid,
+        ControllerKind::Irc,
     ];
 
     /// Its specification.
@@ -208,6 +219,7 @@ impl ControllerKind {
             ControllerKind::Lsmc => &lsmc::LSMC,
             ControllerKind::Fotsmc => &fotsmc::FOTSMC,
             ControllerKind::NotchPid => &notch_pid::NOTCH_PID,
+            ControllerKind::Irc => &irc::IRC,
         }
     }
 
@@ -240,52 +252,6 @@ impl ControllerKind {
 impl serde::Serialize for ControllerKind {
     fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
         s.serialize_str(self.name())
-    }
-}
-
-/// Any controller, by value (no allocation, static dispatch inside).
-#[derive(Clone, Debug)]
-#[allow(clippy::large_enum_variant)]
-pub enum AnyController {
-    /// PID
-    Pid(Pid),
-    /// PPF+I
-    PpfI(PpfI),
-    /// LSMC
-    Lsmc(Lsmc),
-    /// proposed
-    Fotsmc(Fotsmc),
-    /// notch-PID
-    NotchPid(NotchPid),
-}
-
-impl Controller for AnyController {
-    fn step(&mut self, input: &StepInput<'_>) -> f64 {
-        match self {
-            AnyController::Pid(c) => c.step(input),
-            AnyController::PpfI(c) => c.step(input),
-            AnyController::Lsmc(c) => c.step(input),
-            AnyController::Fotsmc(c) => c.step(input),
-            AnyController::NotchPid(c) => c.step(input),
-        }
-    }
-    fn reset(&mut self, op: OperatingPoint) {
-        match self {
-            AnyController::Pid(c) => c.reset(op),
-            AnyController::PpfI(c) => c.reset(op),
-            AnyController::Lsmc(c) => c.reset(op),
-            AnyController::Fotsmc(c) => c.reset(op),
-            AnyController::NotchPid(c) => c.reset(op),
-        }
-    }
-    fn fault(&self) -> Option<Fault> {
-        match self {
-            AnyController::Pid(c) => c.fault(),
-            AnyController::PpfI(c) => c.fault(),
-            AnyController::Lsmc(c) => c.fault(),
-            AnyController::Fotsmc(c) => c.fault(),
-            AnyController::NotchPid(c) => c.fault(),
-        }
     }
 }
 

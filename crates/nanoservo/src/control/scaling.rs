@@ -7,6 +7,8 @@
 //!   `r_f` and in gain by `1/r_g`): `kp/r_g`, `ki r_f/r_g`, `kd/(r_f r_g)`, the derivative
 //!   corner times `r_f` (below 40 % of Nyquist);
 //! - PPF+I: the PPF's natural frequency times `r_f`, its static gain over `r_g`, `ki r_f/r_g`;
+//! - IRC: the damping gain `k r_f/r_g`, the feedthrough `D r_g`, `ki r_f` (`kp` is V/V of the
+//!   damped loop, unchanged);
 //! - sliding-mode controllers: `β/r_f` (the surface's bandwidth follows the first mode) and the
 //!   reaching rates `φ1`, `φ2` and the LSMC's `k_linear` times `r_f`; the design model carries
 //!   the plant's gain itself.
@@ -103,6 +105,11 @@ impl Params {
             *b *= rf.powi(2 - (n - 1 - i) as i32) / rg;
         }
         p.ppf_i.ki *= rf / rg;
+        // IRC: the damping loop -k/s on G + D keeps its shape with k times rf/rg and D
+        // times rg; the pole it induces, k (|D| - G(0)), then moves by rf, and ki with it
+        p.irc.damping_gain *= rf / rg;
+        p.irc.feedthrough *= rg;
+        p.irc.ki *= rf;
         p.smc.measured_beta /= rf;
         p.proposed.phi1 *= rf;
         p.proposed.phi2 *= rf;

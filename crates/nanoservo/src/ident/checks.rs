@@ -108,7 +108,8 @@ pub fn quantum(v: &[f64]) -> Option<f64> {
     let q = gaps[gaps.len() / 20];
     // a converter's step is a measurable fraction of the signal's range (a 24-bit ADC over
     // ten times the signal: 1e-6); values printed to many digits lie on a finer grid
-    if !(q > 1e-6 * (s[s.len() - 1] - s[0])) {
+    // (NaN-safe: not greater, or not comparable)
+    if q.partial_cmp(&(1e-6 * (s[s.len() - 1] - s[0]))) != Some(std::cmp::Ordering::Greater) {
         return None;
     }
     let on_grid = gaps
@@ -137,7 +138,7 @@ pub fn clipped_samples(v: &[f64]) -> (usize, f64) {
             (a.min(x), b.max(x))
         });
     let range = hi - lo;
-    if !(range > 0.0) {
+    if range.is_nan() || range <= 0.0 {
         return (0, hi);
     }
     let fine = quantum(v).unwrap_or(1e-4 * range).max(1e-6 * range);

@@ -493,7 +493,8 @@ pub fn drift_trust(drift: &[f64], response: &[f64], uf: &[C64], fs: f64) -> Opti
     let rms = (response.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n as f64).sqrt();
     let (start, end) = (drift[0], drift[n - 1]);
     let total = end - start;
-    if !(total.abs() > DRIFT_TRUST_THRESHOLD * rms) {
+    if total.abs().partial_cmp(&(DRIFT_TRUST_THRESHOLD * rms)) != Some(std::cmp::Ordering::Greater)
+    {
         return None;
     }
     let df = fs / n as f64;

@@ -473,7 +473,7 @@ fn determinability_findings(data: &Loop, x: &[f64], u_range: f64, s: Inner) -> V
     ];
     let mut out: Vec<Finding> = rel
         .iter()
-        .filter(|(_, r)| !(*r <= UNDETERMINED))
+        .filter(|(_, r)| r.is_nan() || *r > UNDETERMINED)
         .map(|(name, r)| {
             Finding::warning(format!(
                 "determinability: {name} is not determined by this record (standard deviation \

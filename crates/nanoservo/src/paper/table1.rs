@@ -4,7 +4,6 @@ use super::protocol::{FREQUENCIES_HZ, paper_cell};
 use crate::control::{ControllerKind, LoopBuilder, Params, SensingMode, Setup};
 use crate::error::{Error, Result};
 use crate::sim::RunSpec;
-use crate::tune::Tuned;
 use rayon::prelude::*;
 use std::fmt::Write as _;
 
@@ -80,7 +79,7 @@ pub fn run(
 }
 
 /// Markdown Table 1 of `cells`: one row per controller, ours (paper) per metric and frequency.
-/// Controllers beyond the paper are labelled so. `title` heads it.
+/// Controllers beyond the paper are marked † (a note says so). `title` heads it.
 pub fn markdown(cells: &[Cell], title: &str) -> String {
     let find =
         |k: ControllerKind, f: f64| cells.iter().find(|c| c.controller == k && c.freq_hz == f);
@@ -102,7 +101,8 @@ pub fn markdown(cells: &[Cell], title: &str) -> String {
             let _ = write!(s, "| {} |", k.label());
         } else {
             beyond = true;
-            let _ = write!(s, "| {} (beyond the paper) |", k.label());
+            // marked, with the note below, to keep the table within a page's width
+            let _ = write!(s, "| {} † |", k.label());
         }
         for pick_max in [true, false] {
             for f in FREQUENCIES_HZ {
@@ -130,9 +130,7 @@ pub fn markdown(cells: &[Cell], title: &str) -> String {
         s.push('\n');
     }
     if beyond {
-        s.push_str(
-            "\nRows beyond the paper have no printed figure: they are nanoservo's benchmarks.\n",
-        );
+        s.push_str("\n† beyond the paper: nanoservo's benchmarks, no printed figure.\n");
     }
     for c in cells.iter().filter(|c| c.diverged.is_some()) {
         let _ = writeln!(
@@ -154,16 +152,17 @@ pub fn title(sensing: SensingMode) -> String {
     format!("Table 1, {} sensing", sensing.name())
 }
 
-/// Table 1 cells of the auto-tuned controllers (their own figures, the paper's beside them).
-pub fn tuned_cells(tuned: &[(ControllerKind, Tuned)], reference: &[Cell]) -> Vec<Cell> {
-    let mut out = Vec::new();
-    for (k, t) in tuned {
-        for &(f, rms, max) in &t.tuned.cells {
+/// Table 1 cells of a tuned `kind` from its `(freq_hz, rms_pct, max_pct)` on the stage, the
+/// paper's figures beside them (from `reference`, the paper-gain table).
+pub fn cells_of(kind: ControllerKind, scored: &[(f64, f64, f64)], reference: &[Cell]) -> Vec<Cell> {
+    scored
+        .iter()
+        .map(|&(f, rms, max)| {
             let paper = reference
                 .iter()
-                .find(|c| c.controller == *k && c.freq_hz == f);
-            out.push(Cell {
-                controller: *k,
+                .find(|c| c.controller == kind && c.freq_hz == f);
+            Cell {
+                controller: kind,
                 sensing: SensingMode::Measured,
                 freq_hz: f,
                 rms_pct: Some(rms),
@@ -172,10 +171,9 @@ pub fn tuned_cells(tuned: &[(ControllerKind, Tuned)], reference: &[Cell]) -> Vec
                 order: paper.and_then(|c| c.order),
                 paper_rms_pct: paper.and_then(|c| c.paper_rms_pct),
                 paper_max_pct: paper.and_then(|c| c.paper_max_pct),
-            });
-        }
-    }
-    out
+            }
+        })
+        .collect()
 }
 
 /// The title of the auto-tuned table.

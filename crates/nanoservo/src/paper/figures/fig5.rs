@@ -1,7 +1,7 @@
 //! Fig. 5: the surfaces `s_1..s_9` against time and the phase plane `ds_9/dt` against `s_9`,
 //! the paper's order-10 controller (ideal sensing) on a triangle.
 
-use super::super::plot::{Figure, Panel, Series};
+use super::super::plot::{Figure, Legend, Line, Marker, Panel, Series, palette, sequential};
 use super::decimate;
 use crate::control::{AnyController, ControllerKind, LoopBuilder, Params, SensingMode};
 use crate::error::Result;
@@ -21,7 +21,15 @@ pub struct Fig5Data {
     pub times_s: Vec<f64>,
     /// `s_0 .. s_{n-1}` (m) at those times.
     pub surfaces_m: Vec<Vec<f64>>,
+    /// Index (into `times_s`) of the first turn-around of the reference in the window.
+    pub corner: usize,
+    /// Per surface `s_1 .. s_{n-1}`: time of its largest excursion after that turn-around
+    /// (µs): the surfaces answer one after another, the last first.
+    pub peak_after_turn_us: Vec<f64>,
 }
+
+/// Samples after the turn-around in the zoom (600 µs at the ideal loop's 1 MHz).
+const ZOOM_SAMPLES: usize = 600;
 
 /// Two periods after two warm-up periods at `freq_hz`, ideal sensing.
 ///
@@ -50,87 +58,113 @@ pub fn compute(params: &Params, stage: &StageConfig, freq_hz: f64) -> Result<Fig
             }
         }
     })?;
+    let dt = lp.stage().sample_period_s();
+    // the first turn-around inside the window (a quarter period after its start)
+    let corner = times
+        .iter()
+        .position(|t| ((t - t0) * freq_hz * 4.0 - 1.0).abs() < 0.5 * dt * freq_hz * 4.0)
+        .unwrap_or(0);
+    let zoom_end = (corner + ZOOM_SAMPLES).min(times.len());
+    let peak_after_turn_us = surf
+        .iter()
+        .skip(1)
+        .map(|s| {
+            let k = (corner..zoom_end)
+                .max_by(|&a, &b| s[a].abs().total_cmp(&s[b].abs()))
+                .unwrap_or(corner);
+            (times[k] - times[corner]) * 1e6
+        })
+        .collect();
     Ok(Fig5Data {
         freq_hz,
-        dt_s: lp.stage().sample_period_s(),
+        dt_s: dt,
         t0_s: t0,
         times_s: times,
         surfaces_m: surf,
+        corner,
+        peak_after_turn_us,
     })
 }
 
-/// The figure: (A) the surfaces, a zoom on the first turn-around, (B) the phase plane.
+/// `s_j` as the figure writes it, `s9` (subscript digits are too small at label size).
+fn surface_name(j: usize) -> String {
+    format!("s{j}")
+}
+
+/// The figure: (A) the surfaces over two periods, a zoom on the first turn-around, (B) the
+/// phase plane of the last surface.
 pub fn figure(d: &Fig5Data) -> Figure {
     let n = d.surfaces_m.len();
     let (times, surf, dt, t0) = (&d.times_s, &d.surfaces_m, d.dt_s, d.t0_s);
+    let last = surface_name(n.saturating_sub(1));
+    let color = |j: usize| sequential(j - 1, n - 1);
+    let key: Vec<Series> = (1..n)
+        .map(|j| Series::key(surface_name(j), color(j), Line::Solid, Marker::None))
+        .collect();
     let mut a = Panel {
-        title: "(A) surfaces s_1 ... s_9 (nm), two periods".into(),
+        title: "(A) surfaces, two periods".into(),
         x_label: "time (ms)".into(),
-        y_label: "s_j (nm)".into(),
+        y_label: "surfaces (nm)".into(),
+        legend: Legend::None,
         ..Panel::default()
     };
+    // the last surface on top, as it returns first
     for j in 1..n {
         let y: Vec<f64> = surf[j].iter().map(|v| v * 1e9).collect();
         let x: Vec<f64> = times.iter().map(|t| (t - t0) * 1e3).collect();
         let (x, y) = decimate(&x, &y, 4000);
-        a.series.push(Series {
-            label: format!("s_{j}"),
-            x,
-            y,
-            color: j - 1,
-            dots: false,
-            marks: false,
-            width: 0,
-        });
+        a.series.push(Series::line("", x, y, color(j)));
     }
     // zoom on the first turn-around inside the window: the surfaces converge one after another
-    let per = (1.0 / d.freq_hz / dt).round() as usize;
-    let corner = times
-        .iter()
-        .position(|t| ((t - t0) * d.freq_hz * 4.0 - 1.0).abs() < 0.5 * dt * d.freq_hz * 4.0)
-        .unwrap_or(per / 4);
-    let (z0, z1) = (corner.saturating_sub(50), (corner + 600).min(times.len()));
+    let corner = d.corner;
+    let (z0, z1) = (
+        corner.saturating_sub(ZOOM_SAMPLES / 12),
+        (corner + ZOOM_SAMPLES).min(times.len()),
+    );
     let mut z = Panel {
         title: "(A, zoom) the first turn-around".into(),
         x_label: "time after the turn-around (µs)".into(),
-        y_label: "s_j (nm)".into(),
+        y_label: "surfaces (nm)".into(),
+        legend: Legend::None,
         ..Panel::default()
     };
     for j in 1..n {
-        z.series.push(Series {
-            label: format!("s_{j}"),
-            x: (z0..z1).map(|i| (times[i] - times[corner]) * 1e6).collect(),
-            y: surf[j][z0..z1].iter().map(|v| v * 1e9).collect(),
-            color: j - 1,
-            dots: false,
-            marks: false,
-            width: 0,
-        });
+        z.series.push(Series::line(
+            "",
+            (z0..z1).map(|i| (times[i] - times[corner]) * 1e6).collect(),
+            surf[j][z0..z1].iter().map(|v| v * 1e9).collect(),
+            color(j),
+        ));
     }
-    let s9 = &surf[n - 1];
-    let ds: Vec<f64> = s9.windows(2).map(|w| (w[1] - w[0]) / dt * 1e6).collect();
+    let s_last = &surf[n - 1];
+    let ds: Vec<f64> = s_last
+        .windows(2)
+        .map(|w| (w[1] - w[0]) / dt * 1e3)
+        .collect();
     let b = Panel {
-        title: "(B) phase plane of s_9".into(),
-        x_label: "s_9 (nm)".into(),
-        y_label: "ds_9/dt (µm/s)".into(),
-        series: vec![Series {
-            label: String::new(),
-            x: s9[..ds.len()].iter().map(|v| v * 1e9).collect(),
-            y: ds,
-            color: 5,
-            dots: false,
-            marks: false,
-            width: 0,
-        }],
+        title: format!("(B) phase plane of {last}"),
+        x_label: format!("{last} (nm)"),
+        y_label: format!("d{last}/dt (mm/s)"),
+        series: vec![
+            Series::line(
+                "",
+                s_last[..ds.len()].iter().map(|v| v * 1e9).collect(),
+                ds,
+                palette(5),
+            )
+            .with_width(2),
+        ],
+        legend: Legend::None,
         ..Panel::default()
     };
     Figure {
         title: format!(
-            "Fig. 5 - the proposed controller's surfaces, order 10, ideal sensing, {} Hz triangle",
+            "Fig. 5 — the proposed controller's surfaces, order {n}, ideal sensing, {} Hz triangle",
             d.freq_hz
         ),
+        key,
         panels: vec![a, z, b],
         columns: 3,
-        size: (2400, 800),
+        height: 820,
     }
 }
