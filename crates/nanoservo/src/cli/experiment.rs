@@ -4,7 +4,8 @@
 use super::{CliResult, choice};
 use clap::{Args, Subcommand};
 use nanoservo::error::Result;
-use nanoservo::ident::{Chirp, HysteresisCycle, Record, Sweep, run_chirp, run_hysteresis};
+use nanoservo::ident::experiment::run_chirp_with;
+use nanoservo::ident::{Chirp, HysteresisCycle, Record, Sweep, run_hysteresis};
 use nanoservo::stage::{Faults, StageConfig};
 use std::path::PathBuf;
 
@@ -54,6 +55,11 @@ struct ChirpArgs {
     /// a preamble, time in ms and voltages in mV, as a lab's DAQ writes it).
     #[arg(long, value_parser = ["csv", "labview"], default_value = "csv")]
     format: String,
+    /// Skip the preconditioning sweep and rest (the record then starts straight after
+    /// settling, its hysteresis state drifting through the sweep, as on a stage driven
+    /// without one).
+    #[arg(long)]
+    no_precondition: bool,
 }
 
 /// Arguments of `experiment hysteresis`.
@@ -101,17 +107,22 @@ pub fn run(a: &ExperimentArgs) -> CliResult {
                 duration_s: c.duration,
                 sweep: c.sweep,
             };
-            let (rec, faults) = run_chirp(&st, c.seed, &chirp)?;
+            let (rec, faults) = run_chirp_with(&st, c.seed, &chirp, !c.no_precondition)?;
             write(&rec, &c.out, &c.format)?;
             out!(
                 "nanoservo experiment chirp: {} sweep {}-{} Hz over {} s, {} V about the bias \
-                 {} V (precondition: the sweep once, then rest; recorded: rest, sweep, rest)",
+                 {} V (precondition: {}; recorded: rest, sweep, rest)",
                 c.sweep.name(),
                 c.fmin,
                 c.fmax,
                 c.duration,
                 c.amplitude,
-                st.operating_point.bias_v
+                st.operating_point.bias_v,
+                if c.no_precondition {
+                    "none"
+                } else {
+                    "the sweep once, then rest"
+                }
             );
             report(&c.out, &rec, faults);
         }

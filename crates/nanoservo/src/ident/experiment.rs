@@ -259,13 +259,32 @@ pub const LEAD_IN_S: f64 = 0.25;
 /// The record starts and ends at rest, so its whole-record Fourier transform relates `u` and
 /// `y` exactly for the linear part (see [`super::frf::estimate_fourier`]).
 pub fn run_chirp(stage: &StageConfig, seed: u64, chirp: &Chirp) -> Result<(Record, Faults)> {
+    run_chirp_with(stage, seed, chirp, true)
+}
+
+/// [`run_chirp`], or with `precondition` false the same record straight after settling (no
+/// preconditioning sweep and rest: the hysteresis state then drifts through the record, as on
+/// a lab's stage driven without one).
+///
+/// # Errors
+/// As [`run_chirp`].
+pub fn run_chirp_with(
+    stage: &StageConfig,
+    seed: u64,
+    chirp: &Chirp,
+    precondition: bool,
+) -> Result<(Record, Faults)> {
     chirp.validate(stage)?;
     let fs = stage.timing.sample_rate_hz;
     let bias = stage.operating_point.bias_v;
     let sweep = chirp.commands(bias, fs);
     let rest = vec![bias; (rest_duration_s(stage) * fs).round() as usize];
     let lead = vec![bias; (LEAD_IN_S * fs).round() as usize];
-    let pre: Vec<f64> = sweep.iter().chain(&rest).copied().collect();
+    let pre: Vec<f64> = if precondition {
+        sweep.iter().chain(&rest).copied().collect()
+    } else {
+        vec![]
+    };
     let rec: Vec<f64> = lead.iter().chain(&sweep).chain(&rest).copied().collect();
     run_open_loop(stage, seed, bias, &pre, &rec)
 }
