@@ -42,9 +42,21 @@ pub fn run(a: &BenchArgs) -> CliResult {
     let steps = a.steps;
     let mut step_ns = serde_json::Map::new();
     let mut detail = Vec::new();
+    let mut skipped = Vec::new();
+    let stage_given = stage != nanoservo::stage::StageConfig::reference();
     for kind in ControllerKind::ALL {
         for &mode in bench::sensing_modes(kind) {
-            let (inputs, c) = bench::record(kind, &params, &stage, mode, 20, SHOWCASE_FREQ_HZ)?;
+            let (inputs, c) = match bench::record(kind, &params, &stage, mode, 20, SHOWCASE_FREQ_HZ)
+            {
+                Ok(r) => r,
+                // the paper's order-10 ideal-sensing design needs a stage with ten poles; on
+                // another stage that row is left out and said so
+                Err(e) if mode == SensingMode::Ideal && stage_given => {
+                    skipped.push(format!("{} (ideal sensing): {e}", kind.name()));
+                    continue;
+                }
+                Err(e) => return Err(e.into()),
+            };
             let ns = bench::step_cost_ns(&c, &inputs, steps);
             let order = kind
                 .is_sliding_mode()
@@ -70,6 +82,7 @@ pub fn run(a: &BenchArgs) -> CliResult {
                 "sim_samples_per_s": rate,
                 "detail": detail,
                 "steps_per_controller": steps,
+                "skipped": skipped,
             })
         );
     } else {
@@ -86,6 +99,9 @@ pub fn run(a: &BenchArgs) -> CliResult {
                     .map_or("-".to_string(), |o| o.to_string()),
                 d["step_ns"].as_f64().unwrap_or(f64::NAN)
             );
+        }
+        for sk in &skipped {
+            out!("  skipped   {sk}");
         }
         out!(
             "Closed loop, fotsmc (measured sensing) on {}: {:.3e} samples/s",
