@@ -19,7 +19,7 @@
 //! parameters.
 
 use crate::analysis::{EnsembleSpec, SlopePlants, ensemble};
-use crate::control::{ControllerKind, DesignSource, Knob, LoopBuilder, Params};
+use crate::control::{ControllerKind, Knob, LoopBuilder, Params, Setup};
 use crate::error::{Error, Result, Setting};
 use crate::optimize::Optimizer;
 use crate::sim::{self, RunSpec};
@@ -110,6 +110,10 @@ pub struct TuneSpec {
     pub budget: usize,
     /// Score over an ensemble of stages instead of the one stage.
     pub robust: Option<RobustSpec>,
+    /// Demand that every candidate also holds on [`robust_variants`] of the simulated stage
+    /// (for a stage that is a model of the hardware, such as a twin: the tuned loop must
+    /// survive the model's error); the cost stays the stage's own.
+    pub hold_on_variants: bool,
 }
 
 impl TuneSpec {
@@ -127,8 +131,32 @@ impl TuneSpec {
             freqs_hz,
             budget,
             robust: None,
+            hold_on_variants: false,
         }
     }
+}
+
+/// Static-gain factor of the robustness variants (`x 1.25` and `/ 1.25`: 1.9 dB).
+pub const ROBUST_GAIN: f64 = 1.25;
+
+/// Variants of a stage a loop tuned with [`TuneSpec::hold_on_variants`] must also hold on: its
+/// static gain times and over [`ROBUST_GAIN`], and an extra first-order lag at the Nyquist
+/// frequency (a model's error grows above its band: the lag is 27° at half of Nyquist, a third
+/// of a sample there).
+pub fn robust_variants(stage: &StageConfig) -> Vec<StageConfig> {
+    let mut out = Vec::new();
+    for f in [ROBUST_GAIN, 1.0 / ROBUST_GAIN] {
+        let mut s = stage.clone();
+        s.mechanics.dc_gain *= f;
+        out.push(s);
+    }
+    let mut s = stage.clone();
+    let nyquist = 0.5 * stage.timing.sample_rate_hz;
+    let bw = s.amplifier.bandwidth_hz;
+    // two first-order lags as one with the sum of their time constants
+    s.amplifier.bandwidth_hz = 1.0 / (1.0 / bw + 1.0 / nyquist);
+    out.push(s);
+    out
 }
 
 /// Metrics of one parameter set.
@@ -176,14 +204,9 @@ pub struct Tuned {
 /// Score a parameter set: infeasible (`cost: None`) when a linear controller's linearised
 /// loop has a closed-loop pole outside the unit circle at any hysteresis slope, or when the
 /// controller cannot be built or any run diverges or saturates.
-pub fn score(
-    spec: &TuneSpec,
-    params: &Params,
-    stage: &StageConfig,
-    source: &DesignSource,
-) -> Scored {
-    match SlopePlants::new(stage) {
-        Ok(plants) => score_on(spec, params, stage, &plants, source, f64::INFINITY),
+pub fn score(spec: &TuneSpec, params: &Params, setup: Setup<'_>) -> Scored {
+    match ScorePlants::new(spec, setup.plant) {
+        Ok(plants) => score_on(spec, params, setup, &plants, f64::INFINITY),
         Err(_) => Scored {
             cells: vec![],
             cost: None,
@@ -193,8 +216,33 @@ pub fn score(
     }
 }
 
-/// [`score`] with the stage's sampled plants discretised once (`plants`, of `stage`): the
-/// stability test is the closed-loop poles at each slope, no margin sweep (the same test as
+/// The plants a candidate's stability is checked on, discretised once: the simulated stage at
+/// its three hysteresis slopes and, with [`TuneSpec::hold_on_variants`], its
+/// [`robust_variants`].
+struct ScorePlants {
+    plant: SlopePlants,
+    variants: Vec<(StageConfig, SlopePlants)>,
+}
+
+impl ScorePlants {
+    fn new(spec: &TuneSpec, plant: &StageConfig) -> Result<Self> {
+        let variants = if spec.hold_on_variants {
+            robust_variants(plant)
+                .into_iter()
+                .map(|v| SlopePlants::new(&v).map(|p| (v, p)))
+                .collect::<Result<_>>()?
+        } else {
+            vec![]
+        };
+        Ok(Self {
+            plant: SlopePlants::new(plant)?,
+            variants,
+        })
+    }
+}
+
+/// [`score`] with the plants discretised once (`plants`, of `setup.plant`): the stability
+/// test is the closed-loop poles at each slope, no margin sweep (the same test as
 /// [`crate::analysis::LoopReport::stable`], so the same decisions).
 ///
 /// The runs go shortest first (highest frequency: the run length is a number of periods),
@@ -204,9 +252,8 @@ pub fn score(
 fn score_on(
     spec: &TuneSpec,
     params: &Params,
-    stage: &StageConfig,
-    plants: &SlopePlants,
-    source: &DesignSource,
+    setup: Setup<'_>,
+    plants: &ScorePlants,
     bound: f64,
 ) -> Scored {
     let infeasible = Scored {
@@ -215,16 +262,19 @@ fn score_on(
         robust_cost: None,
         robust_holds: None,
     };
-    // linear controllers: closed-loop stability of the linearised loop at every slope
-    match spec.controller.spec().feedback(params, stage) {
-        Ok(Some(k)) if plants.stable(&k) => {}
-        Ok(None) => {}
-        _ => return infeasible,
-    }
-    let Ok(lp) = LoopBuilder::new(spec.controller, params, stage)
-        .design_source(source)
-        .build()
-    else {
+    // linear controllers: closed-loop stability of the linearised loop at every slope (the
+    // controller designed from the design stage, on the plant and its variants)
+    let linear = match spec.controller.spec().feedback(params, setup.design) {
+        Ok(Some(k)) => {
+            if !(plants.plant.stable(&k) && plants.variants.iter().all(|(_, v)| v.stable(&k))) {
+                return infeasible;
+            }
+            true
+        }
+        Ok(None) => false,
+        Err(_) => return infeasible,
+    };
+    let Ok(lp) = LoopBuilder::for_setup(spec.controller, params, setup).build() else {
         return infeasible;
     };
     let metric = |rms: f64, max: f64| match spec.objective {
@@ -249,6 +299,22 @@ fn score_on(
             return infeasible;
         }
     }
+    // sliding-mode controllers on the variants: the loop must hold on every one
+    if !linear {
+        for (v, _) in &plants.variants {
+            let Ok(lp) =
+                LoopBuilder::for_setup(spec.controller, params, Setup { plant: v, ..setup })
+                    .build()
+            else {
+                return infeasible;
+            };
+            for &f in &spec.freqs_hz {
+                if lp.run(&RunSpec::triangle(&params.reference, f)).is_err() {
+                    return infeasible;
+                }
+            }
+        }
+    }
     let cells: Vec<(f64, f64, f64)> = spec
         .freqs_hz
         .iter()
@@ -268,7 +334,8 @@ fn score_on(
 /// reference range, the error at which a run is stopped.
 pub const FAILED_STAGE_COST_PCT: f64 = 100.0;
 
-/// The robust cost of `params` over `stages` (drawn around `nominal`, the design stage), and
+/// The robust cost of `params` (designed from `setup.design`) over `stages` (drawn around
+/// `setup.plant`), and
 /// on how many stages the loop holds: each stage's mean metric over the frequencies
 /// ([`FAILED_STAGE_COST_PCT`] where it does not hold), reduced by `statistic`, plus
 /// `FAILED_STAGE_COST_PCT` times the fraction of stages that fail; `None` if the controller
@@ -277,12 +344,10 @@ pub fn robust_cost(
     spec: &TuneSpec,
     statistic: RobustStatistic,
     params: &Params,
-    nominal: &StageConfig,
+    setup: Setup<'_>,
     stages: &[ensemble::DrawnStage],
-    source: &DesignSource,
 ) -> Option<(f64, usize)> {
-    let design =
-        ensemble::NominalDesign::with_source(spec.controller, params, nominal, source).ok()?;
+    let design = ensemble::NominalDesign::for_setup(spec.controller, params, setup).ok()?;
     let costs: Vec<Option<f64>> = stages
         .par_iter()
         .map(|st| {
@@ -309,22 +374,155 @@ pub fn robust_cost(
     ))
 }
 
-/// [`score_on`] (on `plants`, of `stage`), and with `robust` the robust cost over its stages.
+/// [`score_on`] (on `plants`, of `setup.plant`), and with `robust` the robust cost over its
+/// stages.
 fn score_both(
     spec: &TuneSpec,
     params: &Params,
-    stage: &StageConfig,
-    plants: &SlopePlants,
-    source: &DesignSource,
+    setup: Setup<'_>,
+    plants: &ScorePlants,
     robust: Option<(RobustStatistic, &[ensemble::DrawnStage])>,
 ) -> Scored {
-    let mut s = score_on(spec, params, stage, plants, source, f64::INFINITY);
+    let mut s = score_on(spec, params, setup, plants, f64::INFINITY);
     if let Some((statistic, stages)) = robust {
-        let r = robust_cost(spec, statistic, params, stage, stages, source);
+        let r = robust_cost(spec, statistic, params, setup, stages);
         s.robust_cost = r.map(|r| r.0);
         s.robust_holds = r.map(|r| r.1);
     }
     s
+}
+
+/// Triangle frequencies (Hz) at which a scaled sliding-mode start must hold.
+pub const HOLD_CHECK_FREQS_HZ: [f64; 3] = [25.0, 50.0, 100.0];
+/// Factor on a linear controller's gains per back-off step.
+pub const GAIN_BACK_OFF: f64 = 0.7;
+/// Factor on a sliding-mode controller's observer disturbance step per back-off step (the
+/// observer's bandwidth is what an unmodelled in-band mode destabilises first).
+pub const OBSERVER_BACK_OFF: f64 = 0.4;
+/// Factor on a sliding-mode controller's `β` every third back-off step.
+pub const BETA_BACK_OFF: f64 = 1.5;
+/// Most back-off steps.
+pub const MAX_BACK_OFF: usize = 12;
+
+/// Starting parameters for a design stage.
+#[derive(Clone, Debug)]
+pub struct StartingPoint {
+    /// The parameters.
+    pub params: Params,
+    /// How the design stage differs from the reference.
+    pub scale: crate::control::scaling::StageScale,
+    /// What was done to make each loop hold (one sentence per controller changed).
+    pub notes: Vec<String>,
+}
+
+/// The paper's parameters for `design` when none are given: unchanged for the reference
+/// stage; for any other, scaled from its first mode and gain
+/// ([`Params::scaled_for`](crate::control::Params::scaled_for)), then each loop checked on
+/// `design` (and its [`robust_variants`]) and backed off until it holds: a linear controller's
+/// gains times
+/// [`GAIN_BACK_OFF`] until its linearised loop has every closed-loop pole inside the unit
+/// circle at every hysteresis slope, a sliding-mode controller's observer disturbance step
+/// times [`OBSERVER_BACK_OFF`] (and every third step its `β` times [`BETA_BACK_OFF`]) until
+/// triangles at [`HOLD_CHECK_FREQS_HZ`] run without diverging. A loop that still does not hold
+/// is left as scaled and said so.
+pub fn starting_params(base: &Params, design: &StageConfig) -> StartingPoint {
+    let (mut params, scale) = base.scaled_for(design);
+    let mut notes = Vec::new();
+    if *design == StageConfig::reference() {
+        return StartingPoint {
+            params,
+            scale,
+            notes,
+        };
+    }
+    for kind in ControllerKind::ALL {
+        // the design stage and its robustness variants: a start that a robust tuning accepts
+        let plants: Vec<StageConfig> = std::iter::once(design.clone())
+            .chain(robust_variants(design))
+            .collect();
+        let holds = |p: &Params| -> bool {
+            match kind.spec().feedback(p, design) {
+                Ok(Some(k)) => plants.iter().all(|st| {
+                    crate::analysis::analyse_over_hysteresis(st, &k)
+                        .is_ok_and(|r| r.iter().all(|x| x.stable()))
+                }),
+                Ok(None) => plants.iter().all(|st| {
+                    LoopBuilder::new(kind, p, st)
+                        .design_stage(design)
+                        .build()
+                        .is_ok_and(|lp| {
+                            HOLD_CHECK_FREQS_HZ
+                                .iter()
+                                .all(|&f| lp.run(&RunSpec::triangle(&p.reference, f)).is_ok())
+                        })
+                }),
+                Err(_) => false,
+            }
+        };
+        let mut steps = 0;
+        while !holds(&params) && steps < MAX_BACK_OFF {
+            steps += 1;
+            back_off(kind, &mut params, steps);
+        }
+        let label = kind.name();
+        if !holds(&params) {
+            notes.push(format!(
+                "{label}: no loop that holds on the design stage after {MAX_BACK_OFF} back-off \
+                 steps; its figures will say so"
+            ));
+        } else if steps > 0 {
+            notes.push(format!(
+                "{label}: backed off {steps} step(s) ({}) until the loop holds on the design stage",
+                if kind.is_sliding_mode() {
+                    format!(
+                        "observer disturbance step x {OBSERVER_BACK_OFF}, beta x {BETA_BACK_OFF} \
+                         every third"
+                    )
+                } else {
+                    format!("gains x {GAIN_BACK_OFF}")
+                }
+            ));
+        }
+    }
+    StartingPoint {
+        params,
+        scale,
+        notes,
+    }
+}
+
+/// Back-off step `step` (from 1) of `kind`'s parameters (see [`starting_params`]).
+fn back_off(kind: ControllerKind, p: &mut Params, step: usize) {
+    let g = GAIN_BACK_OFF;
+    match kind {
+        ControllerKind::Pid => {
+            p.pid.kp *= g;
+            p.pid.ki *= g;
+            p.pid.kd *= g;
+        }
+        ControllerKind::NotchPid => {
+            p.notch_pid.kp *= g;
+            p.notch_pid.ki *= g;
+            p.notch_pid.kd *= g;
+        }
+        ControllerKind::Ppfi => {
+            p.ppf_i.ki *= g;
+            for b in &mut p.ppf_i.ppf_num {
+                *b *= g;
+            }
+        }
+        ControllerKind::Irc => {
+            p.irc.damping_gain *= g;
+            p.irc.kp *= g;
+            p.irc.ki *= g;
+        }
+        ControllerKind::Lsmc | ControllerKind::Fotsmc => {
+            p.smc.observer_disturbance_step_nm *= OBSERVER_BACK_OFF;
+            if step % 3 == 0 {
+                p.smc.measured_beta *= BETA_BACK_OFF;
+            }
+        }
+    }
 }
 
 /// Fewest cost evaluations a tuning may have.
@@ -354,8 +552,7 @@ pub fn check_budget(setting: Setting, budget: usize) -> Result<()> {
 pub fn tune(
     spec: &TuneSpec,
     base: &Params,
-    stage: &StageConfig,
-    source: &DesignSource,
+    setup: Setup<'_>,
     optimizer: &dyn Optimizer,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Tuned> {
@@ -370,13 +567,11 @@ pub fn tune(
     // what no candidate can fix is an error now, not "infeasible" after the search
     for &f in &spec.freqs_hz {
         sim::check_run(
-            stage.timing.sample_rate_hz,
+            setup.plant.timing.sample_rate_hz,
             &RunSpec::triangle(&base.reference, f),
         )?;
     }
-    LoopBuilder::new(spec.controller, base, stage)
-        .design_source(source)
-        .build()?;
+    LoopBuilder::for_setup(spec.controller, base, setup).build()?;
     let ks: Vec<Knob> = spec.controller.spec().knobs();
     let start_values: Vec<f64> = ks.iter().map(|k| (k.get)(base)).collect();
     if let Some((k, v)) = ks
@@ -407,13 +602,16 @@ pub fn tune(
                     reason: format!("must be between 1 and {}", ensemble::MAX_SAMPLES),
                 });
             }
-            Some((r.statistic, ensemble::draw_stages(stage, &r.ensemble)?))
+            Some((
+                r.statistic,
+                ensemble::draw_stages(setup.plant, &r.ensemble)?,
+            ))
         }
         None => None,
     };
     let robust = stages.as_ref().map(|(s, st)| (*s, st.as_slice()));
-    let plants = SlopePlants::new(stage)?;
-    let start = score_both(spec, base, stage, &plants, source, robust);
+    let plants = ScorePlants::new(spec, setup.plant)?;
+    let start = score_both(spec, base, setup, &plants, robust);
     let bounds: Vec<(f64, f64)> = ks
         .iter()
         .map(|k| (k.factors.0.ln(), k.factors.1.ln()))
@@ -423,10 +621,8 @@ pub fn tune(
     let cost = |x: &[f64], bound: f64| {
         let p = apply(x);
         let c = match robust {
-            Some((statistic, st)) => {
-                robust_cost(spec, statistic, &p, stage, st, source).map(|r| r.0)
-            }
-            None => score_on(spec, &p, stage, &plants, source, bound).cost,
+            Some((statistic, st)) => robust_cost(spec, statistic, &p, setup, st).map(|r| r.0),
+            None => score_on(spec, &p, setup, &plants, bound).cost,
         };
         c.unwrap_or(f64::INFINITY)
     };
@@ -438,7 +634,7 @@ pub fn tune(
         progress,
     );
     let params = apply(&best.x);
-    let tuned = score_both(spec, &params, stage, &plants, source, robust);
+    let tuned = score_both(spec, &params, setup, &plants, robust);
     if tuned.objective(robust.is_some()).is_none() {
         return Err(Error::NoSolution(format!(
             "tuning found no feasible {} parameters in {} evaluations: the start and every \

@@ -34,7 +34,7 @@
 //! summary says so.
 
 use super::loop_margins::stable_over_hysteresis;
-use crate::control::{ClosedLoop, ControllerKind, DesignSource, LoopBuilder, Params};
+use crate::control::{ClosedLoop, ControllerKind, DesignSource, LoopBuilder, Params, Setup};
 use crate::error::{Error, Result, Setting};
 use crate::lti::StateSpace;
 use crate::sim::{RunSpec, StagePlant};
@@ -323,12 +323,35 @@ impl NominalDesign {
         nominal: &StageConfig,
         source: &DesignSource,
     ) -> Result<Self> {
+        Self::for_setup(
+            kind,
+            params,
+            Setup {
+                plant: nominal,
+                design: nominal,
+                source,
+            },
+        )
+    }
+
+    /// `kind` with `params` designed from `setup`'s design stage (or identified models), its
+    /// plant the nominal stage the drawn stages replace.
+    ///
+    /// # Errors
+    /// The controller cannot be built for the setup.
+    pub fn for_setup(kind: ControllerKind, params: &Params, setup: Setup<'_>) -> Result<Self> {
+        let lp = LoopBuilder::for_setup(kind, params, setup).build()?;
+        // the linear feedback as designed: from the identified models' twin when given
+        let feedback = if setup.source.is_empty() {
+            kind.spec().feedback(params, setup.design)?
+        } else {
+            kind.spec()
+                .feedback(params, &setup.source.design_stage(setup.design)?)?
+        };
         Ok(Self {
-            lp: LoopBuilder::new(kind, params, nominal)
-                .design_source(source)
-                .build()?,
+            lp,
             params: params.clone(),
-            feedback: kind.spec().feedback(params, nominal)?,
+            feedback,
         })
     }
 
@@ -368,7 +391,8 @@ impl NominalDesign {
     }
 }
 
-/// Run each `(kind, params)` designed for `nominal` on every stage of `spec` at every frequency
+/// Run each `(kind, params)`, designed from `setup`'s design stage, on every stage of `spec`
+/// drawn around `setup.plant` (the nominal stage) at every frequency
 /// (in parallel; the result does not depend on the number of threads). `progress(done, total)`
 /// counts runs.
 ///
@@ -377,7 +401,7 @@ impl NominalDesign {
 /// stage that fails validation.
 pub fn run_ensemble(
     designs: &[(ControllerKind, &Params)],
-    nominal: &StageConfig,
+    setup: Setup<'_>,
     spec: &EnsembleSpec,
     freqs_hz: &[f64],
     progress: &(dyn Fn(usize, usize) + Sync),
@@ -389,16 +413,16 @@ pub fn run_ensemble(
             reason: "an ensemble needs at least one controller".into(),
         });
     };
-    let stages = draw_stages(nominal, spec)?;
+    let stages = draw_stages(setup.plant, spec)?;
     for &f in freqs_hz {
         crate::sim::check_run(
-            nominal.timing.sample_rate_hz,
+            setup.plant.timing.sample_rate_hz,
             &RunSpec::triangle(&first.reference, f),
         )?;
     }
     let built: Vec<NominalDesign> = designs
         .iter()
-        .map(|(k, p)| NominalDesign::new(*k, p, nominal))
+        .map(|(k, p)| NominalDesign::for_setup(*k, p, setup))
         .collect::<Result<_>>()?;
     let jobs: Vec<(usize, f64, usize)> = (0..built.len())
         .flat_map(|d| freqs_hz.iter().map(move |&f| (d, f)))

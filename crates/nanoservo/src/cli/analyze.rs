@@ -40,8 +40,11 @@ pub fn run(a: &AnalyzeArgs) -> CliResult {
             });
         }
     }
-    let params = a.setup.params()?;
     let stage = a.setup.stage()?;
+    // the parameter file, or the paper's (scaled for a stage other than the reference)
+    let params = super::DesignArgs::default()
+        .resolve(&a.setup, &stage, &a.setup.stage_name())?
+        .params;
     let report = analysis::stability_report(&params, &stage, a.delta_bar, SHOWCASE_FREQ_HZ)?;
     let cases = analysis::sampled_law::standard_cases(&params, &stage, &INCREMENTS_SIGNED_PCT);
     let mut sampled = Vec::new();

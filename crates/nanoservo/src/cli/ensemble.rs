@@ -5,7 +5,7 @@ use super::{CliError, CliResult, choice};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use nanoservo::analysis::{EnsembleSpec, run_ensemble};
-use nanoservo::control::{ControllerKind, Params};
+use nanoservo::control::{ControllerKind, NO_SOURCE, Params, Setup};
 use nanoservo::paper::protocol::SHOWCASE_FREQ_HZ;
 use std::io::IsTerminal;
 
@@ -31,9 +31,13 @@ pub struct EnsembleArgs {
     /// Percentage of stages with one more sample of computational delay.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     extra_delay: f64,
-    /// Stage and parameter files (the nominal stage; the parameters of every controller).
+    /// Stage and parameter files (the nominal stage the others are drawn around; the
+    /// parameters of every controller, default: the paper's, scaled for the design stage).
     #[command(flatten)]
     setup: super::SetupArgs,
+    /// What the controllers are designed from (default: the nominal stage).
+    #[command(flatten)]
+    design: super::DesignArgs,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -47,8 +51,9 @@ pub fn run(a: &EnsembleArgs) -> CliResult {
             reason: "must be a finite frequency > 0 Hz".into(),
         });
     }
-    let params: Params = a.setup.params()?;
     let stage = a.setup.stage()?;
+    let d = a.design.resolve(&a.setup, &stage, &a.setup.stage_name())?;
+    let params: Params = d.params.clone();
     let kinds: Vec<ControllerKind> = if a.controllers.is_empty() {
         ControllerKind::ALL.to_vec()
     } else {
@@ -77,13 +82,20 @@ pub fn run(a: &EnsembleArgs) -> CliResult {
         ProgressBar::hidden()
     };
     let designs: Vec<(ControllerKind, &Params)> = kinds.iter().map(|&k| (k, &params)).collect();
-    let e = run_ensemble(&designs, &stage, &spec, &a.freqs, &|done, _| {
+    let setup = Setup {
+        plant: &stage,
+        design: &d.stage,
+        source: &NO_SOURCE,
+    };
+    let e = run_ensemble(&designs, setup, &spec, &a.freqs, &|done, _| {
         bar.set_position(done as u64)
     })?;
     bar.finish_and_clear();
     if a.json {
         let obj = serde_json::json!({
             "stage": a.setup.stage_name(),
+            "design_from": d.name,
+            "start": super::start_json(&d),
             "samples": a.samples,
             "spread_pct": a.spread,
             "seed": a.seed,
@@ -106,8 +118,12 @@ pub fn run(a: &EnsembleArgs) -> CliResult {
         a.spread,
         a.seed
     );
-    for d in spec.distributions() {
-        out!("  {d}");
+    if d.name != a.setup.stage_name() {
+        out!("  design from {}", d.name);
+    }
+    super::print_start(&d);
+    for dist in spec.distributions() {
+        out!("  {dist}");
     }
     out!();
     out!(

@@ -4,7 +4,8 @@
 use super::{CliResult, choice};
 use clap::{Args, Subcommand};
 use nanoservo::error::Result;
-use nanoservo::ident::{Chirp, HysteresisCycle, Record, Sweep, run_chirp, run_hysteresis};
+use nanoservo::ident::experiment::run_chirp_with;
+use nanoservo::ident::{Chirp, HysteresisCycle, Record, Sweep, run_hysteresis};
 use nanoservo::stage::{Faults, StageConfig};
 use std::path::PathBuf;
 
@@ -50,6 +51,15 @@ struct ChirpArgs {
     /// Noise seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Record layout: `csv` (`t,u,y` in s and V) or `labview` (a LabVIEW-style tab file with
+    /// a preamble, time in ms and voltages in mV, as a lab's DAQ writes it).
+    #[arg(long, value_parser = ["csv", "labview"], default_value = "csv")]
+    format: String,
+    /// Skip the preconditioning sweep and rest (the record then starts straight after
+    /// settling, its hysteresis state drifting through the sweep, as on a stage driven
+    /// without one).
+    #[arg(long)]
+    no_precondition: bool,
 }
 
 /// Arguments of `experiment hysteresis`.
@@ -73,6 +83,10 @@ struct HysteresisArgs {
     /// Noise seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Record layout: `csv` (`t,u,y` in s and V) or `labview` (a LabVIEW-style tab file with
+    /// a preamble, time in ms and voltages in mV, as a lab's DAQ writes it).
+    #[arg(long, value_parser = ["csv", "labview"], default_value = "csv")]
+    format: String,
 }
 
 fn stage(path: &Option<PathBuf>) -> Result<StageConfig> {
@@ -93,17 +107,22 @@ pub fn run(a: &ExperimentArgs) -> CliResult {
                 duration_s: c.duration,
                 sweep: c.sweep,
             };
-            let (rec, faults) = run_chirp(&st, c.seed, &chirp)?;
-            rec.write_csv(&c.out)?;
+            let (rec, faults) = run_chirp_with(&st, c.seed, &chirp, !c.no_precondition)?;
+            write(&rec, &c.out, &c.format)?;
             out!(
                 "nanoservo experiment chirp: {} sweep {}-{} Hz over {} s, {} V about the bias \
-                 {} V (precondition: the sweep once, then rest; recorded: rest, sweep, rest)",
+                 {} V (precondition: {}; recorded: rest, sweep, rest)",
                 c.sweep.name(),
                 c.fmin,
                 c.fmax,
                 c.duration,
                 c.amplitude,
-                st.operating_point.bias_v
+                st.operating_point.bias_v,
+                if c.no_precondition {
+                    "none"
+                } else {
+                    "the sweep once, then rest"
+                }
             );
             report(&c.out, &rec, faults);
         }
@@ -116,7 +135,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult {
             cycle.period_s = h.period;
             cycle.levels = h.levels;
             let (rec, faults) = run_hysteresis(&st, h.seed, &cycle)?;
-            rec.write_csv(&h.out)?;
+            write(&rec, &h.out, &h.format)?;
             let b = st.operating_point.bias_v;
             out!(
                 "nanoservo experiment hysteresis: {} levels x {} periods of {} s, up to {} V \
@@ -132,6 +151,13 @@ pub fn run(a: &ExperimentArgs) -> CliResult {
         }
     }
     Ok(())
+}
+
+fn write(rec: &Record, path: &std::path::Path, format: &str) -> Result<()> {
+    match format {
+        "labview" => rec.write_labview(path),
+        _ => rec.write_csv(path),
+    }
 }
 
 fn report(path: &std::path::Path, rec: &Record, f: Faults) {

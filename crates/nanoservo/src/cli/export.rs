@@ -2,7 +2,7 @@
 
 use super::{CliResult, choice};
 use clap::Args;
-use nanoservo::control::{ControllerKind, LoopBuilder, SensingMode};
+use nanoservo::control::{ControllerKind, LoopBuilder, NO_SOURCE, SensingMode};
 use nanoservo::export;
 use nanoservo::learn;
 use nanoservo::sim::Shape;
@@ -32,7 +32,7 @@ pub struct ExportArgs {
     /// Stage and parameter files.
     #[command(flatten)]
     setup: super::SetupArgs,
-    /// Identified models for the sliding-mode controllers.
+    /// What the controller is designed from (default: the stage).
     #[command(flatten)]
     design: super::DesignArgs,
     /// Noise seed of the closed-loop run that gives the vectors.
@@ -118,16 +118,18 @@ pub fn run(a: &ExportArgs) -> CliResult {
     if let Some(n) = a.steps {
         check_steps(n)?;
     }
-    let params = a.setup.params()?;
-    let (spec, amplitude_um) =
-        super::reference_run(a.freq, a.amplitude, a.reference, &params, a.seed, false)?;
     let stage = a.setup.stage()?;
-    let source = a.design.source()?;
+    let design = a.design.resolve(&a.setup, &stage, &a.setup.stage_name())?;
+    a.design.check_sensing(a.sensing)?;
+    let params = &design.params;
+    let (spec, amplitude_um) =
+        super::reference_run(a.freq, a.amplitude, a.reference, params, a.seed, false)?;
+    // designed from the design stage; the vectors are the loop on the stage
     let w = match a.learning.spec() {
         None => {
-            let lp = LoopBuilder::new(a.controller, &params, &stage)
+            let lp = LoopBuilder::new(a.controller, params, &stage)
+                .design_stage(&design.stage)
                 .sensing(a.sensing)
-                .design_source(&source)
                 .build()?;
             let d = export::deployment(&lp, &spec)?;
             let steps = a.steps.unwrap_or(DEFAULT_STEPS);
@@ -147,13 +149,13 @@ pub fn run(a: &ExportArgs) -> CliResult {
             }
         }
         Some(ls) => {
-            // the design of `track --learn`, on the stage as configured
+            // the design of `track --learn`
             let ll = learn::design_loop(
                 a.controller,
-                &params,
+                params,
                 &stage,
-                &stage,
-                &source,
+                &design.stage,
+                &NO_SOURCE,
                 a.sensing,
                 &spec,
                 &ls,
@@ -201,11 +203,11 @@ pub fn run(a: &ExportArgs) -> CliResult {
             }
         }
     };
-    report(a, amplitude_um, &w);
+    report(a, amplitude_um, &design, &w);
     Ok(())
 }
 
-fn report(a: &ExportArgs, amplitude_um: f64, w: &Written) {
+fn report(a: &ExportArgs, amplitude_um: f64, design: &super::Design, w: &Written) {
     let spec_loop = &w.loop_spec;
     let version = image::version_of(&w.image).unwrap_or(0);
     let learning = w.learner.as_ref().map(|p| {
@@ -229,6 +231,9 @@ fn report(a: &ExportArgs, amplitude_um: f64, w: &Written) {
             serde_json::json!({
                 "controller": a.controller.name(),
                 "sensing": a.sensing,
+                "stage": a.setup.stage_name(),
+                "design_from": design.name,
+                "start": super::start_json(design),
                 "out": a.out.display().to_string(),
                 "bytes": w.image.len(),
                 "format_version": version,
@@ -260,6 +265,10 @@ fn report(a: &ExportArgs, amplitude_um: f64, w: &Written) {
         spec_loop.operating_point.y * 1e6,
         spec_loop.operating_point.u,
     );
+    if design.name != a.setup.stage_name() {
+        out!("design from {}", design.name);
+    }
+    super::print_start(design);
     if let Some(p) = &w.learner {
         let form = match p.form() {
             LearnForm::Ilc { iterations } => {

@@ -1,8 +1,9 @@
 //! Command-line interface: the only place that knows flag names. Flags are parsed into plain
 //! arguments, turned into the library's own types, and the library's errors (which name
 //! settings in words) are mapped back to the flags that set them ([`error`]). Errors are
-//! printed with what is wrong and the process exits with status 1 (clap's own usage errors
-//! exit with 2).
+//! printed with what is wrong and the process exits with status 1, or 3 for a record or model
+//! that cannot be used (the message says what to record instead); clap's own usage errors
+//! exit with 2.
 
 /// `println!` that treats a closed stdout (`nanoservo ... | head`) as the end of the output
 /// instead of a panic.
@@ -36,6 +37,7 @@ mod export;
 mod identify;
 mod identify_hysteresis;
 mod reproduce;
+mod stage;
 mod table1;
 mod track;
 mod tune;
@@ -43,7 +45,7 @@ mod tune;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand};
 pub use error::{CliError, CliResult};
-use nanoservo::control::{DesignSource, Params};
+use nanoservo::control::{DesignSource, Params, SensingMode};
 use nanoservo::learn::{LearnKind, LearnSpec};
 use nanoservo::model::{HysteresisFile, ModelFile};
 use nanoservo::stage::StageConfig;
@@ -115,14 +117,6 @@ pub struct SetupArgs {
 }
 
 impl SetupArgs {
-    /// The parameter file given, or the paper's.
-    pub fn params(&self) -> nanoservo::Result<Params> {
-        match &self.params {
-            Some(p) => Params::from_file(p),
-            None => Ok(Params::paper()),
-        }
-    }
-
     /// The stage file's name, or "the reference stage".
     pub fn stage_name(&self) -> String {
         self.stage
@@ -139,6 +133,94 @@ impl SetupArgs {
             None => Ok(StageConfig::reference()),
         }
     }
+}
+
+/// `--data` and how to read it: a record as a lab's DAQ writes it.
+#[derive(clap::Args, Debug)]
+pub struct RecordArgs {
+    /// Record: time, command (amplifier input) and output (sensor) columns, separated by
+    /// tabs, semicolons, commas or spaces (found from the file), `#`/`%` comments, a header
+    /// naming the columns (t/time, u/cmd/command/input, y/sensor/output/position, any case;
+    /// units such as `time [ms]` or `y_mV` are read).
+    #[arg(long)]
+    data: std::path::PathBuf,
+    /// Columns T,U,Y by header name or 1-based index (U,Y with --sample-rate).
+    #[arg(long, value_delimiter = ',')]
+    columns: Option<Vec<String>>,
+    /// Seconds per unit of the time column (0.001 for ms); default: the header's unit, else s.
+    #[arg(long, allow_negative_numbers = true)]
+    time_scale: Option<f64>,
+    /// Volts per unit of the command column (0.001 for mV); default: the header's unit, else V.
+    #[arg(long, allow_negative_numbers = true)]
+    u_scale: Option<f64>,
+    /// Volts per unit of the output column (0.001 for mV); default: the header's unit, else V.
+    #[arg(long, allow_negative_numbers = true)]
+    y_scale: Option<f64>,
+    /// Sample rate (Hz) instead of a time column.
+    #[arg(long, allow_negative_numbers = true)]
+    sample_rate: Option<f64>,
+}
+
+impl RecordArgs {
+    /// The record's name in messages.
+    pub fn origin(&self) -> String {
+        self.data.display().to_string()
+    }
+
+    /// Read the record.
+    pub fn read(&self) -> nanoservo::Result<nanoservo::ident::ReadRecord> {
+        use nanoservo::ident::{ColumnRef, RecordFormat};
+        RecordFormat {
+            columns: self
+                .columns
+                .as_ref()
+                .map(|c| c.iter().map(|x| ColumnRef::parse(x)).collect()),
+            time_scale: self.time_scale,
+            u_scale: self.u_scale,
+            y_scale: self.y_scale,
+            sample_rate_hz: self.sample_rate,
+        }
+        .read(&self.data)
+    }
+}
+
+/// One line saying how a record was read.
+pub fn describe_source(r: &nanoservo::ident::ReadRecord) -> String {
+    let s = &r.source;
+    let col = |c: &nanoservo::ident::record_format::ColumnUse, unit: &str| {
+        format!(
+            "`{}` (column {}) x {} {unit} ({})",
+            c.name,
+            c.index,
+            nanoservo::error::show(c.scale),
+            c.scale_from
+        )
+    };
+    let time = match &s.time {
+        Some(t) => format!(
+            "t = {}, jitter {:.2} % RMS",
+            col(t, "s"),
+            100.0 * s.jitter_rms
+        ),
+        None => "sample rate given".into(),
+    };
+    format!(
+        "{}-separated{}, {}; {time}; u = {}; y = {}; {} samples at {} Hz",
+        s.delimiter.name(),
+        if s.decimal_comma {
+            ", decimal comma"
+        } else {
+            ""
+        },
+        match s.header_line {
+            Some(l) => format!("header on line {l}"),
+            None => "no header".into(),
+        },
+        col(&s.command, "V"),
+        col(&s.output, "V"),
+        r.record.len(),
+        nanoservo::error::show(r.record.sample_rate_hz())
+    )
 }
 
 /// `--freq` and `--amplitude` (µm; default from the parameters) checked, and the paper's run of
@@ -178,21 +260,39 @@ pub fn reference_run(
     Ok((spec, amplitude_um))
 }
 
-/// `--design-model` and `--hysteresis`: identified models for the sliding-mode controllers.
+/// `--design-from`, `--design-model` and `--hysteresis`: what the controllers are designed from.
 #[derive(clap::Args, Debug, Default)]
 pub struct DesignArgs {
-    /// Identified linear model (`nanoservo identify --out`) to design the sliding-mode
-    /// controllers from; the stage stays the truth that is simulated.
+    /// Stage the controllers are designed and tuned from (a stage file, e.g. a twin from
+    /// `stage build`, or the same stage as `--stage`); default: the simulated stage.
+    #[arg(long)]
+    design_from: Option<std::path::PathBuf>,
+    /// Identified linear model (`nanoservo identify --out`) to design from: with the design
+    /// stage's datasheet values it becomes the design stage (a twin); the simulated stage
+    /// stays the truth.
     #[arg(long)]
     design_model: Option<std::path::PathBuf>,
-    /// Identified Bouc-Wen element (`nanoservo identify-hysteresis --out`) for the inverse
-    /// hysteresis and the compensated gain.
+    /// Identified Bouc-Wen element (`nanoservo identify-hysteresis --out`) for the design
+    /// (the inverse hysteresis and the compensated gain), likewise.
     #[arg(long)]
     hysteresis: Option<std::path::PathBuf>,
 }
 
+/// What a loop is designed from, resolved.
+pub struct Design {
+    /// The design stage (identified models already turned into their twin).
+    pub stage: StageConfig,
+    /// Its name in reports.
+    pub name: String,
+    /// The parameters: the file given, or the paper's scaled for the design stage.
+    pub params: Params,
+    /// What the scaling did (`None`: a parameter file was given, or the design stage is the
+    /// reference).
+    pub start: Option<nanoservo::tune::StartingPoint>,
+}
+
 impl DesignArgs {
-    /// Load the files given.
+    /// Load the identified models given.
     pub fn source(&self) -> nanoservo::Result<DesignSource> {
         Ok(DesignSource {
             model: self
@@ -206,6 +306,93 @@ impl DesignArgs {
                 .map(HysteresisFile::from_file)
                 .transpose()?,
         })
+    }
+
+    /// The design stage for `plant` (named `plant_name`) and the parameters to design with.
+    pub fn resolve(
+        &self,
+        setup: &SetupArgs,
+        plant: &StageConfig,
+        plant_name: &str,
+    ) -> nanoservo::Result<Design> {
+        let (mut stage, mut name) = match &self.design_from {
+            Some(p) => (StageConfig::from_file(p)?, p.display().to_string()),
+            None => (plant.clone(), plant_name.to_string()),
+        };
+        let source = self.source()?;
+        if !source.is_empty() {
+            stage = source.design_stage(&stage)?;
+            let files: Vec<String> = [&self.design_model, &self.hysteresis]
+                .iter()
+                .filter_map(|p| p.as_ref().map(|p| p.display().to_string()))
+                .collect();
+            name = format!("{} (with the datasheet of {name})", files.join(" and "));
+        }
+        let (params, start) = match &setup.params {
+            Some(p) => (Params::from_file(p)?, None),
+            None if stage == StageConfig::reference() => (Params::paper(), None),
+            None => {
+                let s = nanoservo::tune::starting_params(&Params::paper(), &stage);
+                (s.params.clone(), Some(s))
+            }
+        };
+        Ok(Design {
+            stage,
+            name,
+            params,
+            start,
+        })
+    }
+
+    /// Identified models were given (refused under ideal sensing).
+    pub fn has_models(&self) -> bool {
+        self.design_model.is_some() || self.hysteresis.is_some()
+    }
+
+    /// Identified models are refused under ideal sensing (its plant is the design model).
+    pub fn check_sensing(&self, sensing: SensingMode) -> nanoservo::Result<()> {
+        if sensing == SensingMode::Ideal && self.has_models() {
+            return Err(nanoservo::Error::Argument {
+                setting: if self.design_model.is_some() {
+                    nanoservo::Setting::DesignModel
+                } else {
+                    nanoservo::Setting::Hysteresis
+                },
+                value: "under ideal sensing".into(),
+                reason: "ideal sensing simulates the design model itself as the plant; design \
+                         from identified models under measured sensing"
+                    .into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// How the starting parameters were made, for the human reports.
+pub fn print_start(d: &Design) {
+    if let Some(s) = &d.start {
+        out!(
+            "  start       the paper's gains scaled for the design stage: first mode x {:.3}, \
+             small-signal gain x {:.3}",
+            s.scale.first_mode_ratio,
+            s.scale.gain_ratio
+        );
+        for n in &s.notes {
+            out!("              {n}");
+        }
+    }
+}
+
+/// The same for JSON.
+pub fn start_json(d: &Design) -> serde_json::Value {
+    match &d.start {
+        Some(s) => serde_json::json!({
+            "scaled_from_reference": true,
+            "first_mode_ratio": s.scale.first_mode_ratio,
+            "gain_ratio": s.scale.gain_ratio,
+            "notes": s.notes,
+        }),
+        None => serde_json::json!({"scaled_from_reference": false}),
     }
 }
 
@@ -242,6 +429,8 @@ enum Command {
     Identify(identify::IdentifyArgs),
     /// Identify a Bouc-Wen hysteresis element from a quasi-static record.
     IdentifyHysteresis(identify_hysteresis::IdentifyHysteresisArgs),
+    /// Stage files: `stage build` makes a digital twin from identified models.
+    Stage(stage::StageArgs),
     /// Export a designed controller with its loop (sample period, limits, operating point,
     /// reference) for a firmware or a C host, and the host's closed-loop vectors.
     Export(export::ExportArgs),
@@ -261,13 +450,14 @@ pub fn main() -> i32 {
         Command::Experiment(args) => experiment::run(&args),
         Command::Identify(args) => identify::run(&args),
         Command::IdentifyHysteresis(args) => identify_hysteresis::run(&args),
+        Command::Stage(args) => stage::run(&args),
         Command::Export(args) => export::run(&args),
     };
     match result {
         Ok(()) => 0,
         Err(e) => {
             eprintln!("error: {e}");
-            1
+            e.exit_status()
         }
     }
 }

@@ -3,7 +3,7 @@
 use super::{CliResult, choice};
 use clap::Args;
 use nanoservo::analysis::{self, LoopReport};
-use nanoservo::control::{ControllerKind, LoopBuilder, SensingMode};
+use nanoservo::control::{ControllerKind, LoopBuilder, NO_SOURCE, SensingMode};
 use nanoservo::error::Result;
 use nanoservo::learn::{self, LearnKind, LearnOutcome};
 use nanoservo::sim::{RunOutcome, RunSpec, Shape};
@@ -35,7 +35,7 @@ pub struct TrackArgs {
     /// Stage and parameter files.
     #[command(flatten)]
     setup: super::SetupArgs,
-    /// Identified models for the sliding-mode controllers.
+    /// What the controllers are designed from.
     #[command(flatten)]
     design: super::DesignArgs,
     /// Noise seed.
@@ -53,31 +53,32 @@ pub struct TrackArgs {
 }
 
 pub fn run(a: &TrackArgs) -> CliResult {
-    let params = a.setup.params()?;
+    let base = a.setup.stage()?;
+    let d = a.design.resolve(&a.setup, &base, &a.setup.stage_name())?;
+    let params = &d.params;
     let (spec, amplitude_um) = super::reference_run(
         a.freq,
         a.amplitude,
         a.reference,
-        &params,
+        params,
         a.seed,
         a.csv.is_some(),
     )?;
-    let base = a.setup.stage()?;
+    a.design.check_sensing(a.sensing)?;
     let stage = base.with_mode1_shift(a.mode1_shift)?;
-    // designed for the stage as configured, run on the shifted one
-    let source = a.design.source()?;
-    let lp = LoopBuilder::new(a.controller, &params, &stage)
-        .design_stage(&base)
+    // designed for the design stage (the stage as configured, unshifted, by default), run on
+    // the shifted stage
+    let lp = LoopBuilder::new(a.controller, params, &stage)
+        .design_stage(&d.stage)
         .sensing(a.sensing)
-        .design_source(&source)
         .build()?;
     let learned = match a.learning.spec() {
         Some(ls) => Some(learn::run(
             a.controller,
-            &params,
+            params,
             &stage,
-            &base,
-            &source,
+            &d.stage,
+            &NO_SOURCE,
             a.sensing,
             &spec,
             &ls,
@@ -88,15 +89,18 @@ pub fn run(a: &TrackArgs) -> CliResult {
         Some(l) => l.run.clone(),
         None => lp.run(&spec)?,
     };
-    // the linearised loop on the simulated stage (measured sensing: the loop as deployed)
+    // the linearised loop: the controller designed from the design stage on the simulated
+    // stage (measured sensing: the loop as deployed)
     let margins = match a.sensing {
-        SensingMode::Measured => analysis::controller_margins(a.controller, &params, &stage)?,
+        SensingMode::Measured => {
+            analysis::controller_margins_on(a.controller, params, &d.stage, &stage)?
+        }
         SensingMode::Ideal => None,
     };
     if let Some(path) = &a.csv {
         write_csv(path, &out)?;
     }
-    let warnings = a.controller.spec().warnings(&params, &base);
+    let warnings = a.controller.spec().warnings(params, &d.stage);
     if a.json {
         let mut obj = serde_json::json!({
             "controller": a.controller.name(),
@@ -118,6 +122,10 @@ pub fn run(a: &TrackArgs) -> CliResult {
             "sensing": a.sensing,
             "order": lp.order,
             "loop": margins,
+            "stage": a.setup.stage_name(),
+            "design_from": d.name,
+            "design_model": lp.design,
+            "start": super::start_json(&d),
             "warnings": warnings,
         });
         if let Some(l) = &learned {
@@ -131,7 +139,8 @@ pub fn run(a: &TrackArgs) -> CliResult {
             &spec,
             &out,
             margins.as_ref(),
-            lp.order,
+            &lp,
+            &d,
             learned.as_ref(),
         );
         for w in &warnings {
@@ -273,14 +282,45 @@ fn print_human(
     spec: &RunSpec,
     out: &RunOutcome,
     m: Option<&[LoopReport; 3]>,
-    order: Option<usize>,
+    lp: &nanoservo::ClosedLoop,
+    d: &super::Design,
     learned: Option<&LearnOutcome>,
 ) {
+    let order = lp.order;
     out!(
         "nanoservo track: {} on {}",
         a.controller.name(),
         a.setup.stage_name()
     );
+    if d.name != a.setup.stage_name() {
+        out!("  design from {}", d.name);
+    }
+    super::print_start(d);
+    if let Some(dm) = &lp.design {
+        let hz = |v: &[[f64; 2]]| {
+            v.iter()
+                .filter(|r| r[1] >= 0.0)
+                .map(|r| {
+                    format!(
+                        "{:.1} Hz",
+                        (r[0] * r[0] + r[1] * r[1]).sqrt() / (2.0 * std::f64::consts::PI)
+                    )
+                })
+                .collect::<Vec<_>>()
+        };
+        let zeros = hz(&dm.zeros);
+        out!(
+            "  design      poles at {}, zeros of B(s) {}, static gain {:.4} um/V, delay {} sample(s)",
+            hz(&dm.poles).join(", "),
+            if zeros.is_empty() {
+                "none".to_string()
+            } else {
+                zeros.join(", ")
+            },
+            dm.static_gain_m_per_v * 1e6,
+            dm.delay_samples
+        );
+    }
     out!(
         "  reference   {}, {} Hz, {} um peak ({} um peak-to-peak) about y0 = {:.3} um",
         a.reference.name(),

@@ -177,7 +177,7 @@ impl ControllerSpec for FotsmcSpec {
         }
     }
     fn build(&self, ctx: &DesignContext<'_>) -> Result<Built> {
-        let plan = smc::plan(ctx.params, ctx.stage, ctx.sensing, ctx.source)?;
+        let plan = smc::plan(ctx.params, ctx.stage, ctx.sensing)?;
         let manifold = manifold_for(ctx.params, plan.spec.order, plan.beta)?;
         let law = reaching_law(
             ctx.params.proposed.reaching_law.kind(),
@@ -189,6 +189,7 @@ impl ControllerSpec for FotsmcSpec {
         Ok(Built {
             controller: AnyController::Fotsmc(Fotsmc::new(p)),
             order: Some(plan.spec.order),
+            design: Some(plan.summary),
         })
     }
     fn feedback(&self, _: &Params, _: &StageConfig) -> Result<Option<StateSpace>> {

@@ -92,6 +92,7 @@ impl ControllerSpec for IrcSpec {
         Ok(Built {
             controller: AnyController::Irc(Irc::new(p)),
             order: None,
+            design: None,
         })
     }
     fn feedback(&self, params: &Params, stage: &StageConfig) -> Result<Option<StateSpace>> {

@@ -25,10 +25,11 @@ pub mod notch_pid;
 mod params;
 pub mod pid;
 pub mod ppfi;
+pub mod scaling;
 pub mod smc;
 
 pub use crate::sim::reference::{MAX_PERIODS, ReferenceConfig};
-pub use closed_loop::{ClosedLoop, LoopBuilder};
+pub use closed_loop::{ClosedLoop, LoopBuilder, NO_SOURCE, Setup};
 pub use design_source::DesignSource;
 pub use params::DEFAULT_PARAMETERS_TOML;
 
@@ -96,8 +97,6 @@ pub struct DesignContext<'a> {
     pub stage: &'a StageConfig,
     /// Sensing mode.
     pub sensing: SensingMode,
-    /// Identified models to design from (sliding-mode controllers).
-    pub source: &'a DesignSource,
 }
 
 /// A controller built for a loop.
@@ -107,6 +106,8 @@ pub struct Built {
     pub controller: AnyController,
     /// Design order (sliding-mode controllers).
     pub order: Option<usize>,
+    /// What the design used (sliding-mode controllers).
+    pub design: Option<smc::DesignSummary>,
 }
 
 /// One tunable parameter: a dotted name, how to read and write it, and its search range as

@@ -168,7 +168,7 @@ pub fn run_where(
                 })
             });
             if let Some(c) = reused {
-                return Ok(cell(Some(c.rms_pct), Some(c.max_pct), "ok".into()));
+                return Ok(cell(c.rms_pct, c.max_pct, "ok".into()));
             }
             let mut p = params.clone();
             if let Some(apply) = ab.apply {

@@ -147,7 +147,12 @@ fn headline(o: &Outputs, pre: &Precomputed, spread: f64) -> (String, String) {
         }
         for pick_max in [true, false] {
             for c in &cells {
-                let _ = write!(s, " {:.2} |", if pick_max { c.max_pct } else { c.rms_pct });
+                match if pick_max { c.max_pct } else { c.rms_pct } {
+                    Some(v) => {
+                        let _ = write!(s, " {v:.2} |");
+                    }
+                    None => s.push_str(" does not hold |"),
+                }
             }
         }
         match pre.summary(SetKind::Robust, k, spread) {
@@ -379,8 +384,8 @@ fn ratio_range(cells: &[Cell], kind: ControllerKind) -> String {
         .filter(|c| c.controller == kind)
         .flat_map(|c| {
             [
-                c.paper_max_pct.map(|p| c.max_pct / p),
-                c.paper_rms_pct.map(|p| c.rms_pct / p),
+                c.paper_max_pct.zip(c.max_pct).map(|(p, v)| v / p),
+                c.paper_rms_pct.zip(c.rms_pct).map(|(p, v)| v / p),
             ]
         })
         .flatten()
@@ -440,7 +445,7 @@ pub fn render(params: &Params, stage: &StageConfig, o: &Outputs, pre: &Precomput
         radius(one),
         pole(one),
     );
-    let max = |c: &Cell| Some(c.max_pct);
+    let max = |c: &Cell| c.max_pct;
     let paper_max = |c: &Cell| c.paper_max_pct;
     let mut v: Vec<(&str, String)> = vec![
         ("stale", stale),

@@ -17,7 +17,7 @@ use super::protocol::{
 use super::report::{self, Order10Run, Outputs};
 use super::table1::{self, Cell};
 use crate::analysis::{self, SampledLawReport};
-use crate::control::{ControllerKind, DesignSource, LoopBuilder, Params, SensingMode, smc};
+use crate::control::{ControllerKind, LoopBuilder, Params, SensingMode, Setup, smc};
 use crate::error::{Error, Result};
 use crate::sim::RunSpec;
 use crate::stage::StageConfig;
@@ -159,8 +159,7 @@ fn score_sets(params: &Params, stage: &StageConfig, pre: &Precomputed) -> Result
             let scored = tune::score(
                 &TuneSpec::new(*k, Objective::Max, FREQUENCIES_HZ.to_vec(), 0),
                 p,
-                stage,
-                &DesignSource::default(),
+                Setup::on(stage),
             );
             (*kind, *k, scored.cells)
         })
@@ -229,12 +228,14 @@ pub fn run(
     let (mut f1b, mut f4, mut f5, mut f6, mut f7, mut floop, mut stab) =
         (None, None, None, None, None, None, None);
     let (mut ppfi, mut learning) = (None, None);
-    let source = DesignSource::default();
     rayon::scope(|sc| {
         // longest first: the ideal-sensing runs at 1 MHz, then the rest
         sc.spawn(|_| {
             ideal = timed(progress, s_ideal, || {
-                table1::run(params, stage, SensingMode::Ideal, SEED, &source)
+                held(
+                    table1::run(params, Setup::on(stage), SensingMode::Ideal, SEED)?,
+                    stage,
+                )
             });
         });
         sc.spawn(|_| {
@@ -264,7 +265,10 @@ pub fn run(
         });
         sc.spawn(|_| {
             measured = timed(progress, s_measured, || {
-                table1::run(params, stage, SensingMode::Measured, SEED, &source)
+                held(
+                    table1::run(params, Setup::on(stage), SensingMode::Measured, SEED)?,
+                    stage,
+                )
             });
         });
         sc.spawn(|_| {
@@ -367,7 +371,7 @@ pub fn run(
         cells
             .iter()
             .find(|c| c.controller == k && c.freq_hz == pre.ensemble.freq_hz)
-            .map(|c| c.max_pct)
+            .and_then(|c| c.max_pct)
     };
     let points =
         figures::fig7_ensemble::compute(&pre, &[SetKind::Paper, SetKind::Robust], &nominal);
@@ -414,6 +418,26 @@ pub fn run(
     o.timings.push((s_report.to_string(), dt));
     o.files.push(path?);
     Ok(o)
+}
+
+/// The cells; on the reference stage, the first loop that did not hold is an error (the
+/// paper's evaluation needs every cell; on another stage the table says which did not hold).
+fn held(cells: Vec<Cell>, stage: &StageConfig) -> Result<Vec<Cell>> {
+    if *stage != StageConfig::reference() {
+        return Ok(cells);
+    }
+    if let Some(c) = cells.iter().find(|c| c.diverged.is_some()) {
+        return Err(Error::Diverged {
+            t_s: 0.0,
+            reason: format!(
+                "{} at {} Hz: {}",
+                c.controller.name(),
+                c.freq_hz,
+                c.diverged.as_deref().unwrap_or("")
+            ),
+        });
+    }
+    Ok(cells)
 }
 
 fn save(fig: &super::plot::Figure, out: &Path, stem: &str) -> Result<Vec<PathBuf>> {
@@ -476,7 +500,7 @@ fn oustaloup_slowest_pole(params: &Params, stage: &StageConfig) -> Result<Option
 /// The `1/B(s)` sections of eq. (33) in the shipped designs, `(measured, ideal)`.
 fn inverse_b_sections(params: &Params, stage: &StageConfig) -> Result<(usize, usize)> {
     let n = |sensing, st: &StageConfig| -> Result<usize> {
-        Ok(smc::plan(params, st, sensing, &DesignSource::default())?
+        Ok(smc::plan(params, st, sensing)?
             .core
             .design()
             .inverse_b_sections()
@@ -497,11 +521,11 @@ pub fn table_csv(tables: &[(&str, &[Cell])]) -> String {
         for c in *cells {
             let _ = writeln!(
                 s,
-                "{mode},{},{},{:.4},{:.4},{},{},{}",
+                "{mode},{},{},{},{},{},{},{}",
                 c.controller.name(),
                 c.freq_hz,
-                c.rms_pct,
-                c.max_pct,
+                c.rms_pct.map_or(String::new(), |v| format!("{v:.4}")),
+                c.max_pct.map_or(String::new(), |v| format!("{v:.4}")),
                 c.paper_rms_pct.map_or(String::new(), |v| format!("{v:.2}")),
                 c.paper_max_pct.map_or(String::new(), |v| format!("{v:.2}")),
                 c.order.map_or(String::new(), |n| n.to_string())

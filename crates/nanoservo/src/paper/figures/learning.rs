@@ -181,8 +181,8 @@ pub fn csv(d: &LearningData, table: &[Cell]) -> String {
             d.iterations,
             f(c.max_pct),
             f(c.rms_pct),
-            f(t.map(|t| t.max_pct)),
-            f(t.map(|t| t.rms_pct)),
+            f(t.and_then(|t| t.max_pct)),
+            f(t.and_then(|t| t.rms_pct)),
             c.q_bandwidth_hz
                 .map_or(String::new(), |v| format!("{v:.0}")),
             f(c.rho_worst),
@@ -215,8 +215,8 @@ pub fn markdown(d: &LearningData, table: &[Cell]) -> String {
                 "| {} | {} | {} | refused | {} | | | {why} | |",
                 c.controller.label(),
                 c.freq_hz,
-                f(t.map(|t| t.max_pct), 2),
-                f(t.map(|t| t.rms_pct), 2)
+                f(t.and_then(|t| t.max_pct), 2),
+                f(t.and_then(|t| t.rms_pct), 2)
             );
             continue;
         }
@@ -225,9 +225,9 @@ pub fn markdown(d: &LearningData, table: &[Cell]) -> String {
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             c.controller.label(),
             c.freq_hz,
-            f(t.map(|t| t.max_pct), 2),
+            f(t.and_then(|t| t.max_pct), 2),
             f(c.max_pct, 3),
-            f(t.map(|t| t.rms_pct), 2),
+            f(t.and_then(|t| t.rms_pct), 2),
             f(c.rms_pct, 3),
             f(c.q_bandwidth_hz, 0),
             f(c.rho_worst, 3),
