@@ -17,6 +17,14 @@
 
 use crate::error::{ParamError, positive};
 
+/// How far `alpha3` may exceed `alpha2`, as a fraction of `alpha2 + alpha3`: the symmetric
+/// element (`alpha2 = alpha3`, the common piezo case and the reference stage) sits on the
+/// boundary of the class-I condition `alpha2 >= alpha3`, so an identified or perturbed one
+/// falls either side of it. Inside the tolerance the element is in Ikhouane & Rodellar's
+/// class II (`alpha2 >= 0 > alpha2 - alpha3`), bounded from every state below
+/// `alpha1/(alpha3 - alpha2) >= h_bound / 0.05`, twenty times the bound it reaches from rest.
+pub const ALPHA3_TOLERANCE: f64 = 0.05;
+
 /// Validated Bouc-Wen parameters of the bounded class.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BoucWenParams {
@@ -29,9 +37,13 @@ pub struct BoucWenParams {
 impl BoucWenParams {
     /// `d` (output/input, > 0), `alpha1` (output/input, > 0), `alpha2`, `alpha3` (1/input).
     ///
-    /// Requires the bounded-input bounded-output class: `alpha1 > 0`, `alpha2 + alpha3 > 0`,
-    /// `alpha2 >= alpha3`. Then `|h| <= alpha1/(alpha2 + alpha3)` for every input when
-    /// starting from `h = 0`.
+    /// Requires the bounded-input bounded-output class of Ikhouane & Rodellar (*Systems with
+    /// Hysteresis*, Wiley 2007, ch. 2; Ikhouane, Mañosa & Rodellar, Systems & Control Letters
+    /// 56, 2007: with `A = alpha1`, `beta = alpha2`, `gamma = alpha3`, `n = 1`, class I is
+    /// `A > 0`, `beta + gamma > 0`, `beta - gamma >= 0`, bounded from every initial state and
+    /// thermodynamically admissible, Erlicher & Point 2004): `alpha1 > 0`,
+    /// `alpha2 + alpha3 > 0` and `alpha2 >= alpha3` within [`ALPHA3_TOLERANCE`]. Then
+    /// `|h| <= alpha1/(alpha2 + alpha3)` for every input when starting from `h = 0`.
     pub fn new(d: f64, alpha1: f64, alpha2: f64, alpha3: f64) -> Result<Self, ParamError> {
         positive("d", d)?;
         positive("alpha1", alpha1)?;
@@ -43,10 +55,12 @@ impl BoucWenParams {
                 requirement: "alpha2 + alpha3 > 0 (bounded hysteresis)",
             });
         }
-        if alpha2 < alpha3 {
+        if alpha2 < alpha3 - ALPHA3_TOLERANCE * (alpha2 + alpha3) {
             return Err(ParamError::Constraint {
                 name: "alpha2",
-                requirement: "alpha2 >= alpha3 (bounded hysteresis)",
+                requirement: "alpha2 >= alpha3, within 5 % of alpha2 + alpha3 (Ikhouane & \
+                              Rodellar's bounded class: beyond it h grows without bound after a \
+                              reversal from a state above alpha1/(alpha3 - alpha2))",
             });
         }
         Ok(Self {
@@ -79,9 +93,16 @@ impl BoucWenParams {
         self.alpha1 / (self.alpha2 + self.alpha3)
     }
 
-    /// Largest `dh/du` over `|h| <= h_max`: `α1 + (α2 - α3) h_max`.
+    /// Largest `dh/du` over `|h| <= h_max`: `α1 + max(α2 - α3, 0) h_max` (at `h = -h_max`
+    /// loading, or at `h = 0` when `α3 > α2`).
     fn max_slope(&self, h_max: f64) -> f64 {
-        self.alpha1 + (self.alpha2 - self.alpha3) * h_max
+        self.alpha1 + libm::fmax(self.alpha2 - self.alpha3, 0.0) * h_max
+    }
+
+    /// Smallest slope `dw/du = d - dh/du` over the states reached from rest:
+    /// `d - α1 max(1, 2 α2/(α2 + α3))`; positive exactly when the element is invertible.
+    pub fn min_slope(&self) -> f64 {
+        self.d - self.max_slope(self.h_bound())
     }
 
     /// `dh/du` at state `h` moving in direction `sigma` (±1).
@@ -203,13 +224,15 @@ pub struct InverseBoucWen {
 impl InverseBoucWen {
     /// Compensator for `params` with the model at input `u0`, `h = 0`.
     ///
-    /// Requires `d > 2 α1 α2/(α2 + α3)`: then `w(u)` is strictly increasing on every branch and
-    /// the inverse exists and is unique.
+    /// Requires [`BoucWenParams::min_slope`] `> 0` (`d > 2 α1 α2/(α2 + α3)`, and `d > α1`):
+    /// then `w(u)` is strictly increasing on every branch and the inverse exists and is
+    /// unique.
     pub fn new(params: BoucWenParams, u0: f64) -> Result<Self, ParamError> {
         if params.d <= params.max_slope(params.h_bound()) {
             return Err(ParamError::Constraint {
                 name: "d",
-                requirement: "inverse hysteresis needs d > 2 alpha1 alpha2 / (alpha2 + alpha3)",
+                requirement: "inverse hysteresis needs d > 2 alpha1 alpha2 / (alpha2 + alpha3) \
+                              and d > alpha1",
             });
         }
         Ok(Self {

@@ -40,21 +40,44 @@ pub enum ParamError {
     },
 }
 
+/// A number for a message: plain when readable, in exponent form when tiny or huge (so that
+/// `1e300` does not print as three hundred digits); the std crate's `error::show` is the same.
+#[derive(Clone, Copy)]
+pub struct Num(pub f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        let a = libm::fabs(v);
+        if !v.is_finite() || a == 0.0 || (1e-4..1e9).contains(&a) {
+            write!(f, "{v}")
+        } else {
+            write!(f, "{v:e}")
+        }
+    }
+}
+
 impl fmt::Display for ParamError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             ParamError::NonFinite { name, value } => {
-                write!(f, "parameter `{name}` must be finite, got {value}")
+                write!(f, "parameter `{name}` must be finite, got {}", Num(value))
             }
             ParamError::NonPositive { name, value } => {
-                write!(f, "parameter `{name}` must be > 0, got {value}")
+                write!(f, "parameter `{name}` must be > 0, got {}", Num(value))
             }
             ParamError::OutOfRange {
                 name,
                 value,
                 min,
                 max,
-            } => write!(f, "parameter `{name}` = {value} is outside [{min}, {max}]"),
+            } => write!(
+                f,
+                "parameter `{name}` = {} is outside [{}, {}]",
+                Num(value),
+                Num(min),
+                Num(max)
+            ),
             ParamError::Constraint { name, requirement } => {
                 write!(f, "parameter `{name}`: {requirement}")
             }

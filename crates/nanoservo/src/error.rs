@@ -212,10 +212,5 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 /// A number for a message: plain when readable, in exponent form when tiny or huge (so that
 /// `1e-300` does not print as three hundred zeros).
 pub fn show(v: f64) -> String {
-    let a = v.abs();
-    if !v.is_finite() || a == 0.0 || (1e-4..1e9).contains(&a) {
-        v.to_string()
-    } else {
-        format!("{v:e}")
-    }
+    nanoservo_core::error::Num(v).to_string()
 }

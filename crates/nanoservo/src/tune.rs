@@ -330,16 +330,28 @@ fn score_both(
 /// Fewest cost evaluations a tuning may have.
 pub const MIN_BUDGET: usize = 16;
 
-/// `budget >= MIN_BUDGET`; `setting` is the setting that gave it.
+/// Most cost evaluations of one tuning: 250 times the paper protocol's 240 (the README's
+/// longest searches use 1200), about an hour for the costliest controller; beyond it a
+/// budget is a typing error, not a week of computing (2^64 - 1 hung before).
+pub const MAX_BUDGET: usize = 60_000;
+
+/// Most stages of a robust tuning (each candidate is scored on every one: the shipped
+/// results use 20).
+pub const MAX_ROBUST_SAMPLES: usize = 1000;
+
+/// Most frequencies one tuning scores on.
+pub const MAX_TUNE_FREQUENCIES: usize = 32;
+
+/// `MIN_BUDGET <= budget <= MAX_BUDGET`; `setting` is the setting that gave it.
 ///
 /// # Errors
 /// [`Error::Argument`] naming `setting`.
 pub fn check_budget(setting: Setting, budget: usize) -> Result<()> {
-    if budget < MIN_BUDGET {
+    if !(MIN_BUDGET..=MAX_BUDGET).contains(&budget) {
         return Err(Error::Argument {
             setting,
             value: budget.to_string(),
-            reason: format!("need at least {MIN_BUDGET} evaluations"),
+            reason: format!("need {MIN_BUDGET} to {MAX_BUDGET} evaluations"),
         });
     }
     Ok(())
@@ -366,14 +378,31 @@ pub fn tune(
             reason: "need one or more finite frequencies > 0 Hz".into(),
         });
     }
+    if spec.freqs_hz.len() > MAX_TUNE_FREQUENCIES {
+        return Err(Error::Argument {
+            setting: Setting::TuneFrequencies,
+            value: format!("{} frequencies", spec.freqs_hz.len()),
+            reason: format!("at most {MAX_TUNE_FREQUENCIES}"),
+        });
+    }
     check_budget(Setting::TuneBudget, spec.budget)?;
     // what no candidate can fix is an error now, not "infeasible" after the search
+    let mut per_candidate = 0.0;
     for &f in &spec.freqs_hz {
-        sim::check_run(
-            stage.timing.sample_rate_hz,
-            &RunSpec::triangle(&base.reference, f),
-        )?;
+        let run = RunSpec::triangle(&base.reference, f);
+        sim::check_run(stage.timing.sample_rate_hz, &run)?;
+        per_candidate += sim::run_samples(stage.timing.sample_rate_hz, &run);
     }
+    sim::check_batch(
+        Setting::TuneBudget,
+        spec.budget.to_string(),
+        &format!(
+            "{} evaluations at {} frequencies",
+            spec.budget,
+            spec.freqs_hz.len()
+        ),
+        per_candidate * spec.budget as f64,
+    )?;
     LoopBuilder::new(spec.controller, base, stage)
         .design_source(source)
         .build()?;
@@ -400,13 +429,24 @@ pub fn tune(
     // robust: the stages, drawn once for every candidate (common random numbers)
     let stages = match &spec.robust {
         Some(r) => {
-            if r.ensemble.samples == 0 || r.ensemble.samples > ensemble::MAX_SAMPLES {
+            if r.ensemble.samples == 0 || r.ensemble.samples > MAX_ROBUST_SAMPLES {
                 return Err(Error::Argument {
                     setting: Setting::RobustSamples,
                     value: r.ensemble.samples.to_string(),
-                    reason: format!("must be between 1 and {}", ensemble::MAX_SAMPLES),
+                    reason: format!("must be between 1 and {MAX_ROBUST_SAMPLES}"),
                 });
             }
+            sim::check_batch(
+                Setting::RobustSamples,
+                r.ensemble.samples.to_string(),
+                &format!(
+                    "{} evaluations x {} stages at {} frequencies",
+                    spec.budget,
+                    r.ensemble.samples,
+                    spec.freqs_hz.len()
+                ),
+                per_candidate * r.ensemble.samples as f64 * spec.budget as f64,
+            )?;
             Some((r.statistic, ensemble::draw_stages(stage, &r.ensemble)?))
         }
         None => None,

@@ -389,13 +389,24 @@ pub fn run_ensemble(
             reason: "an ensemble needs at least one controller".into(),
         });
     };
-    let stages = draw_stages(nominal, spec)?;
+    let mut per_stage = 0.0;
     for &f in freqs_hz {
-        crate::sim::check_run(
-            nominal.timing.sample_rate_hz,
-            &RunSpec::triangle(&first.reference, f),
-        )?;
+        let run = RunSpec::triangle(&first.reference, f);
+        crate::sim::check_run(nominal.timing.sample_rate_hz, &run)?;
+        per_stage += crate::sim::run_samples(nominal.timing.sample_rate_hz, &run);
     }
+    crate::sim::check_batch(
+        Setting::EnsembleSamples,
+        spec.samples.to_string(),
+        &format!(
+            "{} stages x {} controllers at {} frequencies",
+            spec.samples,
+            designs.len(),
+            freqs_hz.len()
+        ),
+        per_stage * spec.samples as f64 * designs.len() as f64,
+    )?;
+    let stages = draw_stages(nominal, spec)?;
     let built: Vec<NominalDesign> = designs
         .iter()
         .map(|(k, p)| NominalDesign::new(*k, p, nominal))

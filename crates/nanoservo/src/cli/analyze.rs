@@ -40,8 +40,7 @@ pub fn run(a: &AnalyzeArgs) -> CliResult {
             });
         }
     }
-    let params = a.setup.params()?;
-    let stage = a.setup.stage()?;
+    let (params, stage) = a.setup.load()?;
     let report = analysis::stability_report(&params, &stage, a.delta_bar, SHOWCASE_FREQ_HZ)?;
     let cases = analysis::sampled_law::standard_cases(&params, &stage, &INCREMENTS_SIGNED_PCT);
     let mut sampled = Vec::new();
@@ -118,7 +117,7 @@ pub fn run(a: &AnalyzeArgs) -> CliResult {
         });
         out!("{obj}");
     } else {
-        print_human(&report, &sampled, &stand_in);
+        print_human(&report, &sampled, &stand_in)?;
     }
     Ok(())
 }
@@ -140,7 +139,11 @@ fn num(v: f64) -> String {
     }
 }
 
-fn print_human(r: &StabilityReport, s: &[(&str, SampledLawReport)], stand_in: &[StandIn]) {
+fn print_human(
+    r: &StabilityReport,
+    s: &[(&str, SampledLawReport)],
+    stand_in: &[StandIn],
+) -> super::CliResult {
     out!(
         "Stability of the proposed controller (section 4), order {}, printed parameters, SI units",
         r.order
@@ -234,4 +237,5 @@ fn print_human(r: &StabilityReport, s: &[(&str, SampledLawReport)], stand_in: &[
             c.spectral_radius
         );
     }
+    Ok(())
 }

@@ -4,6 +4,9 @@ use super::{CliError, CliResult};
 
 /// Fewest steps per controller `bench` accepts.
 const MIN_STEPS: usize = 100_000;
+/// Most steps per controller: 10 times the default, about half a minute over the eight
+/// controller and sensing cases for the costliest (1e13 tried to allocate 80 GB before).
+const MAX_STEPS: usize = 2_000_000;
 use clap::Args;
 use nanoservo::bench;
 use nanoservo::control::{ControllerKind, Params, SensingMode};
@@ -13,7 +16,7 @@ use nanoservo::stage::StageConfig;
 /// Arguments of `bench`.
 #[derive(Args, Debug)]
 pub struct BenchArgs {
-    /// Steps per controller (at least 100000: the median is over batches of 1000).
+    /// Steps per controller (100000 to 2000000: the median is over batches of 1000).
     #[arg(long, default_value_t = 200_000)]
     steps: usize,
     /// Print one JSON object.
@@ -31,6 +34,16 @@ pub fn run(a: &BenchArgs) -> CliResult {
             reason: format!(
                 "need at least {MIN_STEPS} steps per controller (the median is taken over \
                  batches of 1000 steps; fewer give a figure dominated by timer noise)"
+            ),
+        });
+    }
+    if a.steps > MAX_STEPS {
+        return Err(CliError::Flag {
+            flag: "--steps",
+            value: a.steps.to_string(),
+            reason: format!(
+                "at most {MAX_STEPS} steps per controller (the median is already stable at \
+                 the default 200000)"
             ),
         });
     }

@@ -47,8 +47,7 @@ pub fn run(a: &EnsembleArgs) -> CliResult {
             reason: "must be a finite frequency > 0 Hz".into(),
         });
     }
-    let params: Params = a.setup.params()?;
-    let stage = a.setup.stage()?;
+    let (params, stage) = a.setup.load()?;
     let kinds: Vec<ControllerKind> = if a.controllers.is_empty() {
         ControllerKind::ALL.to_vec()
     } else {

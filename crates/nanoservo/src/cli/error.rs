@@ -18,6 +18,23 @@ pub enum CliError {
         /// What it must satisfy.
         reason: String,
     },
+    /// Standard output could not be written (a full disk, a closed file): the output is lost.
+    Output(std::io::Error),
+    /// Standard output is a pipe its reader closed (`| head`): stop quietly.
+    BrokenPipe,
+}
+
+impl CliError {
+    /// The exit status (the README's "Guarantees"): 3 when the input was valid but the run
+    /// itself failed (the loop diverged, no feasible tuning or fit), 141 for a closed pipe,
+    /// 1 otherwise.
+    pub fn exit_status(&self) -> i32 {
+        match self {
+            CliError::Lib(Error::Diverged { .. } | Error::NoSolution(_)) => 3,
+            CliError::BrokenPipe => 141,
+            _ => 1,
+        }
+    }
 }
 
 /// A subcommand's result.
@@ -85,6 +102,11 @@ impl fmt::Display for CliError {
                 value,
                 reason,
             } => write!(f, "invalid {flag} {value}: {reason}"),
+            CliError::Output(e) => write!(
+                f,
+                "cannot write the output (standard output): {e}; nothing written is complete"
+            ),
+            CliError::BrokenPipe => write!(f, "the output pipe was closed"),
         }
     }
 }

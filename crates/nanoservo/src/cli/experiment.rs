@@ -105,7 +105,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult {
                 c.amplitude,
                 st.operating_point.bias_v
             );
-            report(&c.out, &rec, faults);
+            report(&c.out, &rec, faults)?;
         }
         ExperimentKind::Hysteresis(h) => {
             let st = stage(&h.stage)?;
@@ -128,13 +128,13 @@ pub fn run(a: &ExperimentArgs) -> CliResult {
                 b - cycle.amplitude_v,
                 b + cycle.amplitude_v
             );
-            report(&h.out, &rec, faults);
+            report(&h.out, &rec, faults)?;
         }
     }
     Ok(())
 }
 
-fn report(path: &std::path::Path, rec: &Record, f: Faults) {
+fn report(path: &std::path::Path, rec: &Record, f: Faults) -> super::CliResult {
     out!(
         "  wrote {}: {} samples ({:.3} s at {} Hz)",
         path.display(),
@@ -148,4 +148,5 @@ fn report(path: &std::path::Path, rec: &Record, f: Faults) {
         f.amplifier_saturated,
         f.adc_clipped
     );
+    Ok(())
 }

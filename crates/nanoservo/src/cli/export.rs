@@ -58,10 +58,9 @@ pub fn run(a: &ExportArgs) -> CliResult {
             reason: format!("must be between 1 and {}", export::MAX_VECTOR_STEPS),
         });
     }
-    let params = a.setup.params()?;
+    let (params, stage) = a.setup.load()?;
     let (spec, amplitude_um) =
         super::reference_run(a.freq, a.amplitude, a.reference, &params, a.seed, false)?;
-    let stage = a.setup.stage()?;
     let source = a.design.source()?;
     let lp = LoopBuilder::new(a.controller, &params, &stage)
         .sensing(a.sensing)

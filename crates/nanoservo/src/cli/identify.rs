@@ -74,6 +74,30 @@ pub fn run(a: &IdentifyArgs) -> CliResult {
     let record = Record::from_csv_file(&a.data)?;
     let origin = a.data.display().to_string();
     let m = linear_model::identify(&record, &settings, &origin)?;
+    // a fit whose figures are not finite is no fit (a noise-only record, a corrupted sample):
+    // refused here whatever the reader let through, never written or printed as numbers
+    let figures = [m.fit.median_rel_error, m.fit.max_rel_error, m.zpk.gain()]
+        .into_iter()
+        .chain(
+            m.fit
+                .bands
+                .iter()
+                .flat_map(|b| [b.median_rel_error, b.max_rel_error]),
+        )
+        .chain(
+            m.zpk
+                .poles()
+                .iter()
+                .chain(m.zpk.zeros())
+                .flat_map(|r| [r.re, r.im]),
+        );
+    if figures.into_iter().any(|v| !v.is_finite()) {
+        return Err(nanoservo::Error::NoSolution(format!(
+            "{origin}: the fit's error figures or roots are not finite (a record of noise \
+             only, or a corrupted sample): no model identified; check the record"
+        ))
+        .into());
+    }
     if let Some(out) = &a.out {
         m.to_file(&origin).write(out)?;
     }
@@ -127,7 +151,7 @@ pub fn run(a: &IdentifyArgs) -> CliResult {
         m.delay_samples,
         m.sample_rate_hz
     );
-    let table = |name: &str, v: &[C64]| {
+    let table = |name: &str, v: &[C64]| -> CliResult {
         for r in v.iter().filter(|r| r.im >= 0.0) {
             let f = r.norm() / (2.0 * std::f64::consts::PI);
             if r.im == 0.0 {
@@ -141,9 +165,10 @@ pub fn run(a: &IdentifyArgs) -> CliResult {
                 );
             }
         }
+        Ok(())
     };
-    table("pole", m.zpk.poles());
-    table("zero", m.zpk.zeros());
+    table("pole", m.zpk.poles())?;
+    table("zero", m.zpk.zeros())?;
     out!(
         "  fit         relative error against the estimate: median {:.3} %, max {:.3} %",
         100.0 * m.fit.median_rel_error,

@@ -40,10 +40,37 @@ pub fn run(a: &IdentifyHysteresisArgs) -> CliResult {
     };
     let m = identify_hysteresis(&record, settings, &origin, &|_| bar.inc(1))?;
     bar.finish_and_clear();
+    let p = m.params;
+    // a fit whose figures are not finite is no fit (a noise-only record, a corrupted sample),
+    // and an element without a positive small-signal slope is no stage: refused here whatever
+    // the reader let through, never written or printed as numbers
+    let figures = [
+        m.fit.rms_error_pct,
+        m.fit.max_error_pct,
+        m.fit.output_range_v,
+        m.offset_v,
+        m.h0_v,
+        m.u0_v,
+    ];
+    if figures.iter().any(|v| !v.is_finite()) {
+        return Err(nanoservo::Error::NoSolution(format!(
+            "{origin}: the fit's error figures are not finite (a record of noise only, or a \
+             corrupted sample): no element identified; check the record"
+        ))
+        .into());
+    }
+    if p.alpha1() >= p.d() {
+        return Err(nanoservo::Error::NoSolution(format!(
+            "{origin}: the fitted element has alpha1 = {} >= d = {} (no positive slope at \
+             h = 0: the record shows no usable input-output relation); check the record",
+            nanoservo::error::show(p.alpha1()),
+            nanoservo::error::show(p.d())
+        ))
+        .into());
+    }
     if let Some(out) = &a.out {
         m.to_file(&origin).write(out)?;
     }
-    let p = m.params;
     if a.json {
         let obj = serde_json::json!({
             "d": p.d(),

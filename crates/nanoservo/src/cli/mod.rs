@@ -1,30 +1,31 @@
 //! Command-line interface: the only place that knows flag names. Flags are parsed into plain
 //! arguments, turned into the library's own types, and the library's errors (which name
 //! settings in words) are mapped back to the flags that set them ([`error`]). Errors are
-//! printed with what is wrong and the process exits with status 1 (clap's own usage errors
-//! exit with 2).
+//! printed with what is wrong and the process exits non-zero ([`main`]); every write is
+//! checked ([`output`]).
 
-/// `println!` that treats a closed stdout (`nanoservo ... | head`) as the end of the output
-/// instead of a panic.
+/// `println!`, checked ([`output::line`]): returns the error from the enclosing function.
 macro_rules! out {
-    ($($t:tt)*) => {{
-        use std::io::Write as _;
-        let mut o = std::io::stdout().lock();
-        if writeln!(o, $($t)*).is_err() {
-            std::process::exit(0);
-        }
-    }};
+    () => {
+        $crate::cli::output::line(format_args!(""))?
+    };
+    ($($t:tt)*) => {
+        $crate::cli::output::line(format_args!($($t)*))?
+    };
 }
 
-/// `print!` with the same treatment as [`out!`].
+/// `print!`, checked ([`output::raw`]).
 macro_rules! out_raw {
-    ($($t:tt)*) => {{
-        use std::io::Write as _;
-        let mut o = std::io::stdout().lock();
-        if write!(o, $($t)*).is_err() {
-            std::process::exit(0);
-        }
-    }};
+    ($($t:tt)*) => {
+        $crate::cli::output::raw(format_args!($($t)*))?
+    };
+}
+
+/// `eprintln!` that never panics ([`output::err_line`]).
+macro_rules! err {
+    ($($t:tt)*) => {
+        $crate::cli::output::err_line(format_args!($($t)*))
+    };
 }
 
 mod analyze;
@@ -35,6 +36,7 @@ mod experiment;
 mod export;
 mod identify;
 mod identify_hysteresis;
+pub mod output;
 mod reproduce;
 mod table1;
 mod track;
@@ -98,6 +100,19 @@ impl SetupArgs {
             Some(p) => StageConfig::from_file(p),
             None => Ok(StageConfig::reference()),
         }
+    }
+
+    /// The parameters and the stage, every section of the parameters checked against the
+    /// stage whichever controller runs.
+    pub fn load(&self) -> nanoservo::Result<(Params, StageConfig)> {
+        let params = self.params()?;
+        let stage = self.stage()?;
+        let origin = self.params.as_ref().map_or_else(
+            || "the default parameters".to_string(),
+            |p| p.display().to_string(),
+        );
+        params.check_against(&stage, &origin)?;
+        Ok((params, stage))
     }
 }
 
@@ -207,9 +222,21 @@ enum Command {
     Export(export::ExportArgs),
 }
 
-/// Parse, run, report; returns the exit status.
+/// Parse, run, report; returns the exit status (the README's "Guarantees"): 0 success,
+/// 1 an error (bad input, a refused setting, a file or the output that could not be
+/// written), 2 a usage error (clap's: unknown flag, missing or mistyped value), 3 the run
+/// itself failed on valid input (the loop diverged, no feasible tuning or fit), 141 the
+/// output pipe was closed by its reader.
 pub fn main() -> i32 {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // help and version go to stdout with status 0: lost, they are an error too
+            let code = e.exit_code();
+            let printed = e.print().is_ok() && output::flush().is_ok();
+            return if printed || code != 0 { code } else { 1 };
+        }
+    };
     let result = match cli.command {
         Command::Track(args) => track::run(&args),
         Command::Table1(args) => table1::run(&args),
@@ -223,11 +250,12 @@ pub fn main() -> i32 {
         Command::IdentifyHysteresis(args) => identify_hysteresis::run(&args),
         Command::Export(args) => export::run(&args),
     };
-    match result {
+    match result.and_then(|()| output::flush()) {
         Ok(()) => 0,
+        Err(CliError::BrokenPipe) => 141,
         Err(e) => {
-            eprintln!("error: {e}");
-            1
+            err!("error: {e}");
+            e.exit_status()
         }
     }
 }

@@ -67,7 +67,7 @@ impl Progress for Log {
     fn begin(&self, what: &str) {
         match self {
             Log::Bar(..) => self.show(Some(what), None),
-            Log::Plain { .. } => eprintln!("[reproduce] {what} ..."),
+            Log::Plain { .. } => err!("[reproduce] {what} ..."),
         }
     }
     fn advance(&self, what: &str, done: usize, total: usize) {
@@ -77,7 +77,7 @@ impl Progress for Log {
             Log::Plain { last_tenth } => {
                 let tenth = 10 * done / total;
                 if last_tenth.fetch_max(tenth, Ordering::Relaxed) < tenth {
-                    eprintln!("[reproduce] {what}: {done}/{total} evaluations");
+                    err!("[reproduce] {what}: {done}/{total} evaluations");
                 }
             }
         }
@@ -88,7 +88,7 @@ impl Progress for Log {
                 b.println(format!("{what}: {seconds:.1} s"));
                 b.inc(1);
             }
-            Log::Plain { .. } => eprintln!("[reproduce] {what}: done in {seconds:.1} s"),
+            Log::Plain { .. } => err!("[reproduce] {what}: done in {seconds:.1} s"),
         }
     }
 }
@@ -128,7 +128,7 @@ pub fn run(a: &ReproduceArgs) -> CliResult {
     if let Log::Bar(b, _) = &log {
         b.finish_and_clear();
     }
-    eprintln!(
+    err!(
         "[reproduce] {} files in {} ({:.1} s)",
         o.files.len(),
         a.out.display(),

@@ -26,8 +26,7 @@ pub struct Table1Args {
 }
 
 pub fn run(a: &Table1Args) -> CliResult {
-    let params = a.setup.params()?;
-    let stage = a.setup.stage()?;
+    let (params, stage) = a.setup.load()?;
     let cells = table1::run(&params, &stage, a.sensing, a.seed, &a.design.source()?)?;
     if a.json {
         out!(

@@ -83,7 +83,7 @@ impl TrackArgs {
 }
 
 pub fn run(a: &TrackArgs) -> CliResult {
-    let params = a.setup.params()?;
+    let (params, base) = a.setup.load()?;
     let (spec, amplitude_um) = super::reference_run(
         a.freq,
         a.amplitude,
@@ -92,7 +92,9 @@ pub fn run(a: &TrackArgs) -> CliResult {
         a.seed,
         a.csv.is_some(),
     )?;
-    let base = a.setup.stage()?;
+    if a.csv.is_some() {
+        check_csv_size(&spec, &base, a.learn_spec().map_or(0, |l| l.iterations))?;
+    }
     let stage = base.with_mode1_shift(a.mode1_shift)?;
     // designed for the stage as configured, run on the shifted one
     let source = a.design.source()?;
@@ -163,7 +165,7 @@ pub fn run(a: &TrackArgs) -> CliResult {
             margins.as_ref(),
             lp.order,
             learned.as_ref(),
-        );
+        )?;
         for w in &warnings {
             out!("  warning     {w}");
         }
@@ -204,7 +206,7 @@ fn learning_json(a: &TrackArgs, l: &LearnOutcome) -> serde_json::Value {
     })
 }
 
-fn print_learning(l: &LearnOutcome) {
+fn print_learning(l: &LearnOutcome) -> super::CliResult {
     let d = &l.design;
     let c = &d.convergence;
     out!(
@@ -258,6 +260,37 @@ fn print_learning(l: &LearnOutcome) {
     for w in l.warnings() {
         out!("  warning: {w}");
     }
+    Ok(())
+}
+
+/// Most samples `--csv` writes: 2e6 (100 s of loop at 20 kHz), about 170 MB at
+/// [`CSV_ROW_BYTES`]; a run at the simulator's 1e7-sample limit would write 850 MB and hold
+/// five traces of it in memory.
+const MAX_CSV_SAMPLES: f64 = 2e6;
+/// Bytes of one CSV row (`{:.8e}` and `{:.10e}` fields, signs, separators).
+const CSV_ROW_BYTES: f64 = 85.0;
+
+/// Refuse a `--csv` run whose trace would exceed [`MAX_CSV_SAMPLES`] before running it.
+fn check_csv_size(spec: &RunSpec, stage: &nanoservo::stage::StageConfig, learn: u32) -> CliResult {
+    let rate = stage.timing.sample_rate_hz;
+    let samples = nanoservo::sim::run_samples(rate, spec) + f64::from(learn) * rate / spec.freq_hz;
+    if samples <= MAX_CSV_SAMPLES {
+        return Ok(());
+    }
+    let show = nanoservo::error::show;
+    Err(super::CliError::Flag {
+        flag: "--csv",
+        value: format!("({} samples)", show(samples.round())),
+        reason: format!(
+            "the time series would be {} samples, about {} MB, above the {} samples \
+             ({} MB) --csv writes: raise --freq, or lower reference.warmup_periods / \
+             measure_periods in --params (or --iterations)",
+            show(samples.round()),
+            show((samples * CSV_ROW_BYTES / 1e6).round()),
+            show(MAX_CSV_SAMPLES),
+            show((MAX_CSV_SAMPLES * CSV_ROW_BYTES / 1e6).round()),
+        ),
+    })
 }
 
 fn write_csv(path: &PathBuf, out: &RunOutcome) -> Result<()> {
@@ -305,7 +338,7 @@ fn print_human(
     m: Option<&[LoopReport; 3]>,
     order: Option<usize>,
     learned: Option<&LearnOutcome>,
-) {
+) -> super::CliResult {
     out!(
         "nanoservo track: {} on {}",
         a.controller.name(),
@@ -348,7 +381,7 @@ fn print_human(
         a.seed
     );
     if let Some(l) = learned {
-        print_learning(l);
+        print_learning(l)?;
     }
     out!(
         "  error       RMS {:.3} %   MAX {:.3} %   (eq. 57, 58; measured position{})",
@@ -378,12 +411,13 @@ fn print_human(
         f.adc_clipped
     );
     if let Some(m) = m {
-        print_margins(m);
+        print_margins(m)?;
     }
+    Ok(())
 }
 
 /// The linearised loop's margins at the three hysteresis slopes.
-pub fn print_margins(m: &[LoopReport; 3]) {
+pub fn print_margins(m: &[LoopReport; 3]) -> super::CliResult {
     out!("  linearised loop (hysteresis slope lowest / at h = 0 / highest):");
     for r in m {
         out!(
@@ -396,4 +430,5 @@ pub fn print_margins(m: &[LoopReport; 3]) {
             if r.stable() { "stable" } else { "UNSTABLE" }
         );
     }
+    Ok(())
 }

@@ -115,8 +115,7 @@ fn command_line(a: &TuneArgs, out: &std::path::Path) -> String {
 }
 
 pub fn run(a: &TuneArgs) -> CliResult {
-    let base = a.setup.params()?;
-    let stage = a.setup.stage()?;
+    let (base, stage) = a.setup.load()?;
     let spec = TuneSpec {
         robust: a.robust.map(|n| RobustSpec {
             ensemble: EnsembleSpec::new(n, a.spread, a.robust_seed),
@@ -149,7 +148,7 @@ pub fn run(a: &TuneArgs) -> CliResult {
             bar.set_position(done as u64);
             let tenth = 10 * done / total.max(1);
             if log && last_tenth.fetch_max(tenth, std::sync::atomic::Ordering::Relaxed) < tenth {
-                eprintln!("[tune] {done}/{total} evaluations");
+                err!("[tune] {done}/{total} evaluations");
             }
         },
     )?;
@@ -247,7 +246,7 @@ pub fn run(a: &TuneArgs) -> CliResult {
         out!("  warning: {w}");
     }
     if let Some(m) = &margins {
-        super::track::print_margins(m);
+        super::track::print_margins(m)?;
     }
     if let Some(o) = &a.out {
         out!("  wrote {}", o.display());

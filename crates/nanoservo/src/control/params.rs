@@ -65,6 +65,35 @@ impl Params {
         toml::to_string(self).expect("plain numbers and arrays serialise")
     }
 
+    /// Every linear controller's section against `stage` (what depends on the sampling rate
+    /// and the stage, e.g. a derivative corner or a damping corner below Nyquist), whichever
+    /// controller is run: a file with a section that cannot be built is wrong even where that
+    /// section is unused. `origin` names the parameters in errors.
+    ///
+    /// # Errors
+    /// [`Error::Param`] naming the file and the section.
+    pub fn check_against(&self, stage: &crate::stage::StageConfig, origin: &str) -> Result<()> {
+        let sections = [
+            self.pid.core_params(stage, "pid").map(drop),
+            self.ppf_i.core_params(stage).map(drop),
+            self.notch_pid.core_params(stage).map(drop),
+            self.irc.core_params(stage).map(drop),
+        ];
+        sections
+            .into_iter()
+            .collect::<Result<()>>()
+            .map_err(|e| match e {
+                Error::Param { context, source } => Error::Param {
+                    context: format!(
+                        "{origin}: section [{context}] (every section is checked against the \
+                         stage, whichever controller runs)"
+                    ),
+                    source,
+                },
+                other => other,
+            })
+    }
+
     /// Every section, whichever controller is run.
     fn validate(&self, file: &str) -> Result<()> {
         let c = FieldCheck::new(file);

@@ -108,7 +108,7 @@ impl Chirp {
 }
 
 /// Longest record an experiment writes (samples; 2e7 is 17 min at 20 kHz, 320 MB in memory).
-pub const MAX_RECORD_SAMPLES: f64 = 2e7;
+pub const MAX_RECORD_SAMPLES: f64 = 4e6;
 
 fn check_samples(setting: Setting, value: String, samples: f64) -> Result<()> {
     if samples <= MAX_RECORD_SAMPLES {

@@ -86,7 +86,7 @@ impl HysteresisFile {
         let bad = |field: &str, value: f64, reason: String| Error::Invalid {
             file: origin.to_string(),
             field: field.to_string(),
-            value: value.to_string(),
+            value: crate::error::show(value),
             reason,
         };
         BoucWenParams::new(f.d, f.alpha1, f.alpha2, f.alpha3).map_err(|e| {
@@ -104,6 +104,28 @@ impl HysteresisFile {
             };
             bad(name, value, e.to_string())
         })?;
+        if f.alpha1 >= f.d {
+            return Err(bad(
+                "alpha1",
+                f.alpha1,
+                format!(
+                    "must be below d = {}: d - alpha1 is the element's slope at h = 0 (what \
+                     every small reversal sees); at or below zero the identified gain \
+                     vanishes or changes sign and the element has no inverse",
+                    crate::error::show(f.d)
+                ),
+            ));
+        }
+        if let Some(fit) = &f.fit {
+            for (field, v) in [
+                ("fit.rms_error_pct", fit.rms_error_pct),
+                ("fit.max_error_pct", fit.max_error_pct),
+            ] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(bad(field, v, "must be finite and >= 0".into()));
+                }
+            }
+        }
         for (field, v) in [("offset_v", f.offset_v), ("u0_v", f.u0_v), ("h0_v", f.h0_v)] {
             if !v.is_finite() {
                 return Err(bad(field, v, "must be finite".into()));

@@ -21,6 +21,10 @@ use crate::lti::{C64, Zpk};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// Most poles a model file may give (`identify` fits at most 40; a file written by other
+/// tools may have a few more, not thousands).
+pub const MAX_POLES: usize = 64;
+
 /// Fit figures stored beside the model (informational).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -96,7 +100,11 @@ impl ModelFile {
     }
 
     /// Check every value; errors name the field.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] naming the first field at fault.
     pub fn validate(&self, file: &str) -> Result<()> {
+        let show = crate::error::show;
         let bad = |field: &str, value: String, reason: &str| Error::Invalid {
             file: file.to_string(),
             field: field.to_string(),
@@ -106,7 +114,7 @@ impl ModelFile {
         if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz > 0.0) {
             return Err(bad(
                 "sample_rate_hz",
-                self.sample_rate_hz.to_string(),
+                show(self.sample_rate_hz),
                 "must be finite and > 0",
             ));
         }
@@ -114,26 +122,31 @@ impl ModelFile {
         if !(self.fmin_hz.is_finite() && self.fmin_hz > 0.0 && self.fmin_hz < self.fmax_hz) {
             return Err(bad(
                 "fmin_hz",
-                self.fmin_hz.to_string(),
+                show(self.fmin_hz),
                 "must satisfy 0 < fmin_hz < fmax_hz",
             ));
         }
         if !(self.fmax_hz.is_finite() && self.fmax_hz < nyq) {
             return Err(bad(
                 "fmax_hz",
-                self.fmax_hz.to_string(),
-                &format!("must be below Nyquist ({nyq} Hz)"),
+                show(self.fmax_hz),
+                &format!("must be below Nyquist ({} Hz)", show(nyq)),
             ));
         }
         if !(self.gain.is_finite() && self.gain != 0.0) {
-            return Err(bad(
-                "gain",
-                self.gain.to_string(),
-                "must be finite and non-zero",
-            ));
+            return Err(bad("gain", show(self.gain), "must be finite and non-zero"));
         }
         if self.poles.is_empty() {
             return Err(bad("poles", "[]".into(), "at least one pole is needed"));
+        }
+        if self.poles.len() > MAX_POLES {
+            return Err(bad(
+                "poles",
+                format!("{} roots", self.poles.len()),
+                &format!(
+                    "at most {MAX_POLES} poles (a stage model of that order is a fit failure)"
+                ),
+            ));
         }
         if self.zeros.len() >= self.poles.len() {
             return Err(bad(
@@ -147,7 +160,7 @@ impl ModelFile {
                 if !(r[0].is_finite() && r[1].is_finite()) {
                     return Err(bad(
                         &format!("{field}[{i}]"),
-                        format!("[{}, {}]", r[0], r[1]),
+                        format!("[{}, {}]", show(r[0]), show(r[1])),
                         "must be finite",
                     ));
                 }
@@ -156,7 +169,7 @@ impl ModelFile {
         if let Some((i, r)) = self.poles.iter().enumerate().find(|(_, r)| r[0] >= 0.0) {
             return Err(bad(
                 &format!("poles[{i}]"),
-                format!("[{}, {}]", r[0], r[1]),
+                format!("[{}, {}]", show(r[0]), show(r[1])),
                 "a stage model needs every pole in the left half-plane (re < 0); an unstable or \
                  integrating pole is a fit failure: refit with another order or band",
             ));

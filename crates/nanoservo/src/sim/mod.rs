@@ -23,6 +23,6 @@ pub use reference::{
     AnyReference, MAX_PERIODS, REFERENCE_DERIVATIVES, ROUNDING, ReferenceConfig, Shape,
 };
 pub use run::{
-    MAX_RUN_SAMPLES, RunOutcome, RunSpec, Trace, check_run, operating_point, reference_clock,
-    simulate,
+    MAX_BATCH_SAMPLES, MAX_RUN_SAMPLES, RunOutcome, RunSpec, Trace, check_batch, check_run,
+    operating_point, reference_clock, run_samples, simulate,
 };

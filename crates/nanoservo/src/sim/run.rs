@@ -91,9 +91,44 @@ pub struct RunOutcome {
     pub trace: Option<Trace>,
 }
 
-/// Most samples one run simulates (100 s at 1 MHz, ~1 min of computing); beyond it a
-/// frequency is an error, not a hang.
-pub const MAX_RUN_SAMPLES: u64 = 100_000_000;
+/// Most samples one run simulates: 500 s of loop at 20 kHz, 10 s at the ideal sensing's
+/// 1 MHz, about 15 s of computing for the costliest controller (the order-10 law, 0.7 M
+/// samples/s), so that no accepted run approaches a minute; beyond it a frequency is an
+/// error, not a hang. (1e8 was accepted before, and took minutes.)
+pub const MAX_RUN_SAMPLES: u64 = 10_000_000;
+
+/// Most samples one batch of runs simulates (a tuning's evaluations over its stages and
+/// frequencies, an ensemble): about ten minutes of computing on two cores, 15 times the
+/// paper protocol's robust tuning (240 evaluations x 20 stages at 25, 50 and 100 Hz,
+/// 6.7e7 samples). Beyond it a request is an error naming what to lower.
+pub const MAX_BATCH_SAMPLES: f64 = 1e9;
+
+/// Samples one run of `spec` simulates at `sample_rate_hz` (warm-up and metrics window).
+pub fn run_samples(sample_rate_hz: f64, spec: &RunSpec) -> f64 {
+    (f64::from(spec.warmup_periods) + f64::from(spec.measure_periods)) * sample_rate_hz
+        / spec.freq_hz
+}
+
+/// Check a batch of `runs` runs of `per_run` samples each against [`MAX_BATCH_SAMPLES`];
+/// `what` says what multiplies into `runs` (named in the error, with the fix).
+///
+/// # Errors
+/// [`Error::Argument`] of `setting` when the batch is too large.
+pub fn check_batch(setting: Setting, value: String, what: &str, samples: f64) -> Result<()> {
+    if samples.is_finite() && samples <= MAX_BATCH_SAMPLES {
+        return Ok(());
+    }
+    Err(Error::Argument {
+        setting,
+        value,
+        reason: format!(
+            "{what} would simulate {} samples, above the {} one command may (about ten \
+             minutes): lower it",
+            crate::error::show(samples),
+            crate::error::show(MAX_BATCH_SAMPLES)
+        ),
+    })
+}
 
 /// Consecutive clipped ADC readings that count as divergence (1 ms at 20 kHz).
 const ADC_CLIP_RUN_LIMIT_S: f64 = 1e-3;
@@ -129,7 +164,7 @@ pub fn check_run(sample_rate_hz: f64, spec: &RunSpec) -> Result<()> {
         )));
     }
     let periods = f64::from(spec.warmup_periods) + f64::from(spec.measure_periods);
-    let samples = periods * sample_rate_hz / spec.freq_hz;
+    let samples = run_samples(sample_rate_hz, spec);
     if samples > MAX_RUN_SAMPLES as f64 {
         return Err(freq(format!(
             "{periods} periods at this frequency are {samples:.3e} samples at {sample_rate_hz} \

@@ -280,8 +280,22 @@ impl StageConfig {
                 "alpha2" => ("hysteresis.alpha2_per_v", h.alpha2_per_v),
                 _ => ("hysteresis.alpha3_per_v", h.alpha3_per_v),
             };
-            invalid(file, field, value, &e.to_string())
+            invalid(file, field, crate::error::show(value), &e.to_string())
         })?;
+        if h.alpha1_um_per_v >= h.d_um_per_v {
+            return Err(invalid(
+                file,
+                "hysteresis.alpha1_um_per_v",
+                crate::error::show(h.alpha1_um_per_v),
+                &format!(
+                    "must be below hysteresis.d_um_per_v = {}: d - alpha1 is the slope of the \
+                     stroke against the stack voltage at h = 0 (every small reversal sees it); \
+                     at or below zero the stage's small-signal gain vanishes or changes sign \
+                     and no loop holds it",
+                    crate::error::show(h.d_um_per_v)
+                ),
+            ));
+        }
         let m = &self.mechanics;
         check_range(file, "mechanics.dc_gain", m.dc_gain, 1e-3, 1e3)?;
         if m.modes.is_empty() {
@@ -516,7 +530,7 @@ impl StageConfig {
     /// `(d - 2 α1 α2/(α2+α3), d)`, and its value `d - α1` at `h = 0`.
     pub fn hysteresis_slopes(&self) -> (f64, f64, f64) {
         let p = self.bouc_wen_params().expect("validated");
-        let lo = p.d() - 2.0 * p.alpha1() * p.alpha2() / (p.alpha2() + p.alpha3());
+        let lo = p.min_slope();
         (lo, p.d() - p.alpha1(), p.d())
     }
 }
