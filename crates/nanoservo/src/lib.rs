@@ -37,6 +37,7 @@ pub mod bench;
 pub mod control;
 pub mod error;
 pub mod export;
+pub mod fuzz_checks;
 pub mod ident;
 pub mod learn;
 pub mod lti;

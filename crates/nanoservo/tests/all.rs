@@ -6,6 +6,7 @@ mod contract;
 mod control;
 mod ensemble;
 mod export;
+mod fuzz_corpus;
 mod ident;
 mod learn;
 mod lti;

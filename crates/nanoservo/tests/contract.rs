@@ -10,14 +10,17 @@
 //! - the PID's integral (PID and notch-PID) stays inside the actuator range, the PPF+I's stays
 //!   finite.
 //!
+//! - a learned loop (`Learned<C>` of the core's `learn/`) keeps the same contract.
+//!
 //! Cases per controller and mode: `NANOSERVO_CONTRACT_CASES` (default 64: 128,000 steps in
 //! about a second); a long run: `NANOSERVO_CONTRACT_CASES=10000 cargo test --release -p
 //! nanoservo --test all contract` (20 M steps, about two minutes). A failure names its seed;
 //! `NANOSERVO_CONTRACT_SEED=S` replays that one case.
 
 use nanoservo::control::{AnyController, ControllerKind, LoopBuilder, Params, SensingMode};
+use nanoservo::fuzz_checks::{check_step, learned_pid, state};
 use nanoservo::stage::StageConfig;
-use nanoservo_core::{Controller, Fault, OperatingPoint, StepInput};
+use nanoservo_core::{Controller, Fault, OperatingPoint, OutputLimits, StepInput};
 
 const STEPS: usize = 200;
 
@@ -65,16 +68,6 @@ impl Rng {
     }
 }
 
-/// The controller's state as text, less its fault latch (which a held step sets).
-fn state(c: &AnyController) -> String {
-    let s = format!("{c:?}");
-    let Some(i) = s.find("latch: FaultLatch {") else {
-        panic!("no latch in {s:.200}")
-    };
-    let j = i + s[i..].find('}').expect("the latch's closing brace");
-    format!("{}{}", &s[..i], &s[j + 1..])
-}
-
 /// How the sequence of a case is made.
 #[derive(Clone, Copy, Debug)]
 enum Style {
@@ -104,7 +97,13 @@ struct Outcome {
     steps: usize,
 }
 
-fn run_case(base: &AnyController, n_deriv: Option<usize>, seed: u64) -> Outcome {
+fn run_case<C: Controller + Clone + std::fmt::Debug>(
+    base: &C,
+    limits: OutputLimits,
+    n_deriv: Option<usize>,
+    seed: u64,
+    integrals: fn(&C, &str),
+) -> Outcome {
     let mut rng = Rng(seed);
     let style = [
         Style::Sparse,
@@ -113,7 +112,6 @@ fn run_case(base: &AnyController, n_deriv: Option<usize>, seed: u64) -> Outcome 
         Style::HugeFinite,
     ][rng.below(4) as usize];
     let mut c = base.clone();
-    let limits = c.limits();
     let y0 = 1.4e-5;
     let dt = 5e-5;
     c.reset(OperatingPoint { y: y0, u: 5.0 }).unwrap();
@@ -167,32 +165,12 @@ fn run_case(base: &AnyController, n_deriv: Option<usize>, seed: u64) -> Outcome 
             reference_ahead: Some(&ra),
             derivatives: give_derivatives.then(|| &d[..=n_deriv.unwrap_or(0)]),
         };
-        let before = c.clone();
-        let u = c.step(&input);
-        assert!(u.is_finite(), "{}: command {u}", ctx(k));
-        assert!(
-            u >= limits.min() && u <= limits.max(),
-            "{}: command {u} outside [{}, {}]",
-            ctx(k),
-            limits.min(),
-            limits.max()
-        );
-        match c.last_step_fault() {
-            Some(f) => {
-                held += 1;
-                assert_eq!(u, last_u, "{}: {f:?} did not hold the command", ctx(k));
-                assert!(c.fault().is_some(), "{}", ctx(k));
-                let (a, b) = (state(&before), state(&c));
-                assert!(
-                    a == b,
-                    "{}: {f:?} changed the state:\n{}",
-                    ctx(k),
-                    first_diff(&a, &b)
-                );
-            }
-            None => last_u = u,
+        check_step(&mut c, limits, &input, &mut last_u)
+            .unwrap_or_else(|e| panic!("{}: {e}", ctx(k)));
+        if c.last_step_fault().is_some() {
+            held += 1;
         }
-        integrals_in_range(&c, &ctx(k));
+        integrals(&c, &ctx(k));
         // now and then a reset, sometimes to a point that must be refused
         if rng.chance(0.02) {
             let op = if rng.chance(0.5) {
@@ -257,20 +235,6 @@ fn integrals_in_range(c: &AnyController, ctx: &str) {
     }
 }
 
-fn first_diff(a: &str, b: &str) -> String {
-    let i = a
-        .bytes()
-        .zip(b.bytes())
-        .position(|(x, y)| x != y)
-        .unwrap_or(a.len().min(b.len()));
-    let lo = i.saturating_sub(80);
-    format!(
-        "before: ...{}\nafter:  ...{}",
-        &a[lo..(i + 80).min(a.len())],
-        &b[lo..(i + 80).min(b.len())]
-    )
-}
-
 fn cases() -> u64 {
     std::env::var("NANOSERVO_CONTRACT_CASES")
         .ok()
@@ -300,7 +264,8 @@ fn every_controller_keeps_its_contract_on_random_and_adversarial_input() {
                     .collect(),
             };
             for seed in seeds {
-                let o = run_case(&lp.controller, n_deriv, seed);
+                let limits = lp.controller.limits();
+                let o = run_case(&lp.controller, limits, n_deriv, seed, integrals_in_range);
                 held += o.held;
                 steps += o.steps;
             }
@@ -311,6 +276,24 @@ fn every_controller_keeps_its_contract_on_random_and_adversarial_input() {
             );
         }
     }
+}
+
+/// A learned loop (`Learned<C>`: the paper's PID with an iterative-learning feedforward)
+/// keeps the same contract: finite and inside the limits, or held with the controller and
+/// the learner untouched; the PID inside it keeps its integral in the actuator range.
+#[test]
+fn a_learned_loop_keeps_the_contract_on_random_and_adversarial_input() {
+    let l = learned_pid();
+    let limits = l.controller().limits();
+    let (mut held, mut steps) = (0, 0);
+    for i in 0..cases() {
+        let o = run_case(l, limits, None, 77_777 + 7919 * i, |c, ctx| {
+            integrals_in_range(c.controller(), ctx)
+        });
+        held += o.held;
+        steps += o.steps;
+    }
+    assert!(held > steps / 100 && held < steps, "{held} held of {steps}");
 }
 
 /// The audit's cases, one by one, on every controller: a huge finite error, a NaN, an
