@@ -350,6 +350,20 @@ mod tests {
     }
 
     #[test]
+    fn the_symmetric_boundary_has_a_tolerance_and_the_right_lowest_slope() {
+        // 4 % of alpha2 + alpha3 past alpha2 = alpha3: accepted; the steepest dh/du is then
+        // alpha1 at h = 0, so the lowest slope is d - alpha1 (not below it)
+        let p = BoucWenParams::new(1.0, 0.3, 0.0096, 0.0104).unwrap();
+        assert_eq!(p.min_slope(), 1.0 - 0.3);
+        // on the loading branch from the far side the slope is alpha1 + (alpha2 - alpha3) h
+        let q = BoucWenParams::new(1.0, 0.3, 0.03, 0.01).unwrap();
+        let expected = 1.0 - (0.3 + 0.02 * 0.3 / 0.04);
+        assert!((q.min_slope() - expected).abs() < 1e-15);
+        // 6 % is not
+        assert!(BoucWenParams::new(1.0, 0.3, 0.0094, 0.0106).is_err());
+    }
+
+    #[test]
     fn closed_form_matches_fine_euler_integration() {
         // Independent method: explicit Euler in u with 1e6 steps over a reversal.
         let p = params();

@@ -1,6 +1,7 @@
 //! All integration tests in one binary (one link, shared helpers), as nalgebra does.
 
 mod analysis;
+mod audit;
 mod cli;
 mod contract;
 mod control;

@@ -104,7 +104,8 @@ fn a_diverging_stage_is_an_error_not_a_number() {
         "--stage",
         p.to_str().unwrap(),
     ]);
-    assert_ne!(code, 0);
+    // valid input, unusable result: status 3
+    assert_eq!(code, 3);
     assert!(err.contains("simulation failed"), "{err}");
     assert!(!out.contains("NaN"), "{out}");
 }

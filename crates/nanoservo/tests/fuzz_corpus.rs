@@ -6,8 +6,11 @@
 use nanoservo::fuzz_checks;
 use std::path::PathBuf;
 
+/// A target's check.
+type Check = fn(&[u8]);
+
 /// Each target and its check.
-const TARGETS: [(&str, fn(&[u8])); 7] = [
+const TARGETS: [(&str, Check); 7] = [
     ("stage_toml", fuzz_checks::stage_toml),
     ("params_toml", fuzz_checks::params_toml),
     ("model_toml", fuzz_checks::model_toml),

@@ -101,6 +101,27 @@ fn stage_file_errors_name_the_file_and_the_field() {
         e.contains("hysteresis.alpha2_per_v") && e.contains("alpha2 >= alpha3"),
         "{e}"
     );
+    // the small-signal slope d - alpha1 must be positive, with the reason
+    let a1 = text.replace("alpha1_um_per_v = 0.015", "alpha1_um_per_v = 0.15");
+    let e = StageConfig::from_toml_str(&a1, "a1.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("hysteresis.alpha1_um_per_v") && e.contains("below hysteresis.d_um_per_v"),
+        "{e}"
+    );
+    // the reference stage sits on alpha2 = alpha3: 5 % below is inside the tolerance, 6 %
+    // (of alpha2 + alpha3: alpha2 = 0.00177) is not
+    let near = text.replace("alpha2_per_v = 0.002", "alpha2_per_v = 0.0019");
+    let st = StageConfig::from_toml_str(&near, "near.toml").unwrap();
+    let (lo, mid, _) = st.hysteresis_slopes();
+    // past the boundary the lowest slope is the one at h = 0
+    assert_eq!(lo, mid);
+    let far = text.replace("alpha2_per_v = 0.002", "alpha2_per_v = 0.00177");
+    let e = StageConfig::from_toml_str(&far, "far.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("within 5 %"), "{e}");
     // missing file
     let e = StageConfig::from_file(std::path::Path::new("/nonexistent/stage.toml"))
         .unwrap_err()

@@ -169,8 +169,15 @@ pub fn stability_report(
             value: crate::error::show(delta_bar),
             reason: format!(
                 "with these gains it gives no finite convergence region (54) or settling-time \
-                 bound (56): the region's radius would be {}",
-                crate::error::show(sigma),
+                 bound (56){}",
+                if sigma.is_finite() {
+                    format!(
+                        ": the region's radius would be {}",
+                        crate::error::show(sigma)
+                    )
+                } else {
+                    " (the region's radius overflows)".to_string()
+                },
             ),
         });
     }

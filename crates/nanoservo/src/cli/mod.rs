@@ -232,9 +232,24 @@ pub fn main() -> i32 {
         Ok(cli) => cli,
         Err(e) => {
             // help and version go to stdout with status 0: lost, they are an error too
-            let code = e.exit_code();
-            let printed = e.print().is_ok() && output::flush().is_ok();
-            return if printed || code != 0 { code } else { 1 };
+            // help and version go to stdout with status 0: written through the checked
+            // output (clap's own print reports a closed pipe as a success)
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                return match output::raw(format_args!("{}", e.render()))
+                    .and_then(|()| output::flush())
+                {
+                    Ok(()) => 0,
+                    Err(e) => {
+                        if !matches!(e, CliError::BrokenPipe) {
+                            err!("error: {e}");
+                        }
+                        e.exit_status()
+                    }
+                };
+            }
+            let _ = e.print();
+            return e.exit_code();
         }
     };
     let result = match cli.command {

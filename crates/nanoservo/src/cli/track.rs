@@ -273,6 +273,8 @@ const CSV_ROW_BYTES: f64 = 85.0;
 /// Refuse a `--csv` run whose trace would exceed [`MAX_CSV_SAMPLES`] before running it.
 fn check_csv_size(spec: &RunSpec, stage: &nanoservo::stage::StageConfig, learn: u32) -> CliResult {
     let rate = stage.timing.sample_rate_hz;
+    // a run too long for the simulator is that error (naming --freq), not this one
+    nanoservo::sim::check_run(rate, spec)?;
     let samples = nanoservo::sim::run_samples(rate, spec) + f64::from(learn) * rate / spec.freq_hz;
     if samples <= MAX_CSV_SAMPLES {
         return Ok(());

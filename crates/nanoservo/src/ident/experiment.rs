@@ -107,7 +107,8 @@ impl Chirp {
     }
 }
 
-/// Longest record an experiment writes (samples; 2e7 is 17 min at 20 kHz, 320 MB in memory).
+/// Longest record an experiment writes (samples; 4e6 is 200 s at 20 kHz, about 100 MB in
+/// memory and 200 MB of CSV).
 pub const MAX_RECORD_SAMPLES: f64 = 4e6;
 
 fn check_samples(setting: Setting, value: String, samples: f64) -> Result<()> {
@@ -118,7 +119,12 @@ fn check_samples(setting: Setting, value: String, samples: f64) -> Result<()> {
             setting,
             value,
             reason: format!(
-                "the record would have {samples:.3e} samples; at most {MAX_RECORD_SAMPLES:e}"
+                "the record would have {} samples; at most {MAX_RECORD_SAMPLES:e}",
+                if samples.is_finite() {
+                    format!("{samples:.3e}")
+                } else {
+                    "more than can be counted".to_string()
+                }
             ),
         })
     }

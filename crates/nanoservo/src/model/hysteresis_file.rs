@@ -31,6 +31,10 @@ pub struct LoopFitSummary {
     pub record: String,
 }
 
+/// Largest bound of the hysteretic state `alpha1/(alpha2 + alpha3)` a file may give (record
+/// units, V): a thousand times a ±10 V sensor's range.
+pub const MAX_H_BOUND_V: f64 = 1e4;
+
 /// The file's contents.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -113,6 +117,19 @@ impl HysteresisFile {
                      every small reversal sees); at or below zero the identified gain \
                      vanishes or changes sign and the element has no inverse",
                     crate::error::show(f.d)
+                ),
+            ));
+        }
+        let bound = f.alpha1 / (f.alpha2 + f.alpha3);
+        if !(bound.is_finite() && bound <= MAX_H_BOUND_V) {
+            return Err(bad(
+                "alpha2",
+                f.alpha2,
+                format!(
+                    "alpha1/(alpha2 + alpha3), the bound of h, is {} V, above {} V: no loop \
+                     within a sensor's range (alpha2 + alpha3 too small for alpha1)",
+                    crate::error::show(bound),
+                    crate::error::show(MAX_H_BOUND_V)
                 ),
             ));
         }
