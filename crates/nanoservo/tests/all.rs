@@ -1,11 +1,13 @@
 //! All integration tests in one binary (one link, shared helpers), as nalgebra does.
 
 mod analysis;
+mod audit;
 mod cli;
 mod contract;
 mod control;
 mod ensemble;
 mod export;
+mod fuzz_corpus;
 mod golden;
 mod ident;
 mod learn;

@@ -169,7 +169,12 @@ fn loop_margins_are_pinned() {
                 ));
             }
             let r = l["spectral_radius"].as_f64().unwrap();
-            if (r - want[4]).abs() > 1e-7 {
+            // the notch-PID's least-damped pole is the first mode its notch nearly cancels (a
+            // near-defective pair, radius exp(-zeta w T) = 0.99820): its eigenvalue moves by
+            // the square root of rounding in the realisation (3e-7 between two equivalent
+            // realisations of the same loop), so it is pinned to 1e-6
+            let tol = if controller == "notch-pid" { 1e-6 } else { 1e-7 };
+            if (r - want[4]).abs() > tol {
                 bad.push(format!(
                     "{controller} loop[{at}].spectral_radius: {r} (pinned {})",
                     want[4]

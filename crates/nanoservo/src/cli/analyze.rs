@@ -121,7 +121,7 @@ pub fn run(a: &AnalyzeArgs) -> CliResult {
         });
         out!("{obj}");
     } else {
-        print_human(&report, &sampled, &stand_in);
+        print_human(&report, &sampled, &stand_in)?;
     }
     Ok(())
 }
@@ -143,7 +143,11 @@ fn num(v: f64) -> String {
     }
 }
 
-fn print_human(r: &StabilityReport, s: &[(&str, SampledLawReport)], stand_in: &[StandIn]) {
+fn print_human(
+    r: &StabilityReport,
+    s: &[(&str, SampledLawReport)],
+    stand_in: &[StandIn],
+) -> super::CliResult {
     out!(
         "Stability of the proposed controller (section 4), order {}, printed parameters, SI units",
         r.order
@@ -237,4 +241,5 @@ fn print_human(r: &StabilityReport, s: &[(&str, SampledLawReport)], stand_in: &[
             c.spectral_radius
         );
     }
+    Ok(())
 }

@@ -121,7 +121,7 @@ pub fn run(a: &EnsembleArgs) -> CliResult {
     if d.name != a.setup.stage_name() {
         out!("  design from {}", d.name);
     }
-    super::print_start(&d);
+    super::print_start(&d)?;
     for dist in spec.distributions() {
         out!("  {dist}");
     }

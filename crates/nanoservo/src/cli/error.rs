@@ -18,6 +18,25 @@ pub enum CliError {
         /// What it must satisfy.
         reason: String,
     },
+    /// Standard output could not be written (a full disk, a closed file): the output is lost.
+    Output(std::io::Error),
+    /// Standard output is a pipe its reader closed (`| head`): stop quietly.
+    BrokenPipe,
+}
+
+impl CliError {
+    /// The exit status (the README's "Guarantees"): 3 when the input was valid but the run
+    /// itself failed (the loop diverged, no feasible tuning or fit) or a record or model cannot
+    /// be used (the message says what to record instead), 141 for a closed pipe, 1 otherwise.
+    pub fn exit_status(&self) -> i32 {
+        match self {
+            CliError::Lib(
+                Error::Diverged { .. } | Error::NoSolution(_) | Error::Unusable { .. },
+            ) => 3,
+            CliError::BrokenPipe => 141,
+            _ => 1,
+        }
+    }
 }
 
 /// A subcommand's result.
@@ -85,17 +104,6 @@ pub fn flag(s: Setting) -> Option<&'static str> {
     })
 }
 
-impl CliError {
-    /// Exit status: 3 for a record or model that cannot be used (the message says what to
-    /// record instead), 1 for every other error.
-    pub fn exit_status(&self) -> i32 {
-        match self {
-            CliError::Lib(Error::Unusable { .. }) => 3,
-            _ => 1,
-        }
-    }
-}
-
 fn self_lib(e: &CliError) -> String {
     match e {
         CliError::Lib(l) => l.to_string(),
@@ -145,6 +153,11 @@ impl fmt::Display for CliError {
                 value,
                 reason,
             } => write!(f, "invalid {flag} {value}: {reason}"),
+            CliError::Output(e) => write!(
+                f,
+                "cannot write the output (standard output): {e}; nothing written is complete"
+            ),
+            CliError::BrokenPipe => write!(f, "the output pipe was closed"),
         }
     }
 }

@@ -124,7 +124,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult {
                     "the sweep once, then rest"
                 }
             );
-            report(&c.out, &rec, faults);
+            report(&c.out, &rec, faults)?;
         }
         ExperimentKind::Hysteresis(h) => {
             let st = stage(&h.stage)?;
@@ -147,7 +147,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult {
                 b - cycle.amplitude_v,
                 b + cycle.amplitude_v
             );
-            report(&h.out, &rec, faults);
+            report(&h.out, &rec, faults)?;
         }
     }
     Ok(())
@@ -160,7 +160,7 @@ fn write(rec: &Record, path: &std::path::Path, format: &str) -> Result<()> {
     }
 }
 
-fn report(path: &std::path::Path, rec: &Record, f: Faults) {
+fn report(path: &std::path::Path, rec: &Record, f: Faults) -> super::CliResult {
     out!(
         "  wrote {}: {} samples ({:.3} s at {} Hz)",
         path.display(),
@@ -174,4 +174,5 @@ fn report(path: &std::path::Path, rec: &Record, f: Faults) {
         f.amplifier_saturated,
         f.adc_clipped
     );
+    Ok(())
 }

@@ -203,11 +203,10 @@ pub fn run(a: &ExportArgs) -> CliResult {
             }
         }
     };
-    report(a, amplitude_um, &design, &w);
-    Ok(())
+    report(a, amplitude_um, &design, &w)
 }
 
-fn report(a: &ExportArgs, amplitude_um: f64, design: &super::Design, w: &Written) {
+fn report(a: &ExportArgs, amplitude_um: f64, design: &super::Design, w: &Written) -> CliResult {
     let spec_loop = &w.loop_spec;
     let version = image::version_of(&w.image).unwrap_or(0);
     let learning = w.learner.as_ref().map(|p| {
@@ -250,7 +249,7 @@ fn report(a: &ExportArgs, amplitude_um: f64, design: &super::Design, w: &Written
                 "warnings": w.warnings,
             })
         );
-        return;
+        return Ok(());
     }
     out!(
         "wrote {} ({} bytes, format version {version}): {} ({}), {} Hz loop, \
@@ -268,7 +267,7 @@ fn report(a: &ExportArgs, amplitude_um: f64, design: &super::Design, w: &Written
     if design.name != a.setup.stage_name() {
         out!("design from {}", design.name);
     }
-    super::print_start(design);
+    super::print_start(design)?;
     if let Some(p) = &w.learner {
         let form = match p.form() {
             LearnForm::Ilc { iterations } => {
@@ -303,4 +302,5 @@ fn report(a: &ExportArgs, amplitude_um: f64, design: &super::Design, w: &Written
     for warning in &w.warnings {
         out!("  warning     {warning}");
     }
+    Ok(())
 }

@@ -1,31 +1,32 @@
 //! Command-line interface: the only place that knows flag names. Flags are parsed into plain
 //! arguments, turned into the library's own types, and the library's errors (which name
 //! settings in words) are mapped back to the flags that set them ([`error`]). Errors are
-//! printed with what is wrong and the process exits with status 1, or 3 for a record or model
-//! that cannot be used (the message says what to record instead); clap's own usage errors
-//! exit with 2.
+//! printed with what is wrong and the process exits non-zero ([`main`]: 1 for an error, 2
+//! for clap's usage errors, 3 for a record, model or run that cannot be used, the message
+//! saying what to do instead); every write is checked ([`output`]).
 
-/// `println!` that treats a closed stdout (`nanoservo ... | head`) as the end of the output
-/// instead of a panic.
+/// `println!`, checked ([`output::line`]): returns the error from the enclosing function.
 macro_rules! out {
-    ($($t:tt)*) => {{
-        use std::io::Write as _;
-        let mut o = std::io::stdout().lock();
-        if writeln!(o, $($t)*).is_err() {
-            std::process::exit(0);
-        }
-    }};
+    () => {
+        $crate::cli::output::line(format_args!(""))?
+    };
+    ($($t:tt)*) => {
+        $crate::cli::output::line(format_args!($($t)*))?
+    };
 }
 
-/// `print!` with the same treatment as [`out!`].
+/// `print!`, checked ([`output::raw`]).
 macro_rules! out_raw {
-    ($($t:tt)*) => {{
-        use std::io::Write as _;
-        let mut o = std::io::stdout().lock();
-        if write!(o, $($t)*).is_err() {
-            std::process::exit(0);
-        }
-    }};
+    ($($t:tt)*) => {
+        $crate::cli::output::raw(format_args!($($t)*))?
+    };
+}
+
+/// `eprintln!` that never panics ([`output::err_line`]).
+macro_rules! err {
+    ($($t:tt)*) => {
+        $crate::cli::output::err_line(format_args!($($t)*))
+    };
 }
 
 mod analyze;
@@ -36,6 +37,7 @@ mod experiment;
 mod export;
 mod identify;
 mod identify_hysteresis;
+pub mod output;
 mod reproduce;
 mod stage;
 mod table1;
@@ -336,6 +338,13 @@ impl DesignArgs {
                 (s.params.clone(), Some(s))
             }
         };
+        // every section checked against the stage that runs, whichever controller runs
+        let origin = match (&setup.params, &start) {
+            (Some(p), _) => p.display().to_string(),
+            (None, None) => "the default parameters".to_string(),
+            (None, Some(_)) => format!("the paper's parameters scaled for {name}"),
+        };
+        params.check_against(plant, &origin)?;
         Ok(Design {
             stage,
             name,
@@ -369,7 +378,7 @@ impl DesignArgs {
 }
 
 /// How the starting parameters were made, for the human reports.
-pub fn print_start(d: &Design) {
+pub fn print_start(d: &Design) -> CliResult {
     if let Some(s) = &d.start {
         out!(
             "  start       the paper's gains scaled for the design stage: first mode x {:.3}, \
@@ -381,6 +390,7 @@ pub fn print_start(d: &Design) {
             out!("              {n}");
         }
     }
+    Ok(())
 }
 
 /// The same for JSON.
@@ -436,9 +446,36 @@ enum Command {
     Export(export::ExportArgs),
 }
 
-/// Parse, run, report; returns the exit status.
+/// Parse, run, report; returns the exit status (the README's "Guarantees"): 0 success,
+/// 1 an error (bad input, a refused setting, a file or the output that could not be
+/// written), 2 a usage error (clap's: unknown flag, missing or mistyped value), 3 the run
+/// itself failed on valid input (the loop diverged, no feasible tuning or fit), 141 the
+/// output pipe was closed by its reader.
 pub fn main() -> i32 {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // help and version go to stdout with status 0: lost, they are an error too
+            // help and version go to stdout with status 0: written through the checked
+            // output (clap's own print reports a closed pipe as a success)
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                return match output::raw(format_args!("{}", e.render()))
+                    .and_then(|()| output::flush())
+                {
+                    Ok(()) => 0,
+                    Err(e) => {
+                        if !matches!(e, CliError::BrokenPipe) {
+                            err!("error: {e}");
+                        }
+                        e.exit_status()
+                    }
+                };
+            }
+            let _ = e.print();
+            return e.exit_code();
+        }
+    };
     let result = match cli.command {
         Command::Track(args) => track::run(&args),
         Command::Table1(args) => table1::run(&args),
@@ -453,10 +490,11 @@ pub fn main() -> i32 {
         Command::Stage(args) => stage::run(&args),
         Command::Export(args) => export::run(&args),
     };
-    match result {
+    match result.and_then(|()| output::flush()) {
         Ok(()) => 0,
+        Err(CliError::BrokenPipe) => 141,
         Err(e) => {
-            eprintln!("error: {e}");
+            err!("error: {e}");
             e.exit_status()
         }
     }

@@ -73,7 +73,7 @@ impl Progress for Log {
     fn begin(&self, what: &str) {
         match self {
             Log::Bar(..) => self.show(Some(what), None),
-            Log::Plain { .. } => eprintln!("[reproduce] {what} ..."),
+            Log::Plain { .. } => err!("[reproduce] {what} ..."),
         }
     }
     fn advance(&self, what: &str, done: usize, total: usize) {
@@ -83,7 +83,7 @@ impl Progress for Log {
             Log::Plain { last_tenth } => {
                 let tenth = 10 * done / total;
                 if last_tenth.fetch_max(tenth, Ordering::Relaxed) < tenth {
-                    eprintln!("[reproduce] {what}: {done}/{total} evaluations");
+                    err!("[reproduce] {what}: {done}/{total} evaluations");
                 }
             }
         }
@@ -94,7 +94,7 @@ impl Progress for Log {
                 b.println(format!("{what}: {seconds:.1} s"));
                 b.inc(1);
             }
-            Log::Plain { .. } => eprintln!("[reproduce] {what}: done in {seconds:.1} s"),
+            Log::Plain { .. } => err!("[reproduce] {what}: done in {seconds:.1} s"),
         }
     }
 }
@@ -106,13 +106,13 @@ pub fn run(a: &ReproduceArgs) -> CliResult {
     };
     let start = nanoservo::tune::starting_params(&Params::paper(), &stage);
     for n in &start.notes {
-        eprintln!("[reproduce] starting parameters: {n}");
+        err!("[reproduce] starting parameters: {n}");
     }
     let params = start.params;
     // the shipped results belong to the reference stage: another stage's are recomputed
     let own_stage = stage != StageConfig::reference();
     if own_stage && !a.retune {
-        eprintln!(
+        err!(
             "[reproduce] {}: the shipped tuning results are the reference stage's; recomputing \
              them for this stage (minutes)",
             a.stage
@@ -159,7 +159,7 @@ pub fn run(a: &ReproduceArgs) -> CliResult {
     if let Log::Bar(b, _) = &log {
         b.finish_and_clear();
     }
-    eprintln!(
+    err!(
         "[reproduce] {} files in {} ({:.1} s)",
         o.files.len(),
         a.out.display(),

@@ -44,7 +44,7 @@ pub fn run(a: &Table1Args) -> CliResult {
     }
     if d.name != a.setup.stage_name() || d.start.is_some() {
         out!("Stage {}, designed from {}.", a.setup.stage_name(), d.name);
-        super::print_start(&d);
+        super::print_start(&d)?;
         out!("");
     }
     out_raw!("{}", table1::markdown(&cells, &table1::title(a.sensing)));

@@ -65,6 +65,9 @@ pub fn run(a: &TrackArgs) -> CliResult {
         a.csv.is_some(),
     )?;
     a.design.check_sensing(a.sensing)?;
+    if a.csv.is_some() {
+        check_csv_size(&spec, &base, a.learning.spec().map_or(0, |l| l.iterations))?;
+    }
     let stage = base.with_mode1_shift(a.mode1_shift)?;
     // designed for the design stage (the stage as configured, unshifted, by default), run on
     // the shifted stage
@@ -142,7 +145,7 @@ pub fn run(a: &TrackArgs) -> CliResult {
             &lp,
             &d,
             learned.as_ref(),
-        );
+        )?;
         for w in &warnings {
             out!("  warning     {w}");
         }
@@ -183,7 +186,7 @@ fn learning_json(a: &TrackArgs, l: &LearnOutcome) -> serde_json::Value {
     })
 }
 
-fn print_learning(l: &LearnOutcome) {
+fn print_learning(l: &LearnOutcome) -> super::CliResult {
     let d = &l.design;
     let c = &d.convergence;
     out!(
@@ -237,6 +240,39 @@ fn print_learning(l: &LearnOutcome) {
     for w in l.warnings() {
         out!("  warning: {w}");
     }
+    Ok(())
+}
+
+/// Most samples `--csv` writes: 2e6 (100 s of loop at 20 kHz), about 170 MB at
+/// [`CSV_ROW_BYTES`]; a run at the simulator's 1e7-sample limit would write 850 MB and hold
+/// five traces of it in memory.
+const MAX_CSV_SAMPLES: f64 = 2e6;
+/// Bytes of one CSV row (`{:.8e}` and `{:.10e}` fields, signs, separators).
+const CSV_ROW_BYTES: f64 = 85.0;
+
+/// Refuse a `--csv` run whose trace would exceed [`MAX_CSV_SAMPLES`] before running it.
+fn check_csv_size(spec: &RunSpec, stage: &nanoservo::stage::StageConfig, learn: u32) -> CliResult {
+    let rate = stage.timing.sample_rate_hz;
+    // a run too long for the simulator is that error (naming --freq), not this one
+    nanoservo::sim::check_run(rate, spec)?;
+    let samples = nanoservo::sim::run_samples(rate, spec) + f64::from(learn) * rate / spec.freq_hz;
+    if samples <= MAX_CSV_SAMPLES {
+        return Ok(());
+    }
+    let show = nanoservo::error::show;
+    Err(super::CliError::Flag {
+        flag: "--csv",
+        value: format!("({} samples)", show(samples.round())),
+        reason: format!(
+            "the time series would be {} samples, about {} MB, above the {} samples \
+             ({} MB) --csv writes: raise --freq, or lower reference.warmup_periods / \
+             measure_periods in --params (or --iterations)",
+            show(samples.round()),
+            show((samples * CSV_ROW_BYTES / 1e6).round()),
+            show(MAX_CSV_SAMPLES),
+            show((MAX_CSV_SAMPLES * CSV_ROW_BYTES / 1e6).round()),
+        ),
+    })
 }
 
 fn write_csv(path: &PathBuf, out: &RunOutcome) -> Result<()> {
@@ -285,7 +321,7 @@ fn print_human(
     lp: &nanoservo::ClosedLoop,
     d: &super::Design,
     learned: Option<&LearnOutcome>,
-) {
+) -> super::CliResult {
     let order = lp.order;
     out!(
         "nanoservo track: {} on {}",
@@ -295,7 +331,7 @@ fn print_human(
     if d.name != a.setup.stage_name() {
         out!("  design from {}", d.name);
     }
-    super::print_start(d);
+    super::print_start(d)?;
     if let Some(dm) = &lp.design {
         let hz = |v: &[[f64; 2]]| {
             v.iter()
@@ -358,7 +394,7 @@ fn print_human(
         a.seed
     );
     if let Some(l) = learned {
-        print_learning(l);
+        print_learning(l)?;
     }
     out!(
         "  error       RMS {:.3} %   MAX {:.3} %   (eq. 57, 58; measured position{})",
@@ -388,12 +424,13 @@ fn print_human(
         f.adc_clipped
     );
     if let Some(m) = m {
-        print_margins(m);
+        print_margins(m)?;
     }
+    Ok(())
 }
 
 /// The linearised loop's margins at the three hysteresis slopes.
-pub fn print_margins(m: &[LoopReport; 3]) {
+pub fn print_margins(m: &[LoopReport; 3]) -> super::CliResult {
     out!("  linearised loop (hysteresis slope lowest / at h = 0 / highest):");
     for r in m {
         out!(
@@ -406,4 +443,5 @@ pub fn print_margins(m: &[LoopReport; 3]) {
             if r.stable() { "stable" } else { "UNSTABLE" }
         );
     }
+    Ok(())
 }

@@ -167,7 +167,7 @@ pub fn run(a: &TuneArgs) -> CliResult {
             bar.set_position(done as u64);
             let tenth = 10 * done / total.max(1);
             if log && last_tenth.fetch_max(tenth, std::sync::atomic::Ordering::Relaxed) < tenth {
-                eprintln!("[tune] {done}/{total} evaluations");
+                err!("[tune] {done}/{total} evaluations");
             }
         },
     )?;
@@ -235,7 +235,7 @@ pub fn run(a: &TuneArgs) -> CliResult {
     if d.name != a.setup.stage_name() {
         out!("  design from {}", d.name);
     }
-    super::print_start(&d);
+    super::print_start(&d)?;
     for (name, v0, v1) in &t.knobs {
         out!("  {name:<36} {v0:>12.5e} -> {v1:>12.5e}");
     }
@@ -274,7 +274,7 @@ pub fn run(a: &TuneArgs) -> CliResult {
         out!("  warning: {w}");
     }
     if let Some(m) = &margins {
-        super::track::print_margins(m);
+        super::track::print_margins(m)?;
     }
     if let Some(o) = &a.out {
         out!("  wrote {}", o.display());

@@ -31,6 +31,10 @@ pub struct LoopFitSummary {
     pub record: String,
 }
 
+/// Largest bound of the hysteretic state `alpha1/(alpha2 + alpha3)` a file may give (record
+/// units, V): a thousand times a ±10 V sensor's range.
+pub const MAX_H_BOUND_V: f64 = 1e4;
+
 /// The file's contents.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -110,7 +114,7 @@ impl HysteresisFile {
         let bad = |field: &str, value: f64, reason: String| Error::Invalid {
             file: origin.to_string(),
             field: field.to_string(),
-            value: value.to_string(),
+            value: crate::error::show(value),
             reason,
         };
         BoucWenParams::new(f.d, f.alpha1, f.alpha2, f.alpha3).map_err(|e| {
@@ -128,6 +132,41 @@ impl HysteresisFile {
             };
             bad(name, value, e.to_string())
         })?;
+        if f.alpha1 >= f.d {
+            return Err(bad(
+                "alpha1",
+                f.alpha1,
+                format!(
+                    "must be below d = {}: d - alpha1 is the element's slope at h = 0 (what \
+                     every small reversal sees); at or below zero the identified gain \
+                     vanishes or changes sign and the element has no inverse",
+                    crate::error::show(f.d)
+                ),
+            ));
+        }
+        let bound = f.alpha1 / (f.alpha2 + f.alpha3);
+        if !(bound.is_finite() && bound <= MAX_H_BOUND_V) {
+            return Err(bad(
+                "alpha2",
+                f.alpha2,
+                format!(
+                    "alpha1/(alpha2 + alpha3), the bound of h, is {} V, above {} V: no loop \
+                     within a sensor's range (alpha2 + alpha3 too small for alpha1)",
+                    crate::error::show(bound),
+                    crate::error::show(MAX_H_BOUND_V)
+                ),
+            ));
+        }
+        if let Some(fit) = &f.fit {
+            for (field, v) in [
+                ("fit.rms_error_pct", fit.rms_error_pct),
+                ("fit.max_error_pct", fit.max_error_pct),
+            ] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(bad(field, v, "must be finite and >= 0".into()));
+                }
+            }
+        }
         for (field, v) in [("offset_v", f.offset_v), ("u0_v", f.u0_v), ("h0_v", f.h0_v)] {
             if !v.is_finite() {
                 return Err(bad(field, v, "must be finite".into()));
