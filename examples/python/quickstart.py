@@ -16,9 +16,10 @@ import nanoservo
 record = nanoservo.experiment("chirp", duration_s=12.0, seed=1)
 print(record)
 
-# 2. Identify: the paper's 10th-order model (10 poles, 4 zeros) on 10-1500 Hz, one sample of
-#    delay (the loop's); then the Bouc-Wen element from slow cycles
-model = nanoservo.identify(record.t, record.u, record.y, poles=10, zeros=4)
+# 2. Identify on 10-1500 Hz: the orders and the delay found from the data (the simplest
+#    structure that fits, as `nanoservo identify` does by default; poles=10, zeros=4 asks for
+#    the paper's 10th-order model); then the Bouc-Wen element from slow cycles
+model = nanoservo.identify(record.t, record.u, record.y)
 print(model)
 print(f"  fit: median {100 * model.report['median_rel_error']:.3f} %, "
       f"max {100 * model.report['max_rel_error']:.3f} % relative error")

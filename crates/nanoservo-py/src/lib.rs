@@ -14,7 +14,9 @@
 
 use nanoservo::analysis::ensemble::SampleOutcome;
 use nanoservo::analysis::{EnsemblePlan as Plan, EnsembleSpec};
-use nanoservo::control::{ControllerKind, DesignSource, Params as LibParams, SensingMode};
+use nanoservo::control::{
+    ControllerKind, DesignSource, NO_SOURCE, Params as LibParams, SensingMode, Setup,
+};
 use nanoservo::ident::frf::Estimator;
 use nanoservo::ident::linear_model::{self, DEFAULT_ITERATIONS};
 use nanoservo::ident::{
@@ -25,11 +27,13 @@ use nanoservo::model::{HysteresisFile, ModelFile};
 use nanoservo::paper::protocol::SHOWCASE_FREQ_HZ;
 use nanoservo::sim::Shape;
 use nanoservo::stage::StageConfig;
+use nanoservo::stage::twin::{self, Datasheet};
 use nanoservo::track::TrackSetup;
+use nanoservo::tune::StartingPoint;
 use nanoservo::{Error, Setting};
 use numpy::ndarray::Array2;
 use numpy::{Complex64, IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
-use pyo3::exceptions::{PyNotImplementedError, PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use std::panic::AssertUnwindSafe;
 use std::path::PathBuf;
@@ -65,6 +69,16 @@ fn keyword(s: Setting) -> Option<&'static str> {
         Setting::LearnGain => "learn_gain",
         Setting::QBandwidth => "q_bandwidth_hz",
         Setting::LearnPeriod => "freq_hz",
+        Setting::AmpGain => "amp_gain_v_per_v",
+        Setting::AmpRange => "amp_range_v",
+        Setting::SensorSensitivity => "sensor_v_per_um",
+        Setting::SensorNoise => "sensor_noise_nm",
+        Setting::Bias => "bias_v",
+        Setting::DacBits => "dac_bits",
+        Setting::DacRange => "dac_range_v",
+        Setting::AdcBits => "adc_bits",
+        Setting::AdcRange => "adc_range_v",
+        Setting::LoopDelay => "loop_delay_samples",
         _ => return None,
     })
 }
@@ -134,6 +148,22 @@ fn by_name<T: Copy>(
 /// A count from Python (refusing a negative one by name).
 fn count(keyword: &str, v: i64) -> PyResult<usize> {
     usize::try_from(v).map_err(|_| bad(keyword, v, "must be a non-negative integer"))
+}
+
+/// A model order: an integer, or `None`/`"auto"` (found from the data).
+fn order(keyword: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<usize>> {
+    let Some(v) = v else { return Ok(None) };
+    if v.extract::<String>().is_ok_and(|s| s == "auto") {
+        return Ok(None);
+    }
+    match v.extract::<i64>() {
+        Ok(n) => count(keyword, n).map(Some),
+        Err(_) => Err(bad(
+            keyword,
+            v.repr()?,
+            "must be a non-negative integer, None or \"auto\"",
+        )),
+    }
 }
 
 fn array(keyword: &str, a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f64>> {
@@ -211,7 +241,7 @@ impl Stage {
     ) -> PyResult<Self> {
         let (model, model_name) = model_file(py, model)?;
         let (element, element_name) = hysteresis_file(py, hysteresis)?;
-        let datasheet = TwinDatasheet {
+        let datasheet = Datasheet {
             amp_gain_v_per_v,
             amp_range_v,
             sensor_v_per_um,
@@ -223,7 +253,7 @@ impl Stage {
             adc_range_v,
             loop_delay_samples,
         };
-        build_twin(&model, &model_name, &element, &element_name, &datasheet)
+        build_twin(py, &model, &model_name, &element, &element_name, &datasheet)
     }
 
     /// The stage as TOML (the stage file format).
@@ -271,49 +301,24 @@ fn toml_text(v: &StageConfig) -> PyResult<String> {
     toml::to_string(v).map_err(|e| PyRuntimeError::new_err(format!("cannot write TOML: {e}")))
 }
 
-/// The datasheet keywords of `Stage.build` (issue 9's `nanoservo::stage::twin::Datasheet`).
-struct TwinDatasheet {
-    amp_gain_v_per_v: Option<f64>,
-    amp_range_v: Option<(f64, f64)>,
-    sensor_v_per_um: Option<f64>,
-    sensor_noise_nm: Option<f64>,
-    bias_v: Option<f64>,
-    dac_bits: Option<u32>,
-    dac_range_v: Option<(f64, f64)>,
-    adc_bits: Option<u32>,
-    adc_range_v: Option<(f64, f64)>,
-    loop_delay_samples: Option<u32>,
-}
-
-/// The twin of `model` and `element`: the library's `nanoservo::stage::twin::build` (`stage
-/// build`), which this library version does not have yet. The one place to wire it: build the
-/// `Datasheet` from `ds` field by field, call `twin::build(model, model_name, element,
-/// element_name, &datasheet)` under [`detached`], return `Stage { config: twin.stage, name }`
-/// and `twin.warnings`.
+/// The twin of `model` and `element` with the datasheet `ds` (`nanoservo stage build`), named
+/// after them.
 fn build_twin(
+    py: Python<'_>,
     model: &ModelFile,
     model_name: &str,
     element: &HysteresisFile,
     element_name: &str,
-    ds: &TwinDatasheet,
+    ds: &Datasheet,
 ) -> PyResult<Stage> {
-    let _ = (model, model_name, element, element_name);
-    let _ = (
-        ds.amp_gain_v_per_v,
-        ds.amp_range_v,
-        ds.sensor_v_per_um,
-        ds.sensor_noise_nm,
-        ds.bias_v,
-        ds.dac_bits,
-        ds.dac_range_v,
-        ds.adc_bits,
-        ds.adc_range_v,
-        ds.loop_delay_samples,
-    );
-    Err(PyNotImplementedError::new_err(
-        "Stage.build needs the library's digital-twin builder (nanoservo::stage::twin::build, \
-         `nanoservo stage build`), which this version of the library does not have",
-    ))
+    let twin = detached(py, || {
+        twin::build(model, model_name, element, element_name, ds)
+    })?;
+    Ok(Stage {
+        config: twin.stage,
+        name: format!("the twin of {model_name} and {element_name}"),
+        warnings: twin.warnings,
+    })
 }
 
 /// Controller parameters (the library's `Params`, validated).
@@ -372,10 +377,6 @@ fn stage_or_reference(stage: Option<&Stage>) -> Stage {
     stage.cloned().unwrap_or_else(Stage::reference)
 }
 
-fn params_or_paper(params: Option<&Params>) -> LibParams {
-    params.map_or_else(LibParams::paper, |p| p.params.clone())
-}
-
 /// The native object inside one of the package's wrappers (`_native`), else `obj`.
 fn unwrapped<'py>(obj: &Bound<'py, PyAny>) -> Bound<'py, PyAny> {
     obj.getattr("_native").unwrap_or_else(|_| obj.clone())
@@ -423,18 +424,84 @@ fn hysteresis_file(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<(Hysteres
     )
 }
 
+/// The identified models given and their names.
 fn design_source(
     py: Python<'_>,
     design_model: Option<&Bound<'_, PyAny>>,
     hysteresis: Option<&Bound<'_, PyAny>>,
-) -> PyResult<DesignSource> {
-    Ok(DesignSource {
-        model: design_model
-            .map(|m| model_file(py, m).map(|f| f.0))
-            .transpose()?,
-        hysteresis: hysteresis
-            .map(|h| hysteresis_file(py, h).map(|f| f.0))
-            .transpose()?,
+) -> PyResult<(DesignSource, Vec<String>)> {
+    let model = design_model.map(|m| model_file(py, m)).transpose()?;
+    let element = hysteresis.map(|h| hysteresis_file(py, h)).transpose()?;
+    let names = [
+        model.as_ref().map(|m| m.1.clone()),
+        element.as_ref().map(|h| h.1.clone()),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    Ok((
+        DesignSource {
+            model: model.map(|m| m.0),
+            hysteresis: element.map(|h| h.0),
+        },
+        names,
+    ))
+}
+
+/// Identified models are refused under ideal sensing (its plant is the design model), as the
+/// CLI refuses them.
+fn check_sensing(sensing: SensingMode, source: &DesignSource) -> nanoservo::Result<()> {
+    if sensing == SensingMode::Ideal && !source.is_empty() {
+        return Err(Error::Argument {
+            setting: if source.model.is_some() {
+                Setting::DesignModel
+            } else {
+                Setting::Hysteresis
+            },
+            value: "under ideal sensing".into(),
+            reason: "ideal sensing simulates the design model itself as the plant; design \
+                     from identified models under measured sensing"
+                .into(),
+        });
+    }
+    Ok(())
+}
+
+/// What `track` designs from, as the CLI's `--design-model`/`--hysteresis` resolve it.
+struct Design {
+    stage: StageConfig,
+    params: LibParams,
+    start: Option<StartingPoint>,
+}
+
+/// The design stage for `stage` (the twin of the identified models in `source`, if any) and
+/// the parameters: `params`, or the library's default for the design stage; checked against
+/// the stage that runs.
+fn design(
+    stage: &Stage,
+    source: &DesignSource,
+    params: Option<&Params>,
+) -> nanoservo::Result<Design> {
+    let design = if source.is_empty() {
+        stage.config.clone()
+    } else {
+        source.design_stage(&stage.config)?
+    };
+    let given = params.is_some();
+    let (params, start) = match params {
+        Some(p) => (p.params.clone(), None),
+        None => nanoservo::tune::default_params(&design),
+    };
+    let origin = match (given, &start) {
+        (true, _) => "the parameters given".to_string(),
+        (false, None) => "the default parameters".to_string(),
+        (false, Some(_)) => "the paper's parameters scaled for the design stage".to_string(),
+    };
+    params.check_against(&stage.config, &origin)?;
+    Ok(Design {
+        stage: design,
+        params,
+        start,
     })
 }
 
@@ -511,11 +578,24 @@ fn track<'py>(
         )
     };
     let stage = stage_or_reference(stage.as_deref());
-    let params = params_or_paper(params.as_deref());
-    let source = design_source(py, design_model, hysteresis)?;
+    let params: Option<Params> = params.as_deref().cloned();
+    let (source, files) = design_source(py, design_model, hysteresis)?;
     let (doc, trace) = detached(py, || {
-        let t = nanoservo::track::run(&setup, &params, &stage.config, &source)?;
-        Ok((nanoservo::json::track(&t).to_string(), t.outcome.trace))
+        let d = design(&stage, &source, params.as_ref())?;
+        check_sensing(setup.sensing, &source)?;
+        let t = nanoservo::track::run(&setup, &d.params, &stage.config, &d.stage)?;
+        // named as `--design-model`/`--hysteresis` name it
+        let design_from = if source.is_empty() {
+            stage.name.clone()
+        } else {
+            format!(
+                "{} (with the datasheet of {})",
+                files.join(" and "),
+                stage.name
+            )
+        };
+        let doc = nanoservo::json::track(&t, &stage.name, &design_from, d.start.as_ref());
+        Ok((doc.to_string(), t.outcome.trace))
     })?;
     let tr = trace.ok_or_else(|| PyRuntimeError::new_err("the run kept no time series"))?;
     Ok((
@@ -535,7 +615,8 @@ struct IdentifiedModel {
 impl IdentifiedModel {
     /// The `identify --json` document.
     fn report_json(&self) -> String {
-        nanoservo::json::identify(&self.model, &self.origin).to_string()
+        // arrays have no file format: `record_format` is null
+        nanoservo::json::identify(&self.model, &self.origin, None).to_string()
     }
 
     /// Zeros (rad/s).
@@ -639,7 +720,7 @@ impl IdentifiedModel {
 
 /// `nanoservo identify` on arrays `t` (s), `u` (V), `y` (V).
 #[pyfunction]
-#[pyo3(signature = (t, u, y, poles, zeros, fmin_hz = 10.0, fmax_hz = 1500.0,
+#[pyo3(signature = (t, u, y, poles = None, zeros = None, fmin_hz = 10.0, fmax_hz = 1500.0,
     delay_samples = None, estimator = "auto", origin = "arrays".to_string()))]
 #[allow(clippy::too_many_arguments)]
 fn identify<'py>(
@@ -647,16 +728,17 @@ fn identify<'py>(
     t: PyReadonlyArray1<'py, f64>,
     u: PyReadonlyArray1<'py, f64>,
     y: PyReadonlyArray1<'py, f64>,
-    poles: i64,
-    zeros: i64,
+    poles: Option<&Bound<'py, PyAny>>,
+    zeros: Option<&Bound<'py, PyAny>>,
     fmin_hz: f64,
     fmax_hz: f64,
     delay_samples: Option<&Bound<'py, PyAny>>,
     estimator: &str,
     origin: String,
 ) -> PyResult<IdentifiedModel> {
+    // the CLI's defaults: orders and delay found from the data
     let delay = match delay_samples {
-        None => DelaySpec::Samples(1),
+        None => DelaySpec::Auto { max: 4 },
         Some(d) => match d.extract::<String>() {
             Ok(s) if s == "auto" => DelaySpec::Auto { max: 4 },
             _ => match d.extract::<i64>() {
@@ -672,8 +754,8 @@ fn identify<'py>(
         },
     };
     let settings = ident::LinearSettings {
-        poles: count("poles", poles)?,
-        zeros: count("zeros", zeros)?,
+        poles: order("poles", poles)?,
+        zeros: order("zeros", zeros)?,
         fmin_hz,
         fmax_hz,
         delay,
@@ -700,7 +782,7 @@ struct HysteresisModel {
 impl HysteresisModel {
     /// The `identify-hysteresis --json` document.
     fn report_json(&self) -> String {
-        nanoservo::json::hysteresis(&self.model, &self.origin).to_string()
+        nanoservo::json::hysteresis(&self.model, &self.origin, None).to_string()
     }
 
     /// The element's output (sensor V) for the command `u` (V), from its identified state.
@@ -827,10 +909,17 @@ fn table1<'py>(
 ) -> PyResult<String> {
     let sensing = by_name("sensing", sensing, &SensingMode::ALL, SensingMode::name)?;
     let stage = stage_or_reference(stage.as_deref());
-    let params = params_or_paper(params.as_deref());
-    let source = design_source(py, design_model, hysteresis)?;
+    let params: Option<Params> = params.as_deref().cloned();
+    let (source, _) = design_source(py, design_model, hysteresis)?;
     detached(py, || {
-        let cells = nanoservo::paper::table1::run(&params, &stage.config, sensing, seed, &source)?;
+        let d = design(&stage, &source, params.as_ref())?;
+        check_sensing(sensing, &source)?;
+        let setup = Setup {
+            plant: &stage.config,
+            design: &d.stage,
+            source: &NO_SOURCE,
+        };
+        let cells = nanoservo::paper::table1::run(&d.params, setup, sensing, seed)?;
         Ok(serde_json::to_string(&cells).expect("cells serialise"))
     })
 }
@@ -857,7 +946,8 @@ struct EnsembleArgs {
     kinds: Vec<ControllerKind>,
     freqs_hz: Vec<f64>,
     stage: Stage,
-    params: LibParams,
+    /// The design stage, parameters and how they were made (`design` as `track` resolves it).
+    design: Design,
 }
 
 impl EnsembleArgs {
@@ -881,25 +971,37 @@ impl EnsembleArgs {
             ..EnsembleSpec::new(count("samples", samples)?, spread, seed)
         };
         spec.check().map_err(lib_err)?;
+        let stage = stage_or_reference(stage);
+        let design = design(&stage, &DesignSource::default(), params).map_err(lib_err)?;
         Ok(Self {
             spec,
             extra_delay_pct,
             kinds: controllers(controllers_)?,
             freqs_hz,
-            stage: stage_or_reference(stage),
-            params: params_or_paper(params),
+            stage,
+            design,
         })
     }
 
     fn plan(&self) -> nanoservo::Result<Plan> {
-        let designs: Vec<(ControllerKind, &LibParams)> =
-            self.kinds.iter().map(|&k| (k, &self.params)).collect();
-        Plan::new(&designs, &self.stage.config, &self.spec, &self.freqs_hz)
+        let designs: Vec<(ControllerKind, &LibParams)> = self
+            .kinds
+            .iter()
+            .map(|&k| (k, &self.design.params))
+            .collect();
+        let setup = Setup {
+            plant: &self.stage.config,
+            design: &self.design.stage,
+            source: &NO_SOURCE,
+        };
+        Plan::new(&designs, setup, &self.spec, &self.freqs_hz)
     }
 
     fn document(&self, e: &nanoservo::analysis::Ensemble) -> String {
         nanoservo::json::ensemble(
             &self.stage.name,
+            &self.stage.name,
+            self.design.start.as_ref(),
             &self.spec,
             self.extra_delay_pct,
             &self.freqs_hz,

@@ -25,9 +25,16 @@ def model(chirp):
     return nanoservo.identify(t, u, y, 8, 6, origin=str(chirp))
 
 
+def same_but_the_file(report, doc):
+    """The document of arrays is the CLI's of their file, but for how the file was read."""
+    assert report["record_format"] is None and doc["record_format"]["delimiter"] == "comma"
+    strip = lambda d: {k: v for k, v in d.items() if k != "record_format"}
+    assert strip(report) == strip(doc)
+
+
 def test_identify_equals_cli_json(cli, chirp, model):
     doc = cli("identify", "--data", chirp, "--poles", 8, "--zeros", 6, "--json")
-    assert model.report == doc
+    same_but_the_file(model.report, doc)
     assert model.gain == doc["gain"]
     assert model.delay_samples == doc["delay_samples"] == 1
     assert model.warnings == doc.get("warnings", [])
@@ -43,7 +50,17 @@ def test_identify_options_equal_cli(cli, chirp):
                            estimator="welch", origin=str(chirp))
     doc = cli("identify", "--data", chirp, "--poles", 4, "--zeros", 2, "--fmin", 20, "--fmax", 1000,
               "--delay-samples", "auto", "--estimator", "welch", "--json")
-    assert m.report == doc
+    same_but_the_file(m.report, doc)
+
+
+def test_automatic_structure_equals_cli(cli, chirp):
+    # orders and delay found from the data, the CLI's defaults; None and "auto" alike
+    t, u, y = load(chirp)
+    doc = cli("identify", "--data", chirp, "--json")
+    m = nanoservo.identify(t, u, y, origin=str(chirp))
+    same_but_the_file(m.report, doc)
+    assert len(doc["structures_tried"]) > 1
+    assert nanoservo.identify(t, u, y, "auto", None, origin=str(chirp)).report == m.report
 
 
 def test_model_file_equals_cli_out(cli, chirp, model, tmp_path):
@@ -100,7 +117,7 @@ def test_identify_hysteresis_equals_cli_json(cli, records):
     path = records / "hyst.csv"
     doc = cli("identify-hysteresis", "--data", path, "--json")
     h = nanoservo.identify_hysteresis(*load(path), origin=str(path))
-    assert h.report == doc
+    same_but_the_file(h.report, doc)
     assert h.d == doc["d"] and h.alpha1 == doc["alpha1"]
     t, u, y = load(path)
     sim = h.simulate(u)
@@ -157,11 +174,20 @@ def test_bad_settings_raise(kw, needle):
     assert needle in str(e.value)
 
 
-def test_stage_build_needs_the_twin_builder(model, records):
-    # Stage.build wraps the library's digital-twin builder (issue 9's `stage build`); until
-    # this library version has it, the call says so instead of guessing a stage
-    h = nanoservo.identify_hysteresis(*load(records / "hyst.csv"))
-    with pytest.raises(NotImplementedError, match="twin"):
-        nanoservo.Stage.build(model, h, amp_gain_v_per_v=20.0)
+def test_stage_build_equals_cli(cli, model, records, tmp_path):
+    # Stage.build is `nanoservo stage build` (the library's twin builder): the same stage file
+    h = nanoservo.identify_hysteresis(*load(records / "hyst.csv"), origin=str(records / "hyst.csv"))
+    model.save(tmp_path / "m.toml")
+    h.save(tmp_path / "h.toml")
+    out = tmp_path / "twin.toml"
+    cli("stage", "build", "--model", tmp_path / "m.toml", "--hysteresis", tmp_path / "h.toml",
+        "--amp-gain", 20, "--out", out)
+    from_files = nanoservo.Stage.build(tmp_path / "m.toml", tmp_path / "h.toml", amp_gain_v_per_v=20.0)
+    assert from_files.to_toml() == nanoservo.Stage.from_file(out).to_toml()
+    twin = nanoservo.Stage.build(model, h, amp_gain_v_per_v=20.0)
+    assert twin.sample_rate_hz == model.sample_rate_hz
+    assert "twin" in twin.name
+    with pytest.raises(nanoservo.NanoservoError, match="invalid amp_gain_v_per_v -1"):
+        nanoservo.Stage.build(model, h, amp_gain_v_per_v=-1.0)
     with pytest.raises(TypeError, match="design_model"):
         nanoservo.Stage.build(3.0, h)

@@ -115,3 +115,24 @@ def test_bad_files_name_the_file(tmp_path):
         nanoservo.track("pid", 50.0, stage=bad)
     with pytest.raises(nanoservo.NanoservoError, match="bad.toml"):
         nanoservo.Params.from_file(bad)
+
+
+def test_design_from_identified_models_and_own_stage_equals_cli(cli, records, tmp_path):
+    # `--design-model`/`--hysteresis` (the twin of the identified models as the design stage)
+    # and `--stage` of a stage that is not the reference (the paper's parameters scaled)
+    load = lambda p: np.loadtxt(p, delimiter=",", skiprows=1).T
+    m = nanoservo.identify(*load(records / "chirp.csv"), 8, 6, origin=str(records / "chirp.csv"))
+    h = nanoservo.identify_hysteresis(*load(records / "hyst.csv"), origin=str(records / "hyst.csv"))
+    mp, hp, sp = tmp_path / "m.toml", tmp_path / "h.toml", tmp_path / "twin.toml"
+    m.save(mp)
+    h.save(hp)
+    cli("stage", "build", "--model", mp, "--hysteresis", hp, "--out", sp)
+    doc = cli("track", "--controller", "pid", "--freq", 50, "--design-model", mp,
+              "--hysteresis", hp, "--json")
+    r = nanoservo.track("pid", 50.0, design_model=mp, hysteresis=hp)
+    close(r.report, doc)
+    assert doc["design_from"].startswith(f"{mp} and {hp}")
+    doc = cli("track", "--controller", "fotsmc", "--freq", 50, "--stage", sp, "--json")
+    r = nanoservo.track("fotsmc", 50.0, stage=sp)
+    close(r.report, doc)
+    assert doc["start"]["scaled_from_reference"] and doc["stage"] == str(sp)

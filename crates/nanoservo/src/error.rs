@@ -84,6 +84,32 @@ pub enum Error {
     /// A search (tuning, fitting) found nothing acceptable.
     #[error("{0}")]
     NoSolution(String),
+    /// A record's column cannot be in the units it was read in (a sample rate no loop has,
+    /// an output beyond any converter's range): the likely fix is a scale setting.
+    #[error("{file}: column `{column}`: {message}; likely fix: {fix} {suggestion}")]
+    RecordUnits {
+        /// the file
+        file: String,
+        /// the column's header name
+        column: String,
+        /// what cannot be right
+        message: String,
+        /// the setting that would fix it
+        fix: Setting,
+        /// its likely value, in words
+        suggestion: String,
+    },
+    /// A record (or the model fitted to it) cannot be used: what is wrong and what to record
+    /// instead. The command line exits with status 3.
+    #[error("{file}: cannot be used: {}. Record instead: {advice}", reasons.join("; "))]
+    Unusable {
+        /// the record
+        file: String,
+        /// every finding that makes it unusable
+        reasons: Vec<String>,
+        /// what to record instead
+        advice: String,
+    },
     /// An export image was refused (or a loop could not be deployed).
     #[error("{origin}: {source}")]
     Image {
@@ -146,6 +172,40 @@ pub enum Setting {
     CycleLevels,
     /// Segment length of a spectral estimate.
     SegmentLength,
+    /// Which columns of a record are time, command and output.
+    RecordColumns,
+    /// Seconds per unit of a record's time column.
+    TimeScale,
+    /// Volts per unit of a record's command column.
+    CommandScale,
+    /// Volts per unit of a record's output column.
+    OutputScale,
+    /// Sample rate of a record without a time column (Hz).
+    SampleRate,
+    /// Samples of delay between a record's command column and the DAC.
+    RecordDelay,
+    /// A twin's amplifier gain (V/V).
+    AmpGain,
+    /// A twin's amplifier output range (V).
+    AmpRange,
+    /// A twin's sensor sensitivity (V/µm).
+    SensorSensitivity,
+    /// A twin's sensor noise (nm RMS).
+    SensorNoise,
+    /// A twin's operating point (V at the amplifier input).
+    Bias,
+    /// A twin's DAC resolution (bits).
+    DacBits,
+    /// A twin's DAC range (V).
+    DacRange,
+    /// A twin's ADC resolution (bits).
+    AdcBits,
+    /// A twin's ADC range (V).
+    AdcRange,
+    /// A twin's loop delay (samples).
+    LoopDelay,
+    /// The stage the controllers are designed from.
+    DesignStage,
     /// Samples of closed-loop vectors to export.
     VectorSteps,
     /// Stages drawn in an ensemble.
@@ -164,6 +224,62 @@ pub enum Setting {
     QBandwidth,
     /// The period a learner learns (the reference frequency at the loop rate).
     LearnPeriod,
+}
+
+impl Setting {
+    /// Every setting.
+    pub const ALL: [Setting; 50] = [
+        Setting::ReferenceFrequency,
+        Setting::ReferenceAmplitude,
+        Setting::Reference,
+        Setting::MeasurePeriods,
+        Setting::Mode1Shift,
+        Setting::Sensing,
+        Setting::DesignModel,
+        Setting::Hysteresis,
+        Setting::DesignOrder,
+        Setting::TuneFrequencies,
+        Setting::TuneBudget,
+        Setting::ReproduceTuneBudget,
+        Setting::TuneStart,
+        Setting::DeltaBar,
+        Setting::ModelPoles,
+        Setting::ModelZeros,
+        Setting::BandLow,
+        Setting::BandHigh,
+        Setting::Duration,
+        Setting::ExcitationAmplitude,
+        Setting::CyclePeriod,
+        Setting::CycleLevels,
+        Setting::SegmentLength,
+        Setting::RecordColumns,
+        Setting::TimeScale,
+        Setting::CommandScale,
+        Setting::OutputScale,
+        Setting::SampleRate,
+        Setting::RecordDelay,
+        Setting::AmpGain,
+        Setting::AmpRange,
+        Setting::SensorSensitivity,
+        Setting::SensorNoise,
+        Setting::Bias,
+        Setting::DacBits,
+        Setting::DacRange,
+        Setting::AdcBits,
+        Setting::AdcRange,
+        Setting::LoopDelay,
+        Setting::DesignStage,
+        Setting::Controller,
+        Setting::VectorSteps,
+        Setting::EnsembleSamples,
+        Setting::EnsembleSpread,
+        Setting::EnsembleExtraDelay,
+        Setting::RobustSamples,
+        Setting::LearnIterations,
+        Setting::LearnGain,
+        Setting::QBandwidth,
+        Setting::LearnPeriod,
+    ];
 }
 
 impl std::fmt::Display for Setting {
@@ -193,6 +309,23 @@ impl std::fmt::Display for Setting {
             Setting::CyclePeriod => "cycle period",
             Setting::CycleLevels => "cycle levels",
             Setting::SegmentLength => "segment length",
+            Setting::RecordColumns => "record columns",
+            Setting::TimeScale => "time scale (s per unit)",
+            Setting::CommandScale => "command scale (V per unit)",
+            Setting::OutputScale => "output scale (V per unit)",
+            Setting::SampleRate => "sample rate",
+            Setting::RecordDelay => "record delay (samples)",
+            Setting::AmpGain => "amplifier gain",
+            Setting::AmpRange => "amplifier output range",
+            Setting::SensorSensitivity => "sensor sensitivity",
+            Setting::SensorNoise => "sensor noise",
+            Setting::Bias => "bias",
+            Setting::DacBits => "DAC resolution",
+            Setting::DacRange => "DAC range",
+            Setting::AdcBits => "ADC resolution",
+            Setting::AdcRange => "ADC range",
+            Setting::LoopDelay => "loop delay",
+            Setting::DesignStage => "design stage",
             Setting::VectorSteps => "number of vector samples",
             Setting::EnsembleSamples => "ensemble size",
             Setting::EnsembleSpread => "ensemble spread",
@@ -212,10 +345,19 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 /// A number for a message: plain when readable, in exponent form when tiny or huge (so that
 /// `1e-300` does not print as three hundred zeros).
 pub fn show(v: f64) -> String {
+    nanoservo_core::error::Num(v).to_string()
+}
+
+/// A measured number for a message, to four significant digits (exponent form when tiny or
+/// huge).
+pub fn sig(v: f64) -> String {
     let a = v.abs();
-    if !v.is_finite() || a == 0.0 || (1e-4..1e9).contains(&a) {
-        v.to_string()
-    } else {
-        format!("{v:e}")
+    if !v.is_finite() || a == 0.0 {
+        return v.to_string();
     }
+    if !(1e-4..1e9).contains(&a) {
+        return format!("{v:.3e}");
+    }
+    let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+    format!("{v:.decimals$}")
 }

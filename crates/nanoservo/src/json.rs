@@ -3,14 +3,35 @@
 //! nothing here runs anything or knows a flag.
 
 use crate::analysis::ensemble::{Ensemble, EnsembleSpec};
-use crate::ident::{HysteresisModel, IdentifiedModel};
+use crate::ident::{HysteresisModel, IdentifiedModel, RecordSource};
 use crate::learn::{self, LearnOutcome};
 use crate::lti::C64;
 use crate::track::Tracked;
+use crate::tune::StartingPoint;
 use serde_json::{Value, json};
 
-/// `nanoservo track --json`.
-pub fn track(t: &Tracked) -> Value {
+/// The `start` object: how the starting parameters were made (`None`: a parameter file was
+/// given, or the design stage is the reference).
+pub fn start(s: Option<&StartingPoint>) -> Value {
+    match s {
+        Some(s) => json!({
+            "scaled_from_reference": true,
+            "first_mode_ratio": s.scale.first_mode_ratio,
+            "gain_ratio": s.scale.gain_ratio,
+            "notes": s.notes,
+        }),
+        None => json!({"scaled_from_reference": false}),
+    }
+}
+
+/// `nanoservo track --json` of `t` on the stage named `stage`, designed from the stage named
+/// `design_from` with parameters started as `start` says.
+pub fn track(
+    t: &Tracked,
+    stage: &str,
+    design_from: &str,
+    start_point: Option<&StartingPoint>,
+) -> Value {
     let (s, out) = (&t.setup, &t.outcome);
     let mut obj = json!({
         "controller": s.controller.name(),
@@ -32,6 +53,10 @@ pub fn track(t: &Tracked) -> Value {
         "sensing": s.sensing,
         "order": t.order,
         "loop": t.margins,
+        "stage": stage,
+        "design_from": design_from,
+        "design_model": t.design_model,
+        "start": start(start_point),
         "warnings": t.warnings,
     });
     if let (Some(l), Some(ls)) = (&t.learned, &s.learn) {
@@ -78,8 +103,9 @@ fn roots(v: &[C64]) -> Vec<[f64; 2]> {
     v.iter().map(|r| [r.re, r.im]).collect()
 }
 
-/// `nanoservo identify --json` of a model identified from `origin`.
-pub fn identify(m: &IdentifiedModel, origin: &str) -> Value {
+/// `nanoservo identify --json` of a model identified from `origin`, read as `source` says
+/// (`None`: arrays, no file; `m.warnings` holding the reader's warnings first).
+pub fn identify(m: &IdentifiedModel, origin: &str, source: Option<&RecordSource>) -> Value {
     json!({
         "poles": roots(m.zpk.poles()),
         "zeros": roots(m.zpk.zeros()),
@@ -99,13 +125,18 @@ pub fn identify(m: &IdentifiedModel, origin: &str) -> Value {
         "segments": m.fit.segments,
         "iterations": m.fit.iterations,
         "delay_candidates": m.fit.delay_candidates,
+        "structures_tried": m.fit.structures,
+        "order_threshold": m.fit.order_threshold,
         "cancelling_pairs": m.fit.cancelling_pairs,
         "record": origin,
+        "record_format": source,
+        "warnings": m.warnings,
     })
 }
 
-/// `nanoservo identify-hysteresis --json` of an element identified from `origin`.
-pub fn hysteresis(m: &HysteresisModel, origin: &str) -> Value {
+/// `nanoservo identify-hysteresis --json` of an element identified from `origin`, read as
+/// `source` says (`None`: arrays, no file; `m.warnings` holding the reader's warnings first).
+pub fn hysteresis(m: &HysteresisModel, origin: &str, source: Option<&RecordSource>) -> Value {
     let p = m.params;
     json!({
         "d": p.d(),
@@ -125,13 +156,18 @@ pub fn hysteresis(m: &HysteresisModel, origin: &str) -> Value {
         "generations": m.fit.generations,
         "seed": m.fit.seed,
         "record": origin,
+        "record_format": source,
+        "warnings": m.warnings,
     })
 }
 
-/// `nanoservo ensemble --json` of `e` around the stage named `stage_name`, at `freqs_hz`;
+/// `nanoservo ensemble --json` of `e` around the stage named `stage_name`, designed from the
+/// stage named `design_from` with parameters started as `start_point` says, at `freqs_hz`;
 /// `extra_delay_pct` as given (the spec holds it as a probability).
 pub fn ensemble(
     stage_name: &str,
+    design_from: &str,
+    start_point: Option<&StartingPoint>,
     spec: &EnsembleSpec,
     extra_delay_pct: f64,
     freqs_hz: &[f64],
@@ -139,6 +175,8 @@ pub fn ensemble(
 ) -> Value {
     json!({
         "stage": stage_name,
+        "design_from": design_from,
+        "start": start(start_point),
         "samples": spec.samples,
         "spread_pct": spec.spread_pct,
         "seed": spec.seed,

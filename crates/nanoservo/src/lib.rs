@@ -38,6 +38,7 @@ pub mod bench;
 pub mod control;
 pub mod error;
 pub mod export;
+pub mod fuzz_checks;
 pub mod ident;
 pub mod json;
 pub mod learn;

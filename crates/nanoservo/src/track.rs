@@ -4,19 +4,21 @@
 //! linearised loop's margins beside the metrics.
 //!
 //! ```
-//! use nanoservo::control::{ControllerKind, DesignSource, Params};
+//! use nanoservo::control::{ControllerKind, Params};
 //! use nanoservo::stage::StageConfig;
 //! use nanoservo::track::{self, TrackSetup};
 //!
 //! let setup = TrackSetup::new(ControllerKind::Pid, 50.0);
-//! let t = track::run(&setup, &Params::paper(), &StageConfig::reference(), &DesignSource::default())?;
+//! let stage = StageConfig::reference();
+//! let t = track::run(&setup, &Params::paper(), &stage, &stage)?;
 //! assert!(t.outcome.metrics.rms_pct < t.outcome.metrics.max_pct);
 //! assert!(t.margins.unwrap().iter().all(|m| m.stable()));
 //! # Ok::<(), nanoservo::Error>(())
 //! ```
 
 use crate::analysis::{self, LoopReport};
-use crate::control::{ControllerKind, DesignSource, LoopBuilder, Params, SensingMode};
+use crate::control::smc::DesignSummary;
+use crate::control::{ControllerKind, LoopBuilder, NO_SOURCE, Params, SensingMode};
 use crate::error::{Error, Result, Setting};
 use crate::learn::{self, LearnOutcome, LearnSpec};
 use crate::sim::{RunOutcome, RunSpec, Shape};
@@ -76,10 +78,13 @@ pub struct Tracked {
     pub outcome: RunOutcome,
     /// Design order of a sliding-mode controller.
     pub order: Option<usize>,
-    /// Linearised loop on the simulated stage at the three hysteresis slopes (measured sensing:
-    /// the loop as deployed; `None` for ideal sensing or a nonlinear controller).
+    /// What the sliding-mode design used.
+    pub design_model: Option<DesignSummary>,
+    /// Linearised loop at the three hysteresis slopes: the controller designed from the design
+    /// stage on the simulated stage (measured sensing: the loop as deployed; `None` for ideal
+    /// sensing or a nonlinear controller).
     pub margins: Option<[LoopReport; 3]>,
-    /// The controller's warnings for these parameters and stage.
+    /// The controller's warnings for these parameters and the design stage.
     pub warnings: Vec<String>,
     /// The learner's design and iterations.
     pub learned: Option<LearnOutcome>,
@@ -125,8 +130,9 @@ pub fn reference_run(
     Ok((spec, amplitude_um))
 }
 
-/// Track as `setup` says with `params`: the controller designed for `stage` (the sliding-mode
-/// ones from `source` when it holds models), run on `stage` with its first mode shifted.
+/// Track as `setup` says with `params`: the controller designed for `design` (the stage the
+/// controllers are designed and tuned from: `plant` itself, another stage file or the twin of
+/// identified models), run on `plant` with its first mode shifted.
 ///
 /// # Errors
 /// A bad reference or shift, a controller that cannot be built, a learner that cannot be
@@ -134,8 +140,8 @@ pub fn reference_run(
 pub fn run(
     setup: &TrackSetup,
     params: &Params,
-    stage: &StageConfig,
-    source: &DesignSource,
+    plant: &StageConfig,
+    design: &StageConfig,
 ) -> Result<Tracked> {
     let (spec, amplitude_um) = reference_run(
         setup.freq_hz,
@@ -145,20 +151,20 @@ pub fn run(
         setup.seed,
         setup.record,
     )?;
-    let shifted = stage.with_mode1_shift(setup.mode1_shift_pct)?;
-    // designed for the stage as configured, run on the shifted one
+    let shifted = plant.with_mode1_shift(setup.mode1_shift_pct)?;
+    // designed for the design stage (the stage as configured, unshifted, by default), run on
+    // the shifted stage
     let lp = LoopBuilder::new(setup.controller, params, &shifted)
-        .design_stage(stage)
+        .design_stage(design)
         .sensing(setup.sensing)
-        .design_source(source)
         .build()?;
     let learned = match &setup.learn {
         Some(ls) => Some(learn::run(
             setup.controller,
             params,
             &shifted,
-            stage,
-            source,
+            design,
+            &NO_SOURCE,
             setup.sensing,
             &spec,
             ls,
@@ -169,8 +175,12 @@ pub fn run(
         Some(l) => l.run.clone(),
         None => lp.run(&spec)?,
     };
+    // the linearised loop: the controller designed from the design stage on the simulated
+    // stage (measured sensing: the loop as deployed)
     let margins = match setup.sensing {
-        SensingMode::Measured => analysis::controller_margins(setup.controller, params, &shifted)?,
+        SensingMode::Measured => {
+            analysis::controller_margins_on(setup.controller, params, design, &shifted)?
+        }
         SensingMode::Ideal => None,
     };
     Ok(Tracked {
@@ -179,8 +189,9 @@ pub fn run(
         amplitude_um,
         outcome,
         order: lp.order,
+        design_model: lp.design,
         margins,
-        warnings: setup.controller.spec().warnings(params, stage),
+        warnings: setup.controller.spec().warnings(params, design),
         learned,
     })
 }

@@ -1,16 +1,21 @@
 //! All integration tests in one binary (one link, shared helpers), as nalgebra does.
 
 mod analysis;
+mod audit;
 mod cli;
 mod contract;
 mod control;
 mod ensemble;
 mod export;
+mod fuzz_corpus;
+mod golden;
 mod ident;
 mod learn;
 mod lti;
 mod observer;
+mod own_stage;
 mod precomputed;
+mod records;
 mod sampled_law;
 mod sim;
 mod smc;

@@ -152,14 +152,14 @@ fn ensemble_arguments_are_checked() {
 #[test]
 fn sharded_samples_assemble_into_the_same_ensemble() {
     use nanoservo::analysis::{EnsemblePlan, run_ensemble};
-    use nanoservo::control::Params;
+    use nanoservo::control::{Params, Setup};
     let p = Params::paper();
     let nominal = StageConfig::reference();
     let spec = EnsembleSpec::new(6, 15.0, 11);
     let designs = [(ControllerKind::Pid, &p), (ControllerKind::Fotsmc, &p)];
     let freqs = [25.0, 100.0];
-    let whole = run_ensemble(&designs, &nominal, &spec, &freqs, &|_, _| {}).unwrap();
-    let plan = EnsemblePlan::new(&designs, &nominal, &spec, &freqs).unwrap();
+    let whole = run_ensemble(&designs, Setup::on(&nominal), &spec, &freqs, &|_, _| {}).unwrap();
+    let plan = EnsemblePlan::new(&designs, Setup::on(&nominal), &spec, &freqs).unwrap();
     let mut samples: Vec<_> = (0..6).rev().map(|i| plan.run_sample(i).unwrap()).collect();
     samples.reverse();
     assert!(samples.iter().all(|s| s.len() == 4));

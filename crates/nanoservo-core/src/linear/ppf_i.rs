@@ -229,6 +229,7 @@ impl Controller for PpfI {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::linear::frequency_response::{cdiv, close, measured_u_over_y};
 
     fn ppfi(ki: f64) -> PpfI {
         let l = OutputLimits::new(0.0, 10.0).unwrap();
@@ -244,6 +245,118 @@ mod tests {
         PpfI::new(p)
     }
 
+    /// The paper's PPF+I at 20 kHz, `sensor_v_per_m` V/m, command range +-1000 V (never
+    /// reached by the tests' small signals).
+    fn wide(sensor_v_per_m: f64) -> PpfI {
+        let l = OutputLimits::new(-1e3, 1e3).unwrap();
+        let p = PpfIParams::new(
+            [0.0, 0.0, 6.320e7],
+            [1.0, 11740.0, 4.855e7],
+            1494.0,
+            5e-5,
+            sensor_v_per_m,
+            l,
+        )
+        .unwrap();
+        PpfI::new(p)
+    }
+
+    /// `u/y` of the whole controller (r = 0) against the transfer function written out from
+    /// section 5.3, `s (C_PPF - K_I/s)` with `s` the sensor sensitivity, mapped by Tustin:
+    /// `C_PPF` at the analog frequency `c tan(wT/2)`, `c = w0/tan(w0 T/2)` (prewarped at its
+    /// natural frequency `w0`), the integral at `(2/T) tan(wT/2)` (the plain trapezoid).
+    #[test]
+    fn the_step_realises_the_ppf_i_transfer_function() {
+        let (t, ki, sv): (f64, f64, f64) = (5e-5, 1494.0, 2e5);
+        let (num, den): ([f64; 3], [f64; 3]) = ([0.0, 0.0, 6.320e7], [1.0, 11740.0, 4.855e7]);
+        let w0 = (den[2] / den[0]).sqrt();
+        let c = w0 / (0.5 * w0 * t).tan();
+        // periods of 200, 20, 16, 8 and 5 samples (the natural frequency is 1109 Hz)
+        for f in [100.0, 1000.0, 1250.0, 2500.0, 4000.0] {
+            let half = core::f64::consts::PI * f * t;
+            let got = measured_u_over_y(&mut wide(sv), f, t, 1e-6);
+            let wa = c * half.tan();
+            let ppf = cdiv(
+                (num[2] - num[0] * wa * wa, num[1] * wa),
+                (den[2] - den[0] * wa * wa, den[1] * wa),
+            );
+            let wi = (2.0 / t) * half.tan();
+            let want = (sv * ppf.0, sv * (ppf.1 + ki / wi)); // - K_I/(j wi) = +j K_I/wi
+            // 3e-15 achieved
+            assert!(
+                close(got, want, 1e-11),
+                "{f} Hz: u/y = {got:?} against {want:?}"
+            );
+        }
+    }
+
+    /// A constant error `e` (y = 0) through the trapezoid from rest: `u_k = K_I T (k + 1/2) s e`.
+    #[test]
+    fn a_constant_error_ramps_the_command_by_the_trapezoid() {
+        let (t, ki, sv): (f64, f64, f64) = (5e-5, 1494.0, 2e5);
+        let mut ctl = wide(sv);
+        let r = 1e-6;
+        for k in 0..50 {
+            let u = ctl.step(&StepInput::new(&[r], 0.0));
+            let expect = ki * t * (k as f64 + 0.5) * sv * r;
+            assert!(
+                (u - expect).abs() <= 1e-12 * expect,
+                "k = {k}: {u} against {expect}"
+            );
+        }
+    }
+
+    /// Reset at an operating point `(y, u)` and held there (r = y): the command stays `u`, the
+    /// integral `u - C_PPF(0) s y` with `C_PPF(0) = 6.32e7 / 4.855e7`; a non-finite point is
+    /// refused and latched.
+    #[test]
+    fn reset_starts_bumpless_at_the_operating_point() {
+        let sv = 2e5;
+        let mut ctl = wide(sv);
+        let (y, u0) = (2e-5, 3.0);
+        ctl.reset(OperatingPoint { y, u: u0 }).unwrap();
+        let dc = 6.32e7 / 4.855e7;
+        assert!((ctl.integral() - (u0 - dc * sv * y)).abs() < 1e-12);
+        for _ in 0..20 {
+            let u = ctl.step(&StepInput::new(&[y], y));
+            assert!((u - u0).abs() < 1e-12, "{u}");
+        }
+        assert_eq!(ctl.fault(), None);
+        let before = ctl.integral();
+        assert_eq!(
+            ctl.reset(OperatingPoint {
+                y: f64::NAN,
+                u: 0.0
+            }),
+            Err(Fault::BadInput)
+        );
+        assert_eq!(ctl.fault(), Some(Fault::BadInput));
+        assert_eq!(ctl.integral(), before);
+    }
+
+    #[test]
+    fn parameters_keep_the_values_they_were_built_from() {
+        let c = wide(2e5);
+        let p = c.params();
+        assert_eq!(p.ppf_num(), [0.0, 0.0, 6.320e7]);
+        assert_eq!(p.ppf_den(), [1.0, 11740.0, 4.855e7]);
+        assert_eq!(p.ki(), 1494.0);
+        assert_eq!(p.sample_period_s(), 5e-5);
+        assert_eq!(p.sensor_v_per_m(), 2e5);
+        assert_eq!((p.limits().min(), p.limits().max()), (-1e3, 1e3));
+        let l = OutputLimits::new(-1e3, 1e3).unwrap();
+        let bad = |den: [f64; 3], ki: f64, t: f64, sv: f64| {
+            PpfIParams::new([0.0, 0.0, 1.0], den, ki, t, sv, l).is_err()
+        };
+        assert!(bad([1.0, 11740.0, 0.0], 1494.0, 5e-5, 2e5));
+        assert!(bad([1.0, 0.0, 4.855e7], 1494.0, 5e-5, 2e5));
+        assert!(bad([0.0, 11740.0, 4.855e7], 1494.0, 5e-5, 2e5));
+        assert!(bad([1.0, 11740.0, 4.855e7], -1.0, 5e-5, 2e5));
+        assert!(bad([1.0, 11740.0, 4.855e7], 1494.0, 0.0, 2e5));
+        assert!(bad([1.0, 11740.0, 4.855e7], 1494.0, 5e-5, 0.0));
+        assert!(!bad([1.0, 11740.0, 4.855e7], 0.0, 5e-5, 2e5));
+    }
+
     #[test]
     fn an_increment_beyond_the_headroom_reaches_the_limit_instead_of_freezing() {
         // at rest at 9.9 V, then increments of 0.25 V against the 0.1 V left (ki T/2 = 2.5)
@@ -253,6 +366,32 @@ mod tests {
         let r = [y + 0.1 / 2e5];
         let u: std::vec::Vec<f64> = (0..3).map(|_| c.step(&StepInput::new(&r, y))).collect();
         assert_eq!(u, [10.0, 10.0, 10.0]);
+    }
+
+    /// Conditional integration against the PPF output of the step itself: the measurement
+    /// drops 0.2 V below rest (the PPF's output lags, the static `C_PPF(0) y` drops at once)
+    /// while an increment of 0.5 V pushes the command over 10 V: the integral rises only to the
+    /// headroom `10 - damping`, `damping` the PPF section stepped here from its rest.
+    #[test]
+    fn an_increment_over_the_limit_stops_at_the_headroom_left_by_the_ppf() {
+        let s = 2e5;
+        // at 2.8 V of sensor signal and near 0 (PPF output 3.6 V and 0.03 V)
+        for y0 in [1.4e-5, 1e-7] {
+            let mut c = ppfi(1e5); // ki T/2 = 2.5
+            c.reset(OperatingPoint { y: y0, u: 9.9 }).unwrap();
+            let ppf = c.params().ppf_section();
+            let dc = ppf.dc_gain();
+            let mut st = ppf.steady_state(y0 * s, dc * y0 * s);
+            let y1 = y0 - 1e-6;
+            let damping = ppf.step(&mut st, y1 * s);
+            let before = c.integral();
+            let u = c.step(&StepInput::new(&[y0], y1));
+            assert_eq!(u, 10.0);
+            let want = 10.0 - damping;
+            assert!(want > before && want < before + 0.5 && want < 10.0 - dc * y1 * s);
+            let got = c.integral();
+            assert!((got - want).abs() < 1e-12, "y0 = {y0}: {got} vs {want}");
+        }
     }
 
     #[test]

@@ -237,13 +237,16 @@ class IdentifiedModel:
         )
 
 
-def identify(t: Any, u: Any, y: Any, poles: int, zeros: int, **options) -> IdentifiedModel:
+def identify(t: Any, u: Any, y: Any, poles: Union[None, int, str] = None,
+             zeros: Union[None, int, str] = None, **options) -> IdentifiedModel:
     """Identify a linear model from a chirp record (``nanoservo identify``): arrays ``t`` (s,
-    uniform), ``u`` (amplifier-input V), ``y`` (sensor V); ``poles`` N, ``zeros`` M < N.
+    uniform), ``u`` (amplifier-input V), ``y`` (sensor V); ``poles`` N, ``zeros`` M < N, each
+    ``None`` or ``"auto"`` (the default, as the CLI's): the simplest structure that fits.
 
-    Options: ``fmin_hz`` (10), ``fmax_hz`` (1500), ``delay_samples`` (1, an integer or
-    "auto"), ``estimator`` ("auto", "welch", "fourier"), ``origin`` (the record's name in
-    messages and files).
+    Options: ``fmin_hz`` (10), ``fmax_hz`` (1500), ``delay_samples`` ("auto", the CLI's
+    default, or an integer), ``estimator`` ("auto", "welch", "fourier"), ``origin`` (the
+    record's name in messages and files). ``report`` is the CLI's ``--json`` document, with
+    ``record_format`` null (arrays, no file).
     """
     native = _native.identify(_vector("t", t), _vector("u", u), _vector("y", y), poles, zeros, **options)
     return IdentifiedModel(native)

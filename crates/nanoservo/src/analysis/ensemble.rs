@@ -34,7 +34,7 @@
 //! summary says so.
 
 use super::loop_margins::stable_over_hysteresis;
-use crate::control::{ClosedLoop, ControllerKind, DesignSource, LoopBuilder, Params};
+use crate::control::{ClosedLoop, ControllerKind, DesignSource, LoopBuilder, Params, Setup};
 use crate::error::{Error, Result, Setting};
 use crate::lti::StateSpace;
 use crate::sim::{RunSpec, StagePlant};
@@ -323,12 +323,35 @@ impl NominalDesign {
         nominal: &StageConfig,
         source: &DesignSource,
     ) -> Result<Self> {
+        Self::for_setup(
+            kind,
+            params,
+            Setup {
+                plant: nominal,
+                design: nominal,
+                source,
+            },
+        )
+    }
+
+    /// `kind` with `params` designed from `setup`'s design stage (or identified models), its
+    /// plant the nominal stage the drawn stages replace.
+    ///
+    /// # Errors
+    /// The controller cannot be built for the setup.
+    pub fn for_setup(kind: ControllerKind, params: &Params, setup: Setup<'_>) -> Result<Self> {
+        let lp = LoopBuilder::for_setup(kind, params, setup).build()?;
+        // the linear feedback as designed: from the identified models' twin when given
+        let feedback = if setup.source.is_empty() {
+            kind.spec().feedback(params, setup.design)?
+        } else {
+            kind.spec()
+                .feedback(params, &setup.source.design_stage(setup.design)?)?
+        };
         Ok(Self {
-            lp: LoopBuilder::new(kind, params, nominal)
-                .design_source(source)
-                .build()?,
+            lp,
             params: params.clone(),
-            feedback: kind.spec().feedback(params, nominal)?,
+            feedback,
         })
     }
 
@@ -382,15 +405,16 @@ pub struct EnsemblePlan {
 }
 
 impl EnsemblePlan {
-    /// Each `(kind, params)` designed for `nominal`, to run on the stages of `spec` at every
+    /// Each `(kind, params)` designed from `setup`'s design stage (or identified models), to
+    /// run on the stages of `spec` drawn around `setup.plant` (the nominal stage) at every
     /// frequency.
     ///
     /// # Errors
-    /// No controller, a bad spec or frequency, a controller that cannot be built for the
-    /// nominal stage.
+    /// No controller, a bad spec or frequency, a batch too long to run, a controller that
+    /// cannot be built for the setup.
     pub fn new(
         designs: &[(ControllerKind, &Params)],
-        nominal: &StageConfig,
+        setup: Setup<'_>,
         spec: &EnsembleSpec,
         freqs_hz: &[f64],
     ) -> Result<Self> {
@@ -401,19 +425,31 @@ impl EnsemblePlan {
                 reason: "an ensemble needs at least one controller".into(),
             });
         };
-        spec.check()?;
+        let rate = setup.plant.timing.sample_rate_hz;
+        let mut per_stage = 0.0;
         for &f in freqs_hz {
-            crate::sim::check_run(
-                nominal.timing.sample_rate_hz,
-                &RunSpec::triangle(&first.reference, f),
-            )?;
+            let run = RunSpec::triangle(&first.reference, f);
+            crate::sim::check_run(rate, &run)?;
+            per_stage += crate::sim::run_samples(rate, &run);
         }
+        crate::sim::check_batch(
+            Setting::EnsembleSamples,
+            spec.samples.to_string(),
+            &format!(
+                "{} stages x {} controllers at {} frequencies",
+                spec.samples,
+                designs.len(),
+                freqs_hz.len()
+            ),
+            per_stage * spec.samples as f64 * designs.len() as f64,
+        )?;
+        spec.check()?;
         Ok(Self {
             designs: designs
                 .iter()
-                .map(|(k, p)| NominalDesign::new(*k, p, nominal))
+                .map(|(k, p)| NominalDesign::for_setup(*k, p, setup))
                 .collect::<Result<_>>()?,
-            nominal: nominal.clone(),
+            nominal: setup.plant.clone(),
             spec: *spec,
             freqs_hz: freqs_hz.to_vec(),
         })
@@ -500,7 +536,8 @@ impl EnsemblePlan {
     }
 }
 
-/// Run each `(kind, params)` designed for `nominal` on every stage of `spec` at every frequency
+/// Run each `(kind, params)`, designed from `setup`'s design stage, on every stage of `spec`
+/// drawn around `setup.plant` (the nominal stage) at every frequency
 /// (in parallel; the result does not depend on the number of threads). `progress(done, total)`
 /// counts runs.
 ///
@@ -509,12 +546,12 @@ impl EnsemblePlan {
 /// stage that fails validation.
 pub fn run_ensemble(
     designs: &[(ControllerKind, &Params)],
-    nominal: &StageConfig,
+    setup: Setup<'_>,
     spec: &EnsembleSpec,
     freqs_hz: &[f64],
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Ensemble> {
-    EnsemblePlan::new(designs, nominal, spec, freqs_hz)?.run(progress)
+    EnsemblePlan::new(designs, setup, spec, freqs_hz)?.run(progress)
 }
 
 impl EnsemblePlan {

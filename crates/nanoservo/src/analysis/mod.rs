@@ -12,7 +12,8 @@ pub mod smc_stability;
 pub use ensemble::{Ensemble, EnsemblePlan, EnsembleSpec, EnsembleStats, run_ensemble};
 pub use loop_margins::{
     LoopReport, SlopePlants, analyse, analyse_over_hysteresis, analyse_plant,
-    closed_loop_spectral_radius, controller_margins, discrete_plant, stable_over_hysteresis,
+    closed_loop_spectral_radius, controller_margins, controller_margins_on, discrete_plant,
+    stable_over_hysteresis,
 };
 pub use sampled_law::{
     LawPlant, LawSensing, PoleInfo, SampledLaw, SampledLawReport, SampledLoop, law_designs,

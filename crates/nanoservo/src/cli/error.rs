@@ -18,6 +18,25 @@ pub enum CliError {
         /// What it must satisfy.
         reason: String,
     },
+    /// Standard output could not be written (a full disk, a closed file): the output is lost.
+    Output(std::io::Error),
+    /// Standard output is a pipe its reader closed (`| head`): stop quietly.
+    BrokenPipe,
+}
+
+impl CliError {
+    /// The exit status (the README's "Guarantees"): 3 when the input was valid but the run
+    /// itself failed (the loop diverged, no feasible tuning or fit) or a record or model cannot
+    /// be used (the message says what to record instead), 141 for a closed pipe, 1 otherwise.
+    pub fn exit_status(&self) -> i32 {
+        match self {
+            CliError::Lib(
+                Error::Diverged { .. } | Error::NoSolution(_) | Error::Unusable { .. },
+            ) => 3,
+            CliError::BrokenPipe => 141,
+            _ => 1,
+        }
+    }
 }
 
 /// A subcommand's result.
@@ -60,12 +79,48 @@ pub fn flag(s: Setting) -> Option<&'static str> {
         Setting::EnsembleExtraDelay => "--extra-delay",
         Setting::RobustSamples => "--robust",
         Setting::SegmentLength => return None,
+        Setting::RecordColumns => "--columns",
+        Setting::TimeScale => "--time-scale",
+        Setting::CommandScale => "--u-scale",
+        Setting::OutputScale => "--y-scale",
+        Setting::SampleRate => "--sample-rate",
+        Setting::RecordDelay => "--delay-samples",
+        Setting::AmpGain => "--amp-gain",
+        Setting::AmpRange => "--amp-range",
+        Setting::SensorSensitivity => "--sensor-v-per-um",
+        Setting::SensorNoise => "--sensor-noise-nm",
+        Setting::Bias => "--bias-v",
+        Setting::DacBits => "--dac-bits",
+        Setting::DacRange => "--dac-range",
+        Setting::AdcBits => "--adc-bits",
+        Setting::AdcRange => "--adc-range",
+        Setting::LoopDelay => "--loop-delay",
+        Setting::DesignStage => "--design-from",
         Setting::VectorSteps => "--steps",
         Setting::LearnIterations => "--iterations",
         Setting::LearnGain => "--learn-gain",
         Setting::QBandwidth => "--q-bandwidth",
         Setting::LearnPeriod => "--freq",
     })
+}
+
+fn self_lib(e: &CliError) -> String {
+    match e {
+        CliError::Lib(l) => l.to_string(),
+        _ => String::new(),
+    }
+}
+
+/// The library names settings in words inside its messages (`(record columns)`); the command
+/// line names them by their flags.
+pub fn with_flags(message: &str) -> String {
+    let mut m = message.to_string();
+    for s in Setting::ALL {
+        if let Some(fl) = flag(s) {
+            m = m.replace(&format!("({s})"), &format!("({fl})"));
+        }
+    }
+    m
 }
 
 impl fmt::Display for CliError {
@@ -79,12 +134,30 @@ impl fmt::Display for CliError {
                 Some(fl) => write!(f, "invalid {fl} {value} ({setting}): {reason}"),
                 None => write!(f, "invalid {setting} {value}: {reason}"),
             },
-            CliError::Lib(e) => write!(f, "{e}"),
+            CliError::Lib(Error::RecordUnits {
+                file,
+                column,
+                message,
+                fix,
+                suggestion,
+            }) => match flag(*fix) {
+                Some(fl) => write!(
+                    f,
+                    "{file}: column `{column}`: {message}; likely fix: {fl} {suggestion}"
+                ),
+                None => write!(f, "{}", self_lib(self)),
+            },
+            CliError::Lib(e) => write!(f, "{}", with_flags(&e.to_string())),
             CliError::Flag {
                 flag,
                 value,
                 reason,
             } => write!(f, "invalid {flag} {value}: {reason}"),
+            CliError::Output(e) => write!(
+                f,
+                "cannot write the output (standard output): {e}; nothing written is complete"
+            ),
+            CliError::BrokenPipe => write!(f, "the output pipe was closed"),
         }
     }
 }

@@ -3,16 +3,16 @@
 use super::CliResult;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use nanoservo::ident::{HysteresisSettings, Record, identify_hysteresis};
+use nanoservo::ident::{HysteresisSettings, identify_hysteresis};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
 /// Arguments of `identify-hysteresis`.
 #[derive(Args, Debug)]
 pub struct IdentifyHysteresisArgs {
-    /// Record (CSV with columns t, u, y: s, amplifier-input V, sensor V), quasi-static.
-    #[arg(long)]
-    data: PathBuf,
+    /// The record (quasi-static) and how to read it.
+    #[command(flatten)]
+    record: super::RecordArgs,
     /// Print one JSON object instead of the human report.
     #[arg(long)]
     json: bool,
@@ -25,8 +25,9 @@ pub struct IdentifyHysteresisArgs {
 }
 
 pub fn run(a: &IdentifyHysteresisArgs) -> CliResult {
-    let record = Record::from_csv_file(&a.data)?;
-    let origin = a.data.display().to_string();
+    let read = a.record.read()?;
+    let record = &read.record;
+    let origin = a.record.origin();
     let settings = HysteresisSettings::with_seed(a.seed);
     let bar = if std::io::stderr().is_terminal() {
         let b = ProgressBar::new(settings.generations as u64 + 1);
@@ -38,17 +39,50 @@ pub fn run(a: &IdentifyHysteresisArgs) -> CliResult {
     } else {
         ProgressBar::hidden()
     };
-    let m = identify_hysteresis(&record, settings, &origin, &|_| bar.inc(1))?;
+    let result = identify_hysteresis(record, settings, &origin, &|_| bar.inc(1));
     bar.finish_and_clear();
+    let mut m = result?;
+    let mut warnings = read.source.warnings.clone();
+    warnings.append(&mut m.warnings);
+    m.warnings = warnings;
+    let p = m.params;
+    // a fit whose figures are not finite is no fit (a noise-only record, a corrupted sample),
+    // and an element without a positive small-signal slope is no stage: refused here whatever
+    // the reader let through, never written or printed as numbers
+    let figures = [
+        m.fit.rms_error_pct,
+        m.fit.max_error_pct,
+        m.fit.output_range_v,
+        m.offset_v,
+        m.h0_v,
+        m.u0_v,
+    ];
+    if figures.iter().any(|v| !v.is_finite()) {
+        return Err(nanoservo::Error::NoSolution(format!(
+            "{origin}: the fit's error figures are not finite (a record of noise only, or a \
+             corrupted sample): no element identified; check the record"
+        ))
+        .into());
+    }
+    if p.alpha1() >= p.d() {
+        return Err(nanoservo::Error::NoSolution(format!(
+            "{origin}: the fitted element has alpha1 = {} >= d = {} (no positive slope at \
+             h = 0: the record shows no usable input-output relation); check the record",
+            nanoservo::error::show(p.alpha1()),
+            nanoservo::error::show(p.d())
+        ))
+        .into());
+    }
     if let Some(out) = &a.out {
         m.to_file(&origin).write(out)?;
     }
     if a.json {
-        out!("{}", nanoservo::json::hysteresis(&m, &origin));
+        let obj = nanoservo::json::hysteresis(&m, &origin, Some(&read.source));
+        out!("{obj}");
         return Ok(());
     }
-    let p = m.params;
     out!("nanoservo identify-hysteresis: Bouc-Wen (eq. 2) from {origin}");
+    out!("  record      {}", super::describe_source(&read));
     out!(
         "  element     y = c + d u - h, dh = a1 du - a2 |du| h - a3 du |h| (u amplifier-input V, y sensor V)"
     );
@@ -80,6 +114,12 @@ pub fn run(a: &IdentifyHysteresisArgs) -> CliResult {
         m.fit.points_used,
         m.fit.seed
     );
+    if m.warnings.is_empty() {
+        out!("  checks      no warning");
+    }
+    for w in &m.warnings {
+        out!("  warning     {}", super::error::with_flags(w));
+    }
     if let Some(out) = &a.out {
         out!("  wrote {}", out.display());
     }

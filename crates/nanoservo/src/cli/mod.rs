@@ -1,30 +1,32 @@
 //! Command-line interface: the only place that knows flag names. Flags are parsed into plain
 //! arguments, turned into the library's own types, and the library's errors (which name
 //! settings in words) are mapped back to the flags that set them ([`error`]). Errors are
-//! printed with what is wrong and the process exits with status 1 (clap's own usage errors
-//! exit with 2).
+//! printed with what is wrong and the process exits non-zero ([`main`]: 1 for an error, 2
+//! for clap's usage errors, 3 for a record, model or run that cannot be used, the message
+//! saying what to do instead); every write is checked ([`output`]).
 
-/// `println!` that treats a closed stdout (`nanoservo ... | head`) as the end of the output
-/// instead of a panic.
+/// `println!`, checked ([`output::line`]): returns the error from the enclosing function.
 macro_rules! out {
-    ($($t:tt)*) => {{
-        use std::io::Write as _;
-        let mut o = std::io::stdout().lock();
-        if writeln!(o, $($t)*).is_err() {
-            std::process::exit(0);
-        }
-    }};
+    () => {
+        $crate::cli::output::line(format_args!(""))?
+    };
+    ($($t:tt)*) => {
+        $crate::cli::output::line(format_args!($($t)*))?
+    };
 }
 
-/// `print!` with the same treatment as [`out!`].
+/// `print!`, checked ([`output::raw`]).
 macro_rules! out_raw {
-    ($($t:tt)*) => {{
-        use std::io::Write as _;
-        let mut o = std::io::stdout().lock();
-        if write!(o, $($t)*).is_err() {
-            std::process::exit(0);
-        }
-    }};
+    ($($t:tt)*) => {
+        $crate::cli::output::raw(format_args!($($t)*))?
+    };
+}
+
+/// `eprintln!` that never panics ([`output::err_line`]).
+macro_rules! err {
+    ($($t:tt)*) => {
+        $crate::cli::output::err_line(format_args!($($t)*))
+    };
 }
 
 mod analyze;
@@ -35,7 +37,9 @@ mod experiment;
 mod export;
 mod identify;
 mod identify_hysteresis;
+pub mod output;
 mod reproduce;
+mod stage;
 mod table1;
 mod track;
 mod tune;
@@ -43,7 +47,8 @@ mod tune;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand};
 pub use error::{CliError, CliResult};
-use nanoservo::control::{DesignSource, Params};
+use nanoservo::control::{DesignSource, Params, SensingMode};
+use nanoservo::learn::{LearnKind, LearnSpec};
 use nanoservo::model::{HysteresisFile, ModelFile};
 use nanoservo::stage::StageConfig;
 
@@ -61,6 +66,45 @@ pub fn choice<T: Copy + Send + Sync + 'static>(
     })
 }
 
+/// `--learn`, `--iterations`, `--learn-gain`, `--q-bandwidth`: a learned feedforward
+/// (`track` runs it, `export` carries it to the target).
+#[derive(clap::Args, Debug, Default)]
+pub struct LearnArgs {
+    /// Learn a feedforward added to the controller's command: `ilc` (iterative learning, one
+    /// update per period, frozen after the iterations) or `rc` (repetitive control, never
+    /// stops). The metrics then cover the window after the last iteration.
+    #[arg(long, value_parser = choice(&LearnKind::ALL, LearnKind::name))]
+    pub learn: Option<LearnKind>,
+    /// Learning iterations (periods) before the metrics window [default: 30].
+    #[arg(long, requires = "learn")]
+    iterations: Option<u32>,
+    /// Learning gain: the learning filter is this times the (robust) inverse of the closed
+    /// loop [default: 0.5].
+    #[arg(long, requires = "learn", allow_negative_numbers = true)]
+    learn_gain: Option<f64>,
+    /// Q-filter bandwidth (Hz, where the zero-phase Q-filter is 1/2) [default: the highest
+    /// that keeps |Q (1 - L P_cl)| <= 0.95 on every model of the design].
+    #[arg(long, requires = "learn", allow_negative_numbers = true)]
+    q_bandwidth: Option<f64>,
+}
+
+impl LearnArgs {
+    /// The learning settings, if `--learn` was given.
+    pub fn spec(&self) -> Option<LearnSpec> {
+        self.learn.map(|kind| {
+            let mut s = LearnSpec::new(kind);
+            if let Some(n) = self.iterations {
+                s.iterations = n;
+            }
+            if let Some(g) = self.learn_gain {
+                s.gain = g;
+            }
+            s.q_bandwidth_hz = self.q_bandwidth;
+            s
+        })
+    }
+}
+
 /// `--stage` and `--params`: the stage simulated and the controller parameters.
 #[derive(clap::Args, Debug, Default)]
 pub struct SetupArgs {
@@ -75,14 +119,6 @@ pub struct SetupArgs {
 }
 
 impl SetupArgs {
-    /// The parameter file given, or the paper's.
-    pub fn params(&self) -> nanoservo::Result<Params> {
-        match &self.params {
-            Some(p) => Params::from_file(p),
-            None => Ok(Params::paper()),
-        }
-    }
-
     /// The stage file's name, or "the reference stage".
     pub fn stage_name(&self) -> String {
         self.stage
@@ -99,6 +135,94 @@ impl SetupArgs {
             None => Ok(StageConfig::reference()),
         }
     }
+}
+
+/// `--data` and how to read it: a record as a lab's DAQ writes it.
+#[derive(clap::Args, Debug)]
+pub struct RecordArgs {
+    /// Record: time, command (amplifier input) and output (sensor) columns, separated by
+    /// tabs, semicolons, commas or spaces (found from the file), `#`/`%` comments, a header
+    /// naming the columns (t/time, u/cmd/command/input, y/sensor/output/position, any case;
+    /// units such as `time [ms]` or `y_mV` are read).
+    #[arg(long)]
+    data: std::path::PathBuf,
+    /// Columns T,U,Y by header name or 1-based index (U,Y with --sample-rate).
+    #[arg(long, value_delimiter = ',')]
+    columns: Option<Vec<String>>,
+    /// Seconds per unit of the time column (0.001 for ms); default: the header's unit, else s.
+    #[arg(long, allow_negative_numbers = true)]
+    time_scale: Option<f64>,
+    /// Volts per unit of the command column (0.001 for mV); default: the header's unit, else V.
+    #[arg(long, allow_negative_numbers = true)]
+    u_scale: Option<f64>,
+    /// Volts per unit of the output column (0.001 for mV); default: the header's unit, else V.
+    #[arg(long, allow_negative_numbers = true)]
+    y_scale: Option<f64>,
+    /// Sample rate (Hz) instead of a time column.
+    #[arg(long, allow_negative_numbers = true)]
+    sample_rate: Option<f64>,
+}
+
+impl RecordArgs {
+    /// The record's name in messages.
+    pub fn origin(&self) -> String {
+        self.data.display().to_string()
+    }
+
+    /// Read the record.
+    pub fn read(&self) -> nanoservo::Result<nanoservo::ident::ReadRecord> {
+        use nanoservo::ident::{ColumnRef, RecordFormat};
+        RecordFormat {
+            columns: self
+                .columns
+                .as_ref()
+                .map(|c| c.iter().map(|x| ColumnRef::parse(x)).collect()),
+            time_scale: self.time_scale,
+            u_scale: self.u_scale,
+            y_scale: self.y_scale,
+            sample_rate_hz: self.sample_rate,
+        }
+        .read(&self.data)
+    }
+}
+
+/// One line saying how a record was read.
+pub fn describe_source(r: &nanoservo::ident::ReadRecord) -> String {
+    let s = &r.source;
+    let col = |c: &nanoservo::ident::record_format::ColumnUse, unit: &str| {
+        format!(
+            "`{}` (column {}) x {} {unit} ({})",
+            c.name,
+            c.index,
+            nanoservo::error::show(c.scale),
+            c.scale_from
+        )
+    };
+    let time = match &s.time {
+        Some(t) => format!(
+            "t = {}, jitter {:.2} % RMS",
+            col(t, "s"),
+            100.0 * s.jitter_rms
+        ),
+        None => "sample rate given".into(),
+    };
+    format!(
+        "{}-separated{}, {}; {time}; u = {}; y = {}; {} samples at {} Hz",
+        s.delimiter.name(),
+        if s.decimal_comma {
+            ", decimal comma"
+        } else {
+            ""
+        },
+        match s.header_line {
+            Some(l) => format!("header on line {l}"),
+            None => "no header".into(),
+        },
+        col(&s.command, "V"),
+        col(&s.output, "V"),
+        r.record.len(),
+        nanoservo::error::show(r.record.sample_rate_hz())
+    )
 }
 
 /// `--freq` and `--amplitude` (µm; default from the parameters) checked, and the paper's run of
@@ -132,21 +256,39 @@ pub fn reference_run(
     )
 }
 
-/// `--design-model` and `--hysteresis`: identified models for the sliding-mode controllers.
+/// `--design-from`, `--design-model` and `--hysteresis`: what the controllers are designed from.
 #[derive(clap::Args, Debug, Default)]
 pub struct DesignArgs {
-    /// Identified linear model (`nanoservo identify --out`) to design the sliding-mode
-    /// controllers from; the stage stays the truth that is simulated.
+    /// Stage the controllers are designed and tuned from (a stage file, e.g. a twin from
+    /// `stage build`, or the same stage as `--stage`); default: the simulated stage.
+    #[arg(long)]
+    design_from: Option<std::path::PathBuf>,
+    /// Identified linear model (`nanoservo identify --out`) to design from: with the design
+    /// stage's datasheet values it becomes the design stage (a twin); the simulated stage
+    /// stays the truth.
     #[arg(long)]
     design_model: Option<std::path::PathBuf>,
-    /// Identified Bouc-Wen element (`nanoservo identify-hysteresis --out`) for the inverse
-    /// hysteresis and the compensated gain.
+    /// Identified Bouc-Wen element (`nanoservo identify-hysteresis --out`) for the design
+    /// (the inverse hysteresis and the compensated gain), likewise.
     #[arg(long)]
     hysteresis: Option<std::path::PathBuf>,
 }
 
+/// What a loop is designed from, resolved.
+pub struct Design {
+    /// The design stage (identified models already turned into their twin).
+    pub stage: StageConfig,
+    /// Its name in reports.
+    pub name: String,
+    /// The parameters: the file given, or the paper's scaled for the design stage.
+    pub params: Params,
+    /// What the scaling did (`None`: a parameter file was given, or the design stage is the
+    /// reference).
+    pub start: Option<nanoservo::tune::StartingPoint>,
+}
+
 impl DesignArgs {
-    /// Load the files given.
+    /// Load the identified models given.
     pub fn source(&self) -> nanoservo::Result<DesignSource> {
         Ok(DesignSource {
             model: self
@@ -161,6 +303,89 @@ impl DesignArgs {
                 .transpose()?,
         })
     }
+
+    /// The design stage for `plant` (named `plant_name`) and the parameters to design with.
+    pub fn resolve(
+        &self,
+        setup: &SetupArgs,
+        plant: &StageConfig,
+        plant_name: &str,
+    ) -> nanoservo::Result<Design> {
+        let (mut stage, mut name) = match &self.design_from {
+            Some(p) => (StageConfig::from_file(p)?, p.display().to_string()),
+            None => (plant.clone(), plant_name.to_string()),
+        };
+        let source = self.source()?;
+        if !source.is_empty() {
+            stage = source.design_stage(&stage)?;
+            let files: Vec<String> = [&self.design_model, &self.hysteresis]
+                .iter()
+                .filter_map(|p| p.as_ref().map(|p| p.display().to_string()))
+                .collect();
+            name = format!("{} (with the datasheet of {name})", files.join(" and "));
+        }
+        let (params, start) = match &setup.params {
+            Some(p) => (Params::from_file(p)?, None),
+            None => nanoservo::tune::default_params(&stage),
+        };
+        // every section checked against the stage that runs, whichever controller runs
+        let origin = match (&setup.params, &start) {
+            (Some(p), _) => p.display().to_string(),
+            (None, None) => "the default parameters".to_string(),
+            (None, Some(_)) => format!("the paper's parameters scaled for {name}"),
+        };
+        params.check_against(plant, &origin)?;
+        Ok(Design {
+            stage,
+            name,
+            params,
+            start,
+        })
+    }
+
+    /// Identified models were given (refused under ideal sensing).
+    pub fn has_models(&self) -> bool {
+        self.design_model.is_some() || self.hysteresis.is_some()
+    }
+
+    /// Identified models are refused under ideal sensing (its plant is the design model).
+    pub fn check_sensing(&self, sensing: SensingMode) -> nanoservo::Result<()> {
+        if sensing == SensingMode::Ideal && self.has_models() {
+            return Err(nanoservo::Error::Argument {
+                setting: if self.design_model.is_some() {
+                    nanoservo::Setting::DesignModel
+                } else {
+                    nanoservo::Setting::Hysteresis
+                },
+                value: "under ideal sensing".into(),
+                reason: "ideal sensing simulates the design model itself as the plant; design \
+                         from identified models under measured sensing"
+                    .into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// How the starting parameters were made, for the human reports.
+pub fn print_start(d: &Design) -> CliResult {
+    if let Some(s) = &d.start {
+        out!(
+            "  start       the paper's gains scaled for the design stage: first mode x {:.3}, \
+             small-signal gain x {:.3}",
+            s.scale.first_mode_ratio,
+            s.scale.gain_ratio
+        );
+        for n in &s.notes {
+            out!("              {n}");
+        }
+    }
+    Ok(())
+}
+
+/// The same for JSON.
+pub fn start_json(d: &Design) -> serde_json::Value {
+    nanoservo::json::start(d.start.as_ref())
 }
 
 /// High-performance nanopositioning control: virtual piezo stage, controllers, experiments.
@@ -196,14 +421,43 @@ enum Command {
     Identify(identify::IdentifyArgs),
     /// Identify a Bouc-Wen hysteresis element from a quasi-static record.
     IdentifyHysteresis(identify_hysteresis::IdentifyHysteresisArgs),
+    /// Stage files: `stage build` makes a digital twin from identified models.
+    Stage(stage::StageArgs),
     /// Export a designed controller with its loop (sample period, limits, operating point,
     /// reference) for a firmware or a C host, and the host's closed-loop vectors.
     Export(export::ExportArgs),
 }
 
-/// Parse, run, report; returns the exit status.
+/// Parse, run, report; returns the exit status (the README's "Guarantees"): 0 success,
+/// 1 an error (bad input, a refused setting, a file or the output that could not be
+/// written), 2 a usage error (clap's: unknown flag, missing or mistyped value), 3 the run
+/// itself failed on valid input (the loop diverged, no feasible tuning or fit), 141 the
+/// output pipe was closed by its reader.
 pub fn main() -> i32 {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // help and version go to stdout with status 0: lost, they are an error too
+            // help and version go to stdout with status 0: written through the checked
+            // output (clap's own print reports a closed pipe as a success)
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                return match output::raw(format_args!("{}", e.render()))
+                    .and_then(|()| output::flush())
+                {
+                    Ok(()) => 0,
+                    Err(e) => {
+                        if !matches!(e, CliError::BrokenPipe) {
+                            err!("error: {e}");
+                        }
+                        e.exit_status()
+                    }
+                };
+            }
+            let _ = e.print();
+            return e.exit_code();
+        }
+    };
     let result = match cli.command {
         Command::Track(args) => track::run(&args),
         Command::Table1(args) => table1::run(&args),
@@ -215,13 +469,15 @@ pub fn main() -> i32 {
         Command::Experiment(args) => experiment::run(&args),
         Command::Identify(args) => identify::run(&args),
         Command::IdentifyHysteresis(args) => identify_hysteresis::run(&args),
+        Command::Stage(args) => stage::run(&args),
         Command::Export(args) => export::run(&args),
     };
-    match result {
+    match result.and_then(|()| output::flush()) {
         Ok(()) => 0,
+        Err(CliError::BrokenPipe) => 141,
         Err(e) => {
-            eprintln!("error: {e}");
-            1
+            err!("error: {e}");
+            e.exit_status()
         }
     }
 }

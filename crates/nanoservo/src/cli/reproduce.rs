@@ -21,13 +21,19 @@ pub struct ReproduceArgs {
     /// of reading them, and write them to --tuned-dir.
     #[arg(long)]
     retune: bool,
-    /// Where --retune writes the recomputed results (the shipped files' place in the source
-    /// tree when run from the repository's root; rebuild to ship them).
-    #[arg(long, default_value = SOURCE_TREE_DIR, requires = "retune")]
-    tuned_dir: PathBuf,
+    /// Where recomputed results are written [default: for the reference stage the shipped
+    /// files' place in the source tree when run from the repository's root (rebuild to ship
+    /// them); for --stage, OUT/tuned].
+    #[arg(long)]
+    tuned_dir: Option<PathBuf>,
     /// Evaluations of each tuning of --retune.
     #[arg(long, default_value_t = TUNE_BUDGET, requires = "retune")]
     tune_budget: usize,
+    /// Stage file (e.g. a twin from `stage build`) instead of the embedded reference stage: the
+    /// paper's parameters are scaled for it (see `track`) and the results shipped for the
+    /// reference stage do not apply, so they are recomputed (as --retune: minutes).
+    #[arg(long)]
+    stage: Option<PathBuf>,
 }
 
 /// A bar on a terminal, a plain log otherwise (a line per step, and the tuning's
@@ -67,7 +73,7 @@ impl Progress for Log {
     fn begin(&self, what: &str) {
         match self {
             Log::Bar(..) => self.show(Some(what), None),
-            Log::Plain { .. } => eprintln!("[reproduce] {what} ..."),
+            Log::Plain { .. } => err!("[reproduce] {what} ..."),
         }
     }
     fn advance(&self, what: &str, done: usize, total: usize) {
@@ -77,7 +83,7 @@ impl Progress for Log {
             Log::Plain { last_tenth } => {
                 let tenth = 10 * done / total;
                 if last_tenth.fetch_max(tenth, Ordering::Relaxed) < tenth {
-                    eprintln!("[reproduce] {what}: {done}/{total} evaluations");
+                    err!("[reproduce] {what}: {done}/{total} evaluations");
                 }
             }
         }
@@ -88,14 +94,39 @@ impl Progress for Log {
                 b.println(format!("{what}: {seconds:.1} s"));
                 b.inc(1);
             }
-            Log::Plain { .. } => eprintln!("[reproduce] {what}: done in {seconds:.1} s"),
+            Log::Plain { .. } => err!("[reproduce] {what}: done in {seconds:.1} s"),
         }
     }
 }
 
 pub fn run(a: &ReproduceArgs) -> CliResult {
-    let params = Params::paper();
-    let stage = StageConfig::reference();
+    let stage = match &a.stage {
+        Some(p) => StageConfig::from_file(p)?,
+        None => StageConfig::reference(),
+    };
+    let start = nanoservo::tune::starting_params(&Params::paper(), &stage);
+    for n in &start.notes {
+        err!("[reproduce] starting parameters: {n}");
+    }
+    let params = start.params;
+    // the shipped results belong to the reference stage: another stage's are recomputed
+    let own_stage = stage != StageConfig::reference();
+    if own_stage && !a.retune {
+        err!(
+            "[reproduce] {}: the shipped tuning results are the reference stage's; recomputing \
+             them for this stage (minutes)",
+            a.stage
+                .as_deref()
+                .map_or(String::new(), |p| p.display().to_string())
+        );
+    }
+    let tuned_dir = a.tuned_dir.clone().unwrap_or_else(|| {
+        if own_stage {
+            a.out.join("tuned")
+        } else {
+            PathBuf::from(SOURCE_TREE_DIR)
+        }
+    });
     let log = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         let b = indicatif::ProgressBar::new(reproduce::STEPS as u64);
         b.set_style(
@@ -111,10 +142,10 @@ pub fn run(a: &ReproduceArgs) -> CliResult {
     };
     let t0 = std::time::Instant::now();
     let options = ReproduceOptions {
-        retune: if a.retune {
+        retune: if a.retune || own_stage {
             nanoservo::tune::check_budget(nanoservo::Setting::ReproduceTuneBudget, a.tune_budget)?;
             Some((
-                a.tuned_dir.clone(),
+                tuned_dir,
                 RetuneSettings {
                     budget: a.tune_budget,
                     ..RetuneSettings::default()
@@ -128,7 +159,7 @@ pub fn run(a: &ReproduceArgs) -> CliResult {
     if let Log::Bar(b, _) = &log {
         b.finish_and_clear();
     }
-    eprintln!(
+    err!(
         "[reproduce] {} files in {} ({:.1} s)",
         o.files.len(),
         a.out.display(),

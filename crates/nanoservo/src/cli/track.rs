@@ -5,10 +5,9 @@ use clap::Args;
 use nanoservo::analysis::LoopReport;
 use nanoservo::control::{ControllerKind, SensingMode};
 use nanoservo::error::Result;
-use nanoservo::json;
-use nanoservo::learn::{self, LearnKind, LearnOutcome, LearnSpec};
+use nanoservo::learn::{self, LearnOutcome};
 use nanoservo::sim::{RunOutcome, RunSpec, Shape};
-use nanoservo::track::{self, TrackSetup};
+use nanoservo::track::{self, TrackSetup, Tracked};
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -37,7 +36,7 @@ pub struct TrackArgs {
     /// Stage and parameter files.
     #[command(flatten)]
     setup: super::SetupArgs,
-    /// Identified models for the sliding-mode controllers.
+    /// What the controllers are designed from.
     #[command(flatten)]
     design: super::DesignArgs,
     /// Noise seed.
@@ -49,45 +48,29 @@ pub struct TrackArgs {
     /// Write the time series (t, y_ref, y, e, u; SI units: s, m, m, m, V) to this CSV file.
     #[arg(long)]
     csv: Option<PathBuf>,
-    /// Learn a feedforward added to the controller's command: `ilc` (iterative learning, one
-    /// update per period, frozen after the iterations) or `rc` (repetitive control, never
-    /// stops). The metrics then cover the window after the last iteration.
-    #[arg(long, value_parser = choice(&LearnKind::ALL, LearnKind::name))]
-    learn: Option<LearnKind>,
-    /// Learning iterations (periods) before the metrics window [default: 30].
-    #[arg(long, requires = "learn")]
-    iterations: Option<u32>,
-    /// Learning gain: the learning filter is this times the (robust) inverse of the closed
-    /// loop [default: 0.5].
-    #[arg(long, requires = "learn", allow_negative_numbers = true)]
-    learn_gain: Option<f64>,
-    /// Q-filter bandwidth (Hz, where the zero-phase Q-filter is 1/2) [default: the highest
-    /// that keeps |Q (1 - L P_cl)| <= 0.95 on every model of the design].
-    #[arg(long, requires = "learn", allow_negative_numbers = true)]
-    q_bandwidth: Option<f64>,
-}
-
-impl TrackArgs {
-    /// The learning settings, if `--learn` was given.
-    fn learn_spec(&self) -> Option<LearnSpec> {
-        self.learn.map(|kind| {
-            let mut s = LearnSpec::new(kind);
-            if let Some(n) = self.iterations {
-                s.iterations = n;
-            }
-            if let Some(g) = self.learn_gain {
-                s.gain = g;
-            }
-            s.q_bandwidth_hz = self.q_bandwidth;
-            s
-        })
-    }
+    /// Learned feedforward.
+    #[command(flatten)]
+    learning: super::LearnArgs,
 }
 
 pub fn run(a: &TrackArgs) -> CliResult {
-    let params = a.setup.params()?;
-    // the reference first: its errors name the flags
-    super::reference_run(a.freq, a.amplitude, a.reference, &params, a.seed, false)?;
+    let base = a.setup.stage()?;
+    let d = a.design.resolve(&a.setup, &base, &a.setup.stage_name())?;
+    let params = &d.params;
+    // the reference and the design checked, and the trace's size bounded, before running
+    let (spec, _) = super::reference_run(
+        a.freq,
+        a.amplitude,
+        a.reference,
+        params,
+        a.seed,
+        a.csv.is_some(),
+    )?;
+    a.design.check_sensing(a.sensing)?;
+    let learn = a.learning.spec();
+    if a.csv.is_some() {
+        check_csv_size(&spec, &base, learn.as_ref().map_or(0, |l| l.iterations))?;
+    }
     let setup = TrackSetup {
         amplitude_um: a.amplitude,
         shape: a.reference,
@@ -95,27 +78,18 @@ pub fn run(a: &TrackArgs) -> CliResult {
         sensing: a.sensing,
         seed: a.seed,
         record: a.csv.is_some(),
-        learn: a.learn_spec(),
+        learn,
         ..TrackSetup::new(a.controller, a.freq)
     };
-    let base = a.setup.stage()?;
-    base.with_mode1_shift(a.mode1_shift)?;
-    let t = track::run(&setup, &params, &base, &a.design.source()?)?;
+    let t = track::run(&setup, params, &base, &d.stage)?;
     if let Some(path) = &a.csv {
         write_csv(path, &t.outcome)?;
     }
     if a.json {
-        out!("{}", json::track(&t));
+        let obj = nanoservo::json::track(&t, &a.setup.stage_name(), &d.name, d.start.as_ref());
+        out!("{obj}");
     } else {
-        print_human(
-            a,
-            t.amplitude_um,
-            &t.spec,
-            &t.outcome,
-            t.margins.as_ref(),
-            t.order,
-            t.learned.as_ref(),
-        );
+        print_human(a, &t, &d)?;
         for w in &t.warnings {
             out!("  warning     {w}");
         }
@@ -123,7 +97,7 @@ pub fn run(a: &TrackArgs) -> CliResult {
     Ok(())
 }
 
-fn print_learning(l: &LearnOutcome) {
+fn print_learning(l: &LearnOutcome) -> super::CliResult {
     let d = &l.design;
     let c = &d.convergence;
     out!(
@@ -177,6 +151,39 @@ fn print_learning(l: &LearnOutcome) {
     for w in l.warnings() {
         out!("  warning: {w}");
     }
+    Ok(())
+}
+
+/// Most samples `--csv` writes: 2e6 (100 s of loop at 20 kHz), about 170 MB at
+/// [`CSV_ROW_BYTES`]; a run at the simulator's 1e7-sample limit would write 850 MB and hold
+/// five traces of it in memory.
+const MAX_CSV_SAMPLES: f64 = 2e6;
+/// Bytes of one CSV row (`{:.8e}` and `{:.10e}` fields, signs, separators).
+const CSV_ROW_BYTES: f64 = 85.0;
+
+/// Refuse a `--csv` run whose trace would exceed [`MAX_CSV_SAMPLES`] before running it.
+fn check_csv_size(spec: &RunSpec, stage: &nanoservo::stage::StageConfig, learn: u32) -> CliResult {
+    let rate = stage.timing.sample_rate_hz;
+    // a run too long for the simulator is that error (naming --freq), not this one
+    nanoservo::sim::check_run(rate, spec)?;
+    let samples = nanoservo::sim::run_samples(rate, spec) + f64::from(learn) * rate / spec.freq_hz;
+    if samples <= MAX_CSV_SAMPLES {
+        return Ok(());
+    }
+    let show = nanoservo::error::show;
+    Err(super::CliError::Flag {
+        flag: "--csv",
+        value: format!("({} samples)", show(samples.round())),
+        reason: format!(
+            "the time series would be {} samples, about {} MB, above the {} samples \
+             ({} MB) --csv writes: raise --freq, or lower reference.warmup_periods / \
+             measure_periods in --params (or --iterations)",
+            show(samples.round()),
+            show((samples * CSV_ROW_BYTES / 1e6).round()),
+            show(MAX_CSV_SAMPLES),
+            show((MAX_CSV_SAMPLES * CSV_ROW_BYTES / 1e6).round()),
+        ),
+    })
 }
 
 fn write_csv(path: &PathBuf, out: &RunOutcome) -> Result<()> {
@@ -215,21 +222,44 @@ fn fmt_opt(v: Option<f64>, unit: &str, f: Option<f64>) -> String {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn print_human(
-    a: &TrackArgs,
-    amp_um: f64,
-    spec: &RunSpec,
-    out: &RunOutcome,
-    m: Option<&[LoopReport; 3]>,
-    order: Option<usize>,
-    learned: Option<&LearnOutcome>,
-) {
+fn print_human(a: &TrackArgs, t: &Tracked, d: &super::Design) -> super::CliResult {
+    let (amp_um, spec, out) = (t.amplitude_um, &t.spec, &t.outcome);
+    let (m, learned) = (t.margins.as_ref(), t.learned.as_ref());
+    let order = t.order;
     out!(
         "nanoservo track: {} on {}",
         a.controller.name(),
         a.setup.stage_name()
     );
+    if d.name != a.setup.stage_name() {
+        out!("  design from {}", d.name);
+    }
+    super::print_start(d)?;
+    if let Some(dm) = &t.design_model {
+        let hz = |v: &[[f64; 2]]| {
+            v.iter()
+                .filter(|r| r[1] >= 0.0)
+                .map(|r| {
+                    format!(
+                        "{:.1} Hz",
+                        (r[0] * r[0] + r[1] * r[1]).sqrt() / (2.0 * std::f64::consts::PI)
+                    )
+                })
+                .collect::<Vec<_>>()
+        };
+        let zeros = hz(&dm.zeros);
+        out!(
+            "  design      poles at {}, zeros of B(s) {}, static gain {:.4} um/V, delay {} sample(s)",
+            hz(&dm.poles).join(", "),
+            if zeros.is_empty() {
+                "none".to_string()
+            } else {
+                zeros.join(", ")
+            },
+            dm.static_gain_m_per_v * 1e6,
+            dm.delay_samples
+        );
+    }
     out!(
         "  reference   {}, {} Hz, {} um peak ({} um peak-to-peak) about y0 = {:.3} um",
         a.reference.name(),
@@ -267,7 +297,7 @@ fn print_human(
         a.seed
     );
     if let Some(l) = learned {
-        print_learning(l);
+        print_learning(l)?;
     }
     out!(
         "  error       RMS {:.3} %   MAX {:.3} %   (eq. 57, 58; measured position{})",
@@ -297,12 +327,13 @@ fn print_human(
         f.adc_clipped
     );
     if let Some(m) = m {
-        print_margins(m);
+        print_margins(m)?;
     }
+    Ok(())
 }
 
 /// The linearised loop's margins at the three hysteresis slopes.
-pub fn print_margins(m: &[LoopReport; 3]) {
+pub fn print_margins(m: &[LoopReport; 3]) -> super::CliResult {
     out!("  linearised loop (hysteresis slope lowest / at h = 0 / highest):");
     for r in m {
         out!(
@@ -315,4 +346,5 @@ pub fn print_margins(m: &[LoopReport; 3]) {
             if r.stable() { "stable" } else { "UNSTABLE" }
         );
     }
+    Ok(())
 }

@@ -50,9 +50,15 @@ pub struct TuneArgs {
     /// Stage and parameter files.
     #[command(flatten)]
     setup: super::SetupArgs,
-    /// Identified models for the sliding-mode controllers.
+    /// What the controllers are designed and tuned from.
     #[command(flatten)]
     design: super::DesignArgs,
+    /// Demand that every candidate also holds on variants of the stage (its static gain x and
+    /// / 1.25, an extra lag at Nyquist): `auto` (default) demands it of any stage but the
+    /// embedded reference (a stage file, a twin above all, is a model of hardware, and the
+    /// tuned loop must survive the model's error), `on` or `off` always.
+    #[arg(long, value_parser = ["auto", "on", "off"], default_value = "auto")]
+    variants: String,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -100,9 +106,13 @@ fn command_line(a: &TuneArgs, out: &std::path::Path) -> String {
             a.robust_statistic.name()
         ));
     }
+    if a.variants != "auto" {
+        words.push(format!("--variants {}", a.variants));
+    }
     for (flag, path) in [
         ("--stage", &a.setup.stage),
         ("--params", &a.setup.params),
+        ("--design-from", &a.design.design_from),
         ("--design-model", &a.design.design_model),
         ("--hysteresis", &a.design.hysteresis),
     ] {
@@ -115,16 +125,21 @@ fn command_line(a: &TuneArgs, out: &std::path::Path) -> String {
 }
 
 pub fn run(a: &TuneArgs) -> CliResult {
-    let base = a.setup.params()?;
     let stage = a.setup.stage()?;
+    let d = a.design.resolve(&a.setup, &stage, &a.setup.stage_name())?;
+    let base = d.params.clone();
     let spec = TuneSpec {
         robust: a.robust.map(|n| RobustSpec {
             ensemble: EnsembleSpec::new(n, a.spread, a.robust_seed),
             statistic: a.robust_statistic,
         }),
+        hold_on_variants: match a.variants.as_str() {
+            "on" => true,
+            "off" => false,
+            _ => d.stage != nanoservo::stage::StageConfig::reference(),
+        },
         ..TuneSpec::new(a.controller, a.objective, a.freqs.clone(), a.budget)
     };
-    let source = a.design.source()?;
     let bar = if std::io::stderr().is_terminal() && !a.json {
         let b = ProgressBar::new(a.budget as u64);
         b.set_style(
@@ -141,22 +156,26 @@ pub fn run(a: &TuneArgs) -> CliResult {
     let t = tune::tune(
         &spec,
         &base,
-        &stage,
-        &source,
+        nanoservo::control::Setup {
+            plant: &stage,
+            design: &d.stage,
+            source: &nanoservo::control::NO_SOURCE,
+        },
         &DifferentialEvolution { seed: a.seed },
         &|done, total| {
             bar.set_length(total as u64);
             bar.set_position(done as u64);
             let tenth = 10 * done / total.max(1);
             if log && last_tenth.fetch_max(tenth, std::sync::atomic::Ordering::Relaxed) < tenth {
-                eprintln!("[tune] {done}/{total} evaluations");
+                err!("[tune] {done}/{total} evaluations");
             }
         },
     )?;
     bar.finish_and_clear();
     // the tuned loop's margins (linear controllers), on the stage it was tuned on
-    let margins = nanoservo::analysis::controller_margins(a.controller, &t.params, &stage)?;
-    let warnings = a.controller.spec().warnings(&t.params, &stage);
+    let margins =
+        nanoservo::analysis::controller_margins_on(a.controller, &t.params, &d.stage, &stage)?;
+    let warnings = a.controller.spec().warnings(&t.params, &d.stage);
     let robust = t.robust.is_some();
     let (c0, c1) = (t.start.objective(robust), t.tuned.objective(robust));
     let improvement = match (c0, c1) {
@@ -194,6 +213,10 @@ pub fn run(a: &TuneArgs) -> CliResult {
                 "improvement_pct": improvement,
                 "robust": t.robust,
                 "loop": margins,
+                "hold_on_variants": spec.hold_on_variants,
+                "stage": a.setup.stage_name(),
+                "design_from": d.name,
+                "start_scaling": super::start_json(&d),
                 "warnings": warnings,
                 "parameters": t.knobs.iter().map(|(n, v0, v1)| serde_json::json!({"name": n, "start": v0, "tuned": v1})).collect::<Vec<_>>(),
             })
@@ -209,6 +232,10 @@ pub fn run(a: &TuneArgs) -> CliResult {
         a.objective.label(),
         freqs.join(", ")
     );
+    if d.name != a.setup.stage_name() {
+        out!("  design from {}", d.name);
+    }
+    super::print_start(&d)?;
     for (name, v0, v1) in &t.knobs {
         out!("  {name:<36} {v0:>12.5e} -> {v1:>12.5e}");
     }
@@ -247,7 +274,7 @@ pub fn run(a: &TuneArgs) -> CliResult {
         out!("  warning: {w}");
     }
     if let Some(m) = &margins {
-        super::track::print_margins(m);
+        super::track::print_margins(m)?;
     }
     if let Some(o) = &a.out {
         out!("  wrote {}", o.display());

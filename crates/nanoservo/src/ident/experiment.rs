@@ -107,8 +107,9 @@ impl Chirp {
     }
 }
 
-/// Longest record an experiment writes (samples; 2e7 is 17 min at 20 kHz, 320 MB in memory).
-pub const MAX_RECORD_SAMPLES: f64 = 2e7;
+/// Longest record an experiment writes (samples; 4e6 is 200 s at 20 kHz, about 100 MB in
+/// memory and 200 MB of CSV).
+pub const MAX_RECORD_SAMPLES: f64 = 4e6;
 
 fn check_samples(setting: Setting, value: String, samples: f64) -> Result<()> {
     if samples <= MAX_RECORD_SAMPLES {
@@ -118,7 +119,12 @@ fn check_samples(setting: Setting, value: String, samples: f64) -> Result<()> {
             setting,
             value,
             reason: format!(
-                "the record would have {samples:.3e} samples; at most {MAX_RECORD_SAMPLES:e}"
+                "the record would have {} samples; at most {MAX_RECORD_SAMPLES:e}",
+                if samples.is_finite() {
+                    format!("{samples:.3e}")
+                } else {
+                    "more than can be counted".to_string()
+                }
             ),
         })
     }
@@ -259,13 +265,32 @@ pub const LEAD_IN_S: f64 = 0.25;
 /// The record starts and ends at rest, so its whole-record Fourier transform relates `u` and
 /// `y` exactly for the linear part (see [`super::frf::estimate_fourier`]).
 pub fn run_chirp(stage: &StageConfig, seed: u64, chirp: &Chirp) -> Result<(Record, Faults)> {
+    run_chirp_with(stage, seed, chirp, true)
+}
+
+/// [`run_chirp`], or with `precondition` false the same record straight after settling (no
+/// preconditioning sweep and rest: the hysteresis state then drifts through the record, as on
+/// a lab's stage driven without one).
+///
+/// # Errors
+/// As [`run_chirp`].
+pub fn run_chirp_with(
+    stage: &StageConfig,
+    seed: u64,
+    chirp: &Chirp,
+    precondition: bool,
+) -> Result<(Record, Faults)> {
     chirp.validate(stage)?;
     let fs = stage.timing.sample_rate_hz;
     let bias = stage.operating_point.bias_v;
     let sweep = chirp.commands(bias, fs);
     let rest = vec![bias; (rest_duration_s(stage) * fs).round() as usize];
     let lead = vec![bias; (LEAD_IN_S * fs).round() as usize];
-    let pre: Vec<f64> = sweep.iter().chain(&rest).copied().collect();
+    let pre: Vec<f64> = if precondition {
+        sweep.iter().chain(&rest).copied().collect()
+    } else {
+        vec![]
+    };
     let rec: Vec<f64> = lead.iter().chain(&sweep).chain(&rest).copied().collect();
     run_open_loop(stage, seed, bias, &pre, &rec)
 }

@@ -1,19 +1,16 @@
-//! Experiment records: uniformly sampled `t, u, y` as CSV.
+//! Experiment records: uniformly sampled command `u` (amplifier input, V) and output `y`
+//! (sensor, V).
 //!
-//! The format is what a DAQ exports: a header line naming the columns, then one sample per
-//! line. The columns `t` (time, s, uniform and increasing), `u` (command at the amplifier
-//! input, V) and `y` (sensor output, V) may come in any order; other columns are ignored.
-//! Blank lines and lines starting with `#` are skipped. `u_k` is the command written at `t_k`
-//! right after `y_k` was read (the convention of the project's loop and of
-//! `nanoservo experiment`); how many samples later it reaches the DAC is the record's delay,
-//! which [`super::linear_model`] finds or is told.
+//! `nanoservo experiment` writes CSV `t,u,y`; records from a lab's DAQ are read in whatever
+//! layout it exports ([`super::record_format`]: delimiters, comments, headers, units).
+//! `u_k` is the command written at `t_k` right after `y_k` was read (the convention of the
+//! project's loop and of `nanoservo experiment`); how many samples later it reaches the DAC
+//! is the record's delay, which [`super::linear_model`] finds from the data or is told.
 
+use super::record_format::{RecordFormat, SAMPLE_RATE_RANGE_HZ, time_grid};
 use crate::error::{Error, Result};
 use std::io::Write;
 use std::path::Path;
-
-/// Largest deviation of a time stamp from the uniform grid, as a fraction of the sample period.
-pub const TIME_JITTER_TOLERANCE: f64 = 0.01;
 
 /// A uniformly sampled single-input single-output record.
 #[derive(Clone, Debug, PartialEq)]
@@ -29,9 +26,10 @@ pub struct Record {
 }
 
 impl Record {
-    /// Sample rate (Hz).
+    /// Sample rate (Hz): `1/T`, to nine significant digits when it is that close to them (a
+    /// period of 4e-5 s is 25 kHz, not 24999.999999999996 Hz).
     pub fn sample_rate_hz(&self) -> f64 {
-        1.0 / self.sample_period_s
+        super::record_format::snap_rate(1.0 / self.sample_period_s)
     }
 
     /// Number of samples.
@@ -49,83 +47,34 @@ impl Record {
         self.len() as f64 * self.sample_period_s
     }
 
-    /// Read and check a CSV record.
+    /// Read and check a record whose header names `t`, `u` and `y` (or their usual aliases),
+    /// in s and V; any delimiter and layout [`RecordFormat`] reads.
+    ///
+    /// # Errors
+    /// See [`RecordFormat::parse`].
     pub fn from_csv_file(path: &Path) -> Result<Self> {
-        crate::util::file_io::load(path, Self::from_csv_str)
+        RecordFormat::default().read(path).map(|r| r.record)
     }
 
-    /// Parse and check CSV text; `origin` names the source in errors.
+    /// [`Record::from_csv_file`] of text; `origin` names the source in errors.
+    ///
+    /// # Errors
+    /// See [`RecordFormat::parse`].
     pub fn from_csv_str(text: &str, origin: &str) -> Result<Self> {
-        let err = |line: Option<usize>, message: String| Error::Record {
-            file: origin.to_string(),
-            line,
-            message,
-        };
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .map(|(i, l)| (i + 1, l.trim()))
-            .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-        let (header_line, header) = lines
-            .next()
-            .ok_or_else(|| err(None, "empty file: expected a header with t,u,y".into()))?;
-        let names: Vec<&str> = header.split(',').map(|c| c.trim()).collect();
-        let column = |name: &str| -> Result<usize> {
-            names.iter().position(|c| *c == name).ok_or_else(|| {
-                err(
-                    Some(header_line),
-                    format!(
-                        "missing column `{name}` in the header (found: {}); need t, u and y",
-                        names.join(", ")
-                    ),
-                )
-            })
-        };
-        let cols = [column("t")?, column("u")?, column("y")?];
-        let width = names.len();
-        let (mut t, mut u, mut y) = (Vec::new(), Vec::new(), Vec::new());
-        let mut line_of = Vec::new();
-        for (no, line) in lines {
-            let fields: Vec<&str> = line.split(',').map(|c| c.trim()).collect();
-            if fields.len() != width {
-                return Err(err(
-                    Some(no),
-                    format!("{} fields, the header has {width}", fields.len()),
-                ));
-            }
-            let mut vals = [0.0; 3];
-            for (v, (&c, name)) in vals.iter_mut().zip(cols.iter().zip(["t", "u", "y"])) {
-                let raw = fields[c];
-                *v = raw.parse::<f64>().map_err(|_| {
-                    err(
-                        Some(no),
-                        format!("column `{name}`: `{raw}` is not a number"),
-                    )
-                })?;
-                if !v.is_finite() {
-                    return Err(err(
-                        Some(no),
-                        format!("column `{name}`: `{raw}` is not finite"),
-                    ));
-                }
-            }
-            t.push(vals[0]);
-            u.push(vals[1]);
-            y.push(vals[2]);
-            line_of.push(no);
-        }
-        Self::on_grid(&t, u, y, origin, &|k| {
-            (Some(line_of[k]), "column `t`".to_string())
-        })
+        RecordFormat::default()
+            .parse(text, origin)
+            .map(|r| r.record)
     }
 
-    /// A record of sampled arrays (`t` s, `u` V, `y` V, as in a record file), with the checks
-    /// of [`Record::from_csv_str`]; `origin` names the data in errors, which name the array
-    /// and index at fault.
+    /// A record of sampled arrays (`t` s, `u` V, `y` V), with the checks a record file gets
+    /// ([`RecordFormat::parse`]: finite values, increasing time on a uniform grid, a plausible
+    /// sample rate); `origin` names the data in errors, which name the array and index at
+    /// fault.
     ///
     /// # Errors
     /// [`Error::Record`]: arrays of different lengths, fewer than two samples, a value that is
-    /// not finite, time that does not increase or is not uniformly sampled.
+    /// not finite, time that does not increase or is not uniformly sampled, a sample rate
+    /// outside [`SAMPLE_RATE_RANGE_HZ`].
     ///
     /// ```
     /// use nanoservo::ident::Record;
@@ -156,66 +105,58 @@ impl Record {
                 return Err(err(format!("{name}[{k}] = {} is not finite", v[k])));
             }
         }
-        Self::on_grid(t, u.to_vec(), y.to_vec(), origin, &|k| {
-            (None, format!("t[{k}]"))
+        if t.len() < 2 {
+            return Err(err(format!(
+                "{} samples: a record needs at least two",
+                t.len()
+            )));
+        }
+        let at = |k: usize| (None, format!("t[{k}]"), format!("t[{k}]"));
+        let (t0_s, sample_period_s, _, _) = time_grid(t, &at, origin)?;
+        let fs = 1.0 / sample_period_s;
+        let (lo, hi) = SAMPLE_RATE_RANGE_HZ;
+        if !(lo..=hi).contains(&fs) {
+            return Err(err(format!(
+                "t: the times give a sample rate of {} Hz, far from any control loop \
+                 ({lo}-{} Hz): give t in s",
+                crate::error::sig(fs),
+                crate::error::show(hi)
+            )));
+        }
+        Ok(Self {
+            t0_s,
+            sample_period_s,
+            u: u.to_vec(),
+            y: y.to_vec(),
         })
     }
 
-    /// The record of finite samples `t, u, y` once `t` is checked to increase on a uniform
-    /// grid; `at(k)` locates sample `k` in errors (line, and how to name its time).
-    fn on_grid(
-        t: &[f64],
-        u: Vec<f64>,
-        y: Vec<f64>,
-        origin: &str,
-        at: &dyn Fn(usize) -> (Option<usize>, String),
-    ) -> Result<Self> {
-        let err = |line: Option<usize>, message: String| Error::Record {
-            file: origin.to_string(),
-            line,
-            message,
-        };
-        if t.len() < 2 {
-            return Err(err(
-                None,
-                format!("{} samples: a record needs at least two", t.len()),
-            ));
+    /// Write as a LabVIEW-style measurement file: a `.lvm` preamble, a `%` comment, then tab
+    /// separated `X_Value`, `Command`, `Sensor` with time in ms and voltages in mV (what a
+    /// lab's DAQ export looks like; `identify` reads it with `--time-scale 0.001 --u-scale
+    /// 0.001 --y-scale 0.001`). Values to 1e-6 mV (`u`) and 1e-4 mV (`y`).
+    ///
+    /// # Errors
+    /// The file cannot be created or written.
+    pub fn write_labview(&self, path: &Path) -> Result<()> {
+        let mut w = std::io::BufWriter::new(
+            std::fs::File::create(path).map_err(crate::util::file_io::io_error("create", path))?,
+        );
+        let io = crate::util::file_io::io_error("write", path);
+        write!(
+            w,
+            "LabVIEW Measurement\t\r\nWriter_Version\t2\r\nReader_Version\t2\r\nSeparator\tTab\r\n\
+             Decimal_Separator\t.\r\n***End_of_Header***\t\r\n\
+             % channels: X_Value = time (ms), Command = amplifier input (mV), Sensor = capacitive sensor (mV)\r\n\
+             X_Value\tCommand\tSensor\r\n"
+        )
+        .map_err(io)?;
+        let fs = self.sample_rate_hz();
+        for (k, (u, y)) in self.u.iter().zip(&self.y).enumerate() {
+            let t = (self.t0_s + k as f64 / fs) * 1e3;
+            write!(w, "{t:.5}\t{:.6}\t{:.4}\r\n", u * 1e3, y * 1e3).map_err(io)?;
         }
-        for k in 1..t.len() {
-            if t[k] <= t[k - 1] {
-                let (line, name) = at(k);
-                return Err(err(
-                    line,
-                    format!(
-                        "{name}: time {} s does not increase (previous {} s)",
-                        t[k],
-                        t[k - 1]
-                    ),
-                ));
-            }
-        }
-        let n = t.len();
-        let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
-        for k in 0..n {
-            let dev = t[k] - (t[0] + k as f64 * dt);
-            if dev.abs() > TIME_JITTER_TOLERANCE * dt {
-                let (line, name) = at(k);
-                return Err(err(
-                    line,
-                    format!(
-                        "{name}: sampling is not uniform: {} s is {:.3e} s off the grid of \
-                         period {dt:.6e} s (tolerance {} of a period)",
-                        t[k], dev, TIME_JITTER_TOLERANCE
-                    ),
-                ));
-            }
-        }
-        Ok(Self {
-            t0_s: t[0],
-            sample_period_s: dt,
-            u,
-            y,
-        })
+        w.flush().map_err(io)
     }
 
     /// Write as CSV `t,u,y` (s, V, V). Values are written to 1e-9 V (`u`) and 1e-7 V (`y`),

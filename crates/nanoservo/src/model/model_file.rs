@@ -9,6 +9,7 @@
 //! gain = 1.2e24                   # G(s) = gain prod(s - zeros) / prod(s - poles), s in rad/s
 //! poles = [[-36.0, 4498.6], [-36.0, -4498.6], ...]   # [re, im] rad/s, conjugates listed
 //! zeros = [[...], ...]
+//! warnings = []                   # what the identification's checks found (informational)
 //! [fit]                           # informational, not read back
 //! median_rel_error = 0.0004
 //! ```
@@ -20,6 +21,10 @@ use crate::error::{Error, Result};
 use crate::lti::{C64, Zpk};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+
+/// Most poles a model file may give (`identify` fits at most 40; a file written by other
+/// tools may have a few more, not thousands).
+pub const MAX_POLES: usize = 64;
 
 /// Fit figures stored beside the model (informational).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -51,6 +56,13 @@ pub struct ModelFile {
     pub poles: Vec<[f64; 2]>,
     /// Zeros `[re, im]` (rad/s), conjugates listed.
     pub zeros: Vec<[f64; 2]>,
+    /// RMS of the output at rest in the record (V; sensor noise and quantisation), if it had a
+    /// rest: `stage build` takes the sensor noise from it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub output_noise_rms_v: Option<f64>,
+    /// What the identification found that makes the model less trustworthy (informational).
+    #[serde(default)]
+    pub warnings: Vec<String>,
     /// Fit figures.
     pub fit: Option<FitSummary>,
 }
@@ -61,6 +73,25 @@ pub fn pairs(roots: &[C64]) -> Vec<[f64; 2]> {
 }
 
 impl ModelFile {
+    /// A stage's own small-signal chain (amplifier input V to sensor V at the hysteresis slope
+    /// `d - α1` of the centred minor loop) as a model file, with its loop delay.
+    pub fn of_stage(stage: &crate::stage::StageConfig) -> Self {
+        let z = stage.chain_zpk(stage.hysteresis_slopes().1);
+        let fs = stage.timing.sample_rate_hz;
+        ModelFile {
+            sample_rate_hz: fs,
+            delay_samples: stage.timing.computational_delay_samples,
+            fmin_hz: 10f64.min(0.01 * fs),
+            fmax_hz: 1500f64.min(0.4 * fs),
+            gain: z.gain(),
+            poles: pairs(z.poles()),
+            zeros: pairs(z.zeros()),
+            output_noise_rms_v: None,
+            warnings: Vec::new(),
+            fit: None,
+        }
+    }
+
     /// The model as zeros, poles and gain.
     pub fn zpk(&self) -> Zpk {
         let c = |v: &[[f64; 2]]| v.iter().map(|r| C64::new(r[0], r[1])).collect::<Vec<_>>();
@@ -96,7 +127,11 @@ impl ModelFile {
     }
 
     /// Check every value; errors name the field.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] naming the first field at fault.
     pub fn validate(&self, file: &str) -> Result<()> {
+        let show = crate::error::show;
         let bad = |field: &str, value: String, reason: &str| Error::Invalid {
             file: file.to_string(),
             field: field.to_string(),
@@ -106,7 +141,7 @@ impl ModelFile {
         if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz > 0.0) {
             return Err(bad(
                 "sample_rate_hz",
-                self.sample_rate_hz.to_string(),
+                show(self.sample_rate_hz),
                 "must be finite and > 0",
             ));
         }
@@ -114,26 +149,31 @@ impl ModelFile {
         if !(self.fmin_hz.is_finite() && self.fmin_hz > 0.0 && self.fmin_hz < self.fmax_hz) {
             return Err(bad(
                 "fmin_hz",
-                self.fmin_hz.to_string(),
+                show(self.fmin_hz),
                 "must satisfy 0 < fmin_hz < fmax_hz",
             ));
         }
         if !(self.fmax_hz.is_finite() && self.fmax_hz < nyq) {
             return Err(bad(
                 "fmax_hz",
-                self.fmax_hz.to_string(),
-                &format!("must be below Nyquist ({nyq} Hz)"),
+                show(self.fmax_hz),
+                &format!("must be below Nyquist ({} Hz)", show(nyq)),
             ));
         }
         if !(self.gain.is_finite() && self.gain != 0.0) {
-            return Err(bad(
-                "gain",
-                self.gain.to_string(),
-                "must be finite and non-zero",
-            ));
+            return Err(bad("gain", show(self.gain), "must be finite and non-zero"));
         }
         if self.poles.is_empty() {
             return Err(bad("poles", "[]".into(), "at least one pole is needed"));
+        }
+        if self.poles.len() > MAX_POLES {
+            return Err(bad(
+                "poles",
+                format!("{} roots", self.poles.len()),
+                &format!(
+                    "at most {MAX_POLES} poles (a stage model of that order is a fit failure)"
+                ),
+            ));
         }
         if self.zeros.len() >= self.poles.len() {
             return Err(bad(
@@ -147,7 +187,7 @@ impl ModelFile {
                 if !(r[0].is_finite() && r[1].is_finite()) {
                     return Err(bad(
                         &format!("{field}[{i}]"),
-                        format!("[{}, {}]", r[0], r[1]),
+                        format!("[{}, {}]", show(r[0]), show(r[1])),
                         "must be finite",
                     ));
                 }
@@ -156,7 +196,7 @@ impl ModelFile {
         if let Some((i, r)) = self.poles.iter().enumerate().find(|(_, r)| r[0] >= 0.0) {
             return Err(bad(
                 &format!("poles[{i}]"),
-                format!("[{}, {}]", r[0], r[1]),
+                format!("[{}, {}]", show(r[0]), show(r[1])),
                 "a stage model needs every pole in the left half-plane (re < 0); an unstable or \
                  integrating pole is a fit failure: refit with another order or band",
             ));

@@ -22,7 +22,7 @@ use super::protocol::{
     ROBUST_SEED, ROBUST_SPREAD_PCT, SEED, SHOWCASE_FREQ_HZ, TUNE_BUDGET,
 };
 use crate::analysis::ensemble::{EnsembleSpec, EnsembleStats, SampleOutcome, run_ensemble};
-use crate::control::{ControllerKind, DesignSource, Params, SensingMode};
+use crate::control::{ControllerKind, Params, SensingMode, Setup};
 use crate::error::{Error, Result};
 use crate::optimize::DifferentialEvolution;
 use crate::stage::StageConfig;
@@ -628,8 +628,7 @@ fn tune_all(
             let t = tune::tune(
                 &spec,
                 base,
-                stage,
-                &DesignSource::default(),
+                Setup::on(stage),
                 &DifferentialEvolution { seed: s.seed },
                 &|d, total| {
                     done[i].store(d, Ordering::Relaxed);
@@ -694,7 +693,13 @@ fn evaluate(
             let designs: Vec<(ControllerKind, &Params)> =
                 set.iter().map(|(k, p)| (*k, p)).collect();
             let spec = EnsembleSpec::new(s.ensemble_samples, spread, s.ensemble_seed);
-            let e = run_ensemble(&designs, stage, &spec, &[s.ensemble_freq_hz], &|_, _| {})?;
+            let e = run_ensemble(
+                &designs,
+                Setup::on(stage),
+                &spec,
+                &[s.ensemble_freq_hz],
+                &|_, _| {},
+            )?;
             for (st, outcomes) in e.stats.iter().zip(&e.outcomes) {
                 summary.push(record(*kind, spread, st, outcomes));
             }
@@ -813,8 +818,7 @@ pub fn recheck(
             let scored = tune::score(
                 &TuneSpec::new(k, Objective::Max, file.freqs_hz.clone(), file.budget),
                 &params,
-                stage,
-                &DesignSource::default(),
+                Setup::on(stage),
             );
             let recorded = &file.set_of(k).expect("params_of found it").cells;
             let same = scored.cells.len() == recorded.len()

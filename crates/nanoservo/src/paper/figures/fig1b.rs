@@ -59,8 +59,8 @@ pub fn compute(stage: &StageConfig) -> Result<Fig1bData> {
     use crate::ident::{self, Chirp, DelaySpec, LinearSettings};
     let (record, _) = ident::run_chirp(stage, 1, &Chirp::paper())?;
     let settings = LinearSettings {
-        poles: 10,
-        zeros: 4,
+        poles: Some(10),
+        zeros: Some(4),
         fmin_hz: 10.0,
         fmax_hz: 1500.0,
         delay: DelaySpec::Samples(stage.timing.computational_delay_samples),
@@ -136,7 +136,7 @@ pub fn compute(stage: &StageConfig) -> Result<Fig1bData> {
         max_rel_error_vs_truth: sorted[sorted.len() - 1],
         first_mode_hz,
         points_shown: fm.len(),
-        poles_zeros: (settings.poles, settings.zeros),
+        poles_zeros: (model.zpk.poles().len(), model.zpk.zeros().len()),
         median_model_residual_pct: median_abs(model_mag),
         median_truth_residual_pct: median_abs(truth_mag),
         max_model_phase_residual_deg: model_phase.iter().fold(0f64, |m, v| m.max(v.abs())),
