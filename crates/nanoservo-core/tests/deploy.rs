@@ -155,12 +155,12 @@ fn corrupted_and_truncated_images_are_refused() {
         Err(LoadError::BadMagic)
     ));
     let mut bad = image.to_vec();
-    bad[4] = 2;
+    bad[4] = 3;
     assert!(matches!(
         Deployment::from_bytes(&bad),
         Err(LoadError::UnsupportedVersion {
-            found: 2,
-            supported: 1
+            found: 3,
+            supported: 2
         })
     ));
     let mut padded = image.to_vec();
@@ -271,7 +271,7 @@ fn refusals_explain_themselves() {
     assert!(err(&bad).contains("magic `NSVC` missing"));
     let mut bad = image[..n].to_vec();
     bad[4] = 7;
-    assert!(err(&bad).starts_with("export format version 7; this build reads version 1"));
+    assert!(err(&bad).starts_with("export format version 7; this build reads versions 1 to 2"));
     assert!(err(&image[..n - 1]).starts_with(&format!(
         "the header announces {n} bytes but {} were given",
         n - 1

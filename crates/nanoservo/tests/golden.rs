@@ -173,7 +173,11 @@ fn loop_margins_are_pinned() {
             // near-defective pair, radius exp(-zeta w T) = 0.99820): its eigenvalue moves by
             // the square root of rounding in the realisation (3e-7 between two equivalent
             // realisations of the same loop), so it is pinned to 1e-6
-            let tol = if controller == "notch-pid" { 1e-6 } else { 1e-7 };
+            let tol = if controller == "notch-pid" {
+                1e-6
+            } else {
+                1e-7
+            };
             if (r - want[4]).abs() > tol {
                 bad.push(format!(
                     "{controller} loop[{at}].spectral_radius: {r} (pinned {})",

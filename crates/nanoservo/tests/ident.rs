@@ -160,6 +160,21 @@ fn in_band_modes_and_antiresonance_are_recovered() {
     find(m.zpk.zeros(), 980.0, 0.015);
 }
 
+/// Median relative error of an estimate against the exact discrete plant, over its bins.
+fn median_rel(e: &frf::FrfEstimate, truth: &nanoservo::lti::Discretised) -> f64 {
+    let mut r: Vec<f64> = e
+        .freq_hz
+        .iter()
+        .zip(&e.h)
+        .map(|(&f, h)| {
+            let t = truth.freq_response_hz(f).unwrap();
+            (h - t).norm() / t.norm()
+        })
+        .collect();
+    r.sort_by(f64::total_cmp);
+    r[r.len() / 2]
+}
+
 #[test]
 fn whole_record_estimate_of_a_linear_stage_is_exact_and_welch_is_biased_at_the_resonance() {
     // no hysteresis, no noise, 24-bit converters: the whole-record estimate equals the exact
@@ -188,9 +203,16 @@ fn whole_record_estimate_of_a_linear_stage_is_exact_and_welch_is_biased_at_the_r
     let fourier = frf::estimate(&rec, Estimator::Fourier, 10.0, 1500.0, "lin").unwrap();
     let welch = frf::estimate(&rec, Estimator::Welch, 10.0, 1500.0, "lin").unwrap();
     let (ef, ew) = (worst(&fourier), worst(&welch));
+    // measured: whole record 9.0e-5 at worst; Welch 1.94 % at worst (the resonance), median
+    // 3.4e-4: a wrong cross-spectrum (conjugated: the phase flipped) or window is far off both
     assert!(ef < 1e-4, "whole-record estimate: {ef}");
-    // (measured: 2e-5 against 1.9 % at 719 Hz)
-    assert!(ew > 5e-3, "Welch {ew} vs whole-record {ef}");
+    assert!(
+        (0.017..0.022).contains(&ew),
+        "Welch at worst {ew} (measured 1.94 %)"
+    );
+    let mw = median_rel(&welch, &truth);
+    assert!(mw < 4e-4, "Welch median {mw} (measured 3.4e-4)");
+    assert!(median_rel(&fourier, &truth) < 3e-5, "whole-record median");
     let low = fourier.coherence.iter().cloned().fold(1.0, f64::min);
     assert!(low > 0.999, "lowest coherence of noise-free data {low}");
 }
