@@ -212,8 +212,8 @@ impl IdentifiedModel {
     /// let chirp = Chirp { duration_s: 2.0, ..Chirp::paper() };
     /// let (record, _) = run_chirp(&StageConfig::reference(), 1, &chirp)?;
     /// let s = LinearSettings {
-    ///     poles: 2,
-    ///     zeros: 0,
+    ///     poles: Some(2),
+    ///     zeros: Some(0),
     ///     fmin_hz: 10.0,
     ///     fmax_hz: 1500.0,
     ///     delay: DelaySpec::Samples(1),
