@@ -233,15 +233,7 @@ impl<'a> Reader<'a> {
         Self { buf, pos: 0 }
     }
     fn take<const N: usize>(&mut self, field: &'static str) -> Result<[u8; N], LoadError> {
-        let end = self
-            .pos
-            .checked_add(N)
-            .ok_or(LoadError::Truncated { field })?;
-        let b = self
-            .buf
-            .get(self.pos..end)
-            .ok_or(LoadError::Truncated { field })?;
-        self.pos = end;
+        let b = self.slice(field, N)?;
         let mut out = [0u8; N];
         out.copy_from_slice(b);
         Ok(out)

@@ -2,6 +2,7 @@
 //! 10th-order model, against the true plant.
 
 use super::super::plot::{Figure, Legend, Line, Marker, Panel, Series, palette};
+use super::unwrapped_deg;
 use crate::error::Result;
 use crate::lti::C64;
 use crate::stage::StageConfig;
@@ -186,25 +187,6 @@ fn even_picks(freq_hz: &[f64], h: &[C64], n: usize) -> Vec<usize> {
         }
     }
     picks
-}
-
-/// Phases in degrees, unwrapped along the sequence.
-fn unwrapped_deg(h: &[C64]) -> Vec<f64> {
-    let mut out: Vec<f64> = Vec::with_capacity(h.len());
-    let mut off = 0.0;
-    for z in h {
-        let p = z.arg().to_degrees();
-        if let Some(&prev) = out.last() {
-            let d = p + off - prev;
-            if d > 180.0 {
-                off -= 360.0;
-            } else if d < -180.0 {
-                off += 360.0;
-            }
-        }
-        out.push(p + off);
-    }
-    out
 }
 
 /// `100 (|a|/|b| - 1)` (%) and the phase of `a/b` (deg) per point.

@@ -5,7 +5,7 @@
 //! paper; where a control engineer looks first.
 
 use super::super::plot::{Figure, GREY, Legend, Line, Panel, Series};
-use super::look;
+use super::{look, unwrapped_deg};
 use crate::analysis::{self, LoopReport};
 use crate::control::{ControllerKind, Params};
 use crate::error::{Error, Result};
@@ -147,20 +147,7 @@ fn margins_label(c: &LoopCurve) -> String {
 /// The phase of `l` in degrees, unwrapped along the grid and shifted so the lowest frequency
 /// lies in (−360°, 0°].
 fn phase_deg(l: &[C64]) -> Vec<f64> {
-    let mut out: Vec<f64> = Vec::with_capacity(l.len());
-    let mut off = 0.0;
-    for z in l {
-        let p = z.arg().to_degrees();
-        if let Some(&prev) = out.last() {
-            let d = p + off - prev;
-            if d > 180.0 {
-                off -= 360.0;
-            } else if d < -180.0 {
-                off += 360.0;
-            }
-        }
-        out.push(p + off);
-    }
+    let out = unwrapped_deg(l);
     let shift = out.first().map_or(0.0, |p0| -360.0 * (p0 / 360.0).ceil());
     out.iter().map(|p| p + shift).collect()
 }

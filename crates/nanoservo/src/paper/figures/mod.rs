@@ -77,3 +77,22 @@ fn paper_runs(
         })
         .collect()
 }
+
+/// Phases in degrees, unwrapped along the sequence (the figures' frequency-response panels).
+fn unwrapped_deg(h: &[crate::lti::C64]) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::with_capacity(h.len());
+    let mut off = 0.0;
+    for z in h {
+        let p = z.arg().to_degrees();
+        if let Some(&prev) = out.last() {
+            let d = p + off - prev;
+            if d > 180.0 {
+                off -= 360.0;
+            } else if d < -180.0 {
+                off += 360.0;
+            }
+        }
+        out.push(p + off);
+    }
+    out
+}
