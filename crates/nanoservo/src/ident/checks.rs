@@ -21,10 +21,12 @@
 //! not support. The hysteresis fit ([`super::hysteresis_fit`]) adds its own: parameters on
 //! their search bounds, parameters the record cannot determine.
 
+use super::fit::{median, sampling_factor};
 use super::frf::{FrfEstimate, output_drift, rest_samples, starts_and_ends_at_rest};
-use super::linear_model::{IdentifiedModel, LinearSettings, median, sampling_factor};
+use super::identified::IdentifiedModel;
 use super::record::Record;
-use super::structure::far_roots;
+use super::settings::LinearSettings;
+use super::structure::{FAR_ROOT_FACTOR, MAX_AUTO_POLES, ORDER_TOLERANCE, far_roots};
 use crate::error::Error;
 use crate::lti::C64;
 use std::f64::consts::PI;
@@ -509,7 +511,7 @@ pub fn model_findings(m: &IdentifiedModel, est: &FrfEstimate, s: &LinearSettings
             "poles: {} root(s) beyond {} times the band's top (from {:.3e} Hz on) act in band as \
              constants: the data do not determine them",
             far.len(),
-            super::structure::FAR_ROOT_FACTOR,
+            FAR_ROOT_FACTOR,
             far.iter().map(|r| r.norm()).fold(f64::INFINITY, f64::min) / (2.0 * PI)
         )));
     }
@@ -561,8 +563,8 @@ pub fn model_findings(m: &IdentifiedModel, est: &FrfEstimate, s: &LinearSettings
         out.push(Finding::warning(format!(
             "order: no model of at most {} poles fits within {:.0} % of the best weighted \
              error without roots the data do not determine; the best fit is kept",
-            super::structure::MAX_AUTO_POLES,
-            100.0 * super::structure::ORDER_TOLERANCE
+            MAX_AUTO_POLES,
+            100.0 * ORDER_TOLERANCE
         )));
     }
     out

@@ -4,12 +4,16 @@
 
 pub mod checks;
 pub mod experiment;
+pub mod fit;
 pub mod frf;
 pub mod hysteresis_fit;
+pub mod identified;
 pub mod linear_model;
 pub mod record;
 pub mod record_format;
+pub mod settings;
 pub mod structure;
+pub mod time_grid;
 pub mod vector_fit;
 
 pub use experiment::{Chirp, HysteresisCycle, Sweep, run_chirp, run_hysteresis, run_open_loop};

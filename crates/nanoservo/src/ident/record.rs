@@ -2,12 +2,12 @@
 //! (sensor, V).
 //!
 //! `nanoservo experiment` writes CSV `t,u,y`; records from a lab's DAQ are read in whatever
-//! layout it exports ([`super::record_format`]: delimiters, comments, headers, units).
+//! layout it exports (the `record_format` module: delimiters, comments, headers, units).
 //! `u_k` is the command written at `t_k` right after `y_k` was read (the convention of the
 //! project's loop and of `nanoservo experiment`); how many samples later it reaches the DAC
-//! is the record's delay, which [`super::linear_model`] finds from the data or is told.
+//! is the record's delay, which the linear identification finds from the data or is told.
 
-use super::record_format::{RecordFormat, SAMPLE_RATE_RANGE_HZ, time_grid};
+use super::time_grid::{SAMPLE_RATE_RANGE_HZ, snap_rate, time_grid};
 use crate::error::{Error, Result};
 use std::io::Write;
 use std::path::Path;
@@ -29,7 +29,7 @@ impl Record {
     /// Sample rate (Hz): `1/T`, to nine significant digits when it is that close to them (a
     /// period of 4e-5 s is 25 kHz, not 24999.999999999996 Hz).
     pub fn sample_rate_hz(&self) -> f64 {
-        super::record_format::snap_rate(1.0 / self.sample_period_s)
+        snap_rate(1.0 / self.sample_period_s)
     }
 
     /// Number of samples.
@@ -47,27 +47,8 @@ impl Record {
         self.len() as f64 * self.sample_period_s
     }
 
-    /// Read and check a record whose header names `t`, `u` and `y` (or their usual aliases),
-    /// in s and V; any delimiter and layout [`RecordFormat`] reads.
-    ///
-    /// # Errors
-    /// See [`RecordFormat::parse`].
-    pub fn from_csv_file(path: &Path) -> Result<Self> {
-        RecordFormat::default().read(path).map(|r| r.record)
-    }
-
-    /// [`Record::from_csv_file`] of text; `origin` names the source in errors.
-    ///
-    /// # Errors
-    /// See [`RecordFormat::parse`].
-    pub fn from_csv_str(text: &str, origin: &str) -> Result<Self> {
-        RecordFormat::default()
-            .parse(text, origin)
-            .map(|r| r.record)
-    }
-
     /// A record of sampled arrays (`t` s, `u` V, `y` V), with the checks a record file gets
-    /// ([`RecordFormat::parse`]: finite values, increasing time on a uniform grid, a plausible
+    /// (`RecordFormat::parse`: finite values, increasing time on a uniform grid, a plausible
     /// sample rate); `origin` names the data in errors, which name the array and index at
     /// fault.
     ///

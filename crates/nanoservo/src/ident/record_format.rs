@@ -21,15 +21,14 @@
 //!   [`CONVERTER_RANGE_V`] (mV read as V) is an error naming the column and the likely scale.
 
 use super::record::Record;
+use super::time_grid::{record_err, time_grid};
 use crate::error::{Error, Result, Setting};
+use std::path::Path;
 
-/// Largest deviation of a time stamp from the least-squares uniform grid, as a fraction of
-/// the sample period: a quarter period keeps every sample in its own slot of the grid.
-pub const JITTER_TOLERANCE: f64 = 0.25;
+pub use super::time_grid::{JITTER_TOLERANCE, SAMPLE_RATE_RANGE_HZ, snap_rate};
+
 /// RMS timestamp jitter (fraction of a period) above which a warning says so.
 pub const JITTER_WARNING: f64 = 0.02;
-/// Sample rates a record may have (Hz): the loop rates a stage file accepts.
-pub const SAMPLE_RATE_RANGE_HZ: (f64, f64) = (100.0, 1.0e7);
 /// Largest magnitude of a command or output after scaling (V): no data converter's range
 /// exceeds it (the common ones are ±10 V).
 pub const CONVERTER_RANGE_V: f64 = 30.0;
@@ -343,14 +342,6 @@ fn detect_delimiter(lines: &[(usize, String)]) -> Option<(Delimiter, usize)> {
         }
     }
     best.map(|(d, w, _)| (d, w))
-}
-
-fn record_err(file: &str, line: Option<usize>, message: String) -> Error {
-    Error::Record {
-        file: file.to_string(),
-        line,
-        message,
-    }
 }
 
 /// Which role a column plays.
@@ -886,100 +877,30 @@ impl RecordFormat {
     ///
     /// # Errors
     /// The file cannot be read, or see [`RecordFormat::parse`].
-    pub fn read(&self, path: &std::path::Path) -> Result<ReadRecord> {
+    pub fn read(&self, path: &Path) -> Result<ReadRecord> {
         self.validate()?;
         crate::util::file_io::load(path, |text, origin| self.parse(text, origin))
     }
 }
 
-/// A period whose rate is within 1e-9 of a rate of nine significant digits (25 kHz from
-/// timestamps printed as multiples of 4e-5 s) is that rate's: the least-squares slope of
-/// printed timestamps carries their rounding.
-fn snap_period(dt: f64) -> f64 {
-    1.0 / snap_rate(1.0 / dt)
-}
+/// Reading a record file: the layout [`RecordFormat::default`] finds.
+impl Record {
+    /// Read and check a record whose header names `t`, `u` and `y` (or their usual aliases),
+    /// in s and V; any delimiter and layout [`RecordFormat`] reads.
+    ///
+    /// # Errors
+    /// See [`RecordFormat::parse`].
+    pub fn from_csv_file(path: &Path) -> Result<Self> {
+        RecordFormat::default().read(path).map(|r| r.record)
+    }
 
-/// A rate within 1e-9 of a rate of nine significant digits is that rate.
-pub fn snap_rate(fs: f64) -> f64 {
-    if !(fs.is_finite() && fs > 0.0) {
-        return fs;
+    /// [`Record::from_csv_file`] of text; `origin` names the source in errors.
+    ///
+    /// # Errors
+    /// See [`RecordFormat::parse`].
+    pub fn from_csv_str(text: &str, origin: &str) -> Result<Self> {
+        RecordFormat::default()
+            .parse(text, origin)
+            .map(|r| r.record)
     }
-    let mag = 10f64.powf(fs.log10().floor() - 8.0);
-    let round = (fs / mag).round() * mag;
-    if ((round - fs) / fs).abs() < 1e-9 {
-        round
-    } else {
-        fs
-    }
-}
-
-/// `(t0, period, rms and largest deviation in periods)` of increasing timestamps on a uniform
-/// grid (least-squares line through `t` against the sample number); `at(k)` locates sample
-/// `k` in errors: its line, how to name its time (`column `t``, `t[3]`) and where it is
-/// (`line 7`, `t[3]`).
-pub(crate) fn time_grid(
-    t: &[f64],
-    at: &dyn Fn(usize) -> (Option<usize>, String, String),
-    origin: &str,
-) -> Result<(f64, f64, f64, f64)> {
-    for k in 1..t.len() {
-        if t[k] <= t[k - 1] {
-            let (line, name, _) = at(k);
-            return Err(record_err(
-                origin,
-                line,
-                format!(
-                    "{name}: time {} does not increase (previous {})",
-                    t[k],
-                    t[k - 1]
-                ),
-            ));
-        }
-    }
-    let n = t.len() as f64;
-    let km = (n - 1.0) / 2.0;
-    let tm = t.iter().sum::<f64>() / n;
-    let (mut sxy, mut sxx) = (0.0, 0.0);
-    for (k, &v) in t.iter().enumerate() {
-        let x = k as f64 - km;
-        sxy += x * (v - tm);
-        sxx += x * x;
-    }
-    let dt = snap_period(sxy / sxx);
-    let t0 = tm - km * dt;
-    let (mut ss, mut worst, mut worst_k) = (0.0f64, 0.0f64, 0);
-    for (k, &v) in t.iter().enumerate() {
-        let dev = (v - (t0 + k as f64 * dt)) / dt;
-        ss += dev * dev;
-        if dev.abs() > worst {
-            worst = dev.abs();
-            worst_k = k;
-        }
-    }
-    if worst > JITTER_TOLERANCE {
-        // a missing sample shows as a step of two periods
-        let gap = (1..t.len())
-            .map(|k| (t[k] - t[k - 1]) / dt)
-            .enumerate()
-            .find(|(_, g)| *g > 1.5);
-        let why = match gap {
-            Some((k, g)) => format!(
-                "a gap of {g:.2} periods before {} (samples missing?)",
-                at(k + 1).2
-            ),
-            None => format!("time {} is {:.2} periods off the grid", t[worst_k], worst),
-        };
-        let (line, name, _) = at(worst_k);
-        return Err(record_err(
-            origin,
-            line,
-            format!(
-                "{name}: sampling is not uniform: {why} of period {} (tolerance {} of \
-                 a period)",
-                crate::error::show(dt),
-                JITTER_TOLERANCE
-            ),
-        ));
-    }
-    Ok((t0, dt, (ss / n).sqrt(), worst))
 }

@@ -20,10 +20,10 @@
 //! then fitted at it. All fits of the selection use at most [`SCAN_POINTS`] evenly decimated
 //! bins; the chosen structure is then fitted on every bin.
 
+use super::fit::{fit_structure, median, median_rel_error};
 use super::frf::FrfEstimate;
-use super::linear_model::{
-    DelaySpec, LinearSettings, cancelling_pairs, fit_structure, median, median_rel_error,
-};
+use super::identified::{Tried, cancelling_pairs};
+use super::settings::{DelaySpec, LinearSettings};
 use super::vector_fit::VectorFit;
 use crate::error::{Error, Result};
 use crate::lti::{C64, Zpk};
@@ -51,23 +51,6 @@ pub const MAX_RELATIVE_DEGREE: usize = 6;
 pub const FAR_ROOT_FACTOR: f64 = 100.0;
 /// The generous structure of step 1 when the orders are open (the paper's 10th-order model).
 pub const REFERENCE_ORDER: (usize, usize) = (10, 4);
-
-/// One structure the selection fitted.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Tried {
-    /// Poles.
-    pub poles: usize,
-    /// Zeros.
-    pub zeros: usize,
-    /// Delay (samples).
-    pub delay_samples: u32,
-    /// `Σ w² |G - H|²` on the decimated bins (`None`: the fit failed).
-    pub weighted_sse: Option<f64>,
-    /// Median relative error against the estimate on the decimated bins.
-    pub median_rel_error: Option<f64>,
-    /// No near-cancelling pole-zero pair and no far root.
-    pub clean: bool,
-}
 
 /// The chosen structure.
 #[derive(Clone, Debug)]

@@ -62,26 +62,6 @@ pub struct HysteresisFile {
 }
 
 impl HysteresisFile {
-    /// A stage's own element in record units ([`crate::stage::StageConfig::element_in_record_units`]),
-    /// at its bias with no offset.
-    ///
-    /// # Errors
-    /// The stage's element is not in the bounded class.
-    pub fn of_stage(stage: &crate::stage::StageConfig) -> std::result::Result<Self, ParamError> {
-        let p = stage.element_in_record_units()?;
-        Ok(HysteresisFile {
-            d: p.d(),
-            alpha1: p.alpha1(),
-            alpha2: p.alpha2(),
-            alpha3: p.alpha3(),
-            offset_v: 0.0,
-            u0_v: stage.operating_point.bias_v,
-            h0_v: 0.0,
-            warnings: Vec::new(),
-            fit: None,
-        })
-    }
-
     /// The element's parameters.
     pub fn params(&self) -> BoucWenParams {
         BoucWenParams::new(self.d, self.alpha1, self.alpha2, self.alpha3)

@@ -73,25 +73,6 @@ pub fn pairs(roots: &[C64]) -> Vec<[f64; 2]> {
 }
 
 impl ModelFile {
-    /// A stage's own small-signal chain (amplifier input V to sensor V at the hysteresis slope
-    /// `d - α1` of the centred minor loop) as a model file, with its loop delay.
-    pub fn of_stage(stage: &crate::stage::StageConfig) -> Self {
-        let z = stage.chain_zpk(stage.hysteresis_slopes().1);
-        let fs = stage.timing.sample_rate_hz;
-        ModelFile {
-            sample_rate_hz: fs,
-            delay_samples: stage.timing.computational_delay_samples,
-            fmin_hz: 10f64.min(0.01 * fs),
-            fmax_hz: 1500f64.min(0.4 * fs),
-            gain: z.gain(),
-            poles: pairs(z.poles()),
-            zeros: pairs(z.zeros()),
-            output_noise_rms_v: None,
-            warnings: Vec::new(),
-            fit: None,
-        }
-    }
-
     /// The model as zeros, poles and gain.
     pub fn zpk(&self) -> Zpk {
         let c = |v: &[[f64; 2]]| v.iter().map(|r| C64::new(r[0], r[1])).collect::<Vec<_>>();

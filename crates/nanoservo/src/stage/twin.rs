@@ -23,6 +23,7 @@ use super::config::StageConfig;
 use crate::error::{Error, Result, Setting};
 use crate::lti::{C64, CANCELLATION_THRESHOLD};
 use crate::model::{HysteresisFile, ModelFile};
+use nanoservo_core::ParamError;
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 
@@ -450,4 +451,49 @@ pub fn build(
         toml: t,
         warnings,
     })
+}
+
+/// The other way: a stage's own chain as the files identification would write for it (the
+/// exact description a twin of the stage is built from).
+impl ModelFile {
+    /// A stage's own small-signal chain (amplifier input V to sensor V at the hysteresis slope
+    /// `d - α1` of the centred minor loop) as a model file, with its loop delay.
+    pub fn of_stage(stage: &StageConfig) -> Self {
+        let z = stage.chain_zpk(stage.hysteresis_slopes().1);
+        let fs = stage.timing.sample_rate_hz;
+        ModelFile {
+            sample_rate_hz: fs,
+            delay_samples: stage.timing.computational_delay_samples,
+            fmin_hz: 10f64.min(0.01 * fs),
+            fmax_hz: 1500f64.min(0.4 * fs),
+            gain: z.gain(),
+            poles: crate::model::model_file::pairs(z.poles()),
+            zeros: crate::model::model_file::pairs(z.zeros()),
+            output_noise_rms_v: None,
+            warnings: Vec::new(),
+            fit: None,
+        }
+    }
+}
+
+impl HysteresisFile {
+    /// A stage's own element in record units ([`StageConfig::element_in_record_units`]),
+    /// at its bias with no offset.
+    ///
+    /// # Errors
+    /// The stage's element is not in the bounded class.
+    pub fn of_stage(stage: &StageConfig) -> std::result::Result<Self, ParamError> {
+        let p = stage.element_in_record_units()?;
+        Ok(HysteresisFile {
+            d: p.d(),
+            alpha1: p.alpha1(),
+            alpha2: p.alpha2(),
+            alpha3: p.alpha3(),
+            offset_v: 0.0,
+            u0_v: stage.operating_point.bias_v,
+            h0_v: 0.0,
+            warnings: Vec::new(),
+            fit: None,
+        })
+    }
 }
