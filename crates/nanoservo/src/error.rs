@@ -294,7 +294,7 @@ impl std::fmt::Display for Setting {
             Setting::Sensing => "sensing mode",
             Setting::DesignModel => "identified design model",
             Setting::Hysteresis => "identified hysteresis element",
-            Setting::DesignOrder => "design order",
+            Setting::DesignOrder => "design order, smc.measured_order",
             Setting::TuneFrequencies => "tuning frequencies",
             Setting::TuneBudget => "tuning budget",
             Setting::ReproduceTuneBudget => "tuning budget of the reproduction",

@@ -24,6 +24,7 @@ use crate::error::{Error, Result, Setting};
 use crate::optimize::Optimizer;
 use crate::sim::{self, RunSpec};
 use crate::stage::StageConfig;
+use crate::stage::twin::BAND_OVER_FIRST_MODE;
 use rayon::prelude::*;
 
 /// Which metric to minimise.
@@ -139,12 +140,32 @@ impl TuneSpec {
 /// Static-gain factor of the robustness variants (`x 1.25` and `/ 1.25`: 1.9 dB).
 pub const ROBUST_GAIN: f64 = 1.25;
 
+/// Where the probe modes of [`robust_variants`] sit, as multiples of the band top
+/// ([`crate::stage::Mechanics::known_to_hz`]): half-octave steps from twice the band's top,
+/// those below [`PROBE_NYQUIST_FRACTION`] of Nyquist. Nearer the band a lightly damped mode
+/// shows in it (its flank and phase) and is fitted: stage D's 1.8 kHz mode is identified from
+/// a chirp to 1.5 kHz.
+pub const PROBE_MODE_FACTORS: [f64; 4] = [2.0, 2.83, 4.0, 5.66];
+/// Probe modes stop below this fraction of Nyquist (a mode closer to it aliases onto the
+/// band's top and is the lag variant's business).
+pub const PROBE_NYQUIST_FRACTION: f64 = 0.9;
+/// The probe's anti-resonance sits this fraction below its mode: a mode of small residue
+/// (`(f_z/f_p)^2 = 0.81`, a 1.8 dB step), as the modes above the first are on a nearly
+/// collocated stack axis (the reference stage's), a 16 dB peak at the damping of the stage's
+/// least damped mode (1.5 %).
+pub const PROBE_ANTIRESONANCE_RATIO: f64 = 0.9;
+
 /// Variants of a stage a loop tuned with [`TuneSpec::hold_on_variants`] must also hold on: its
 /// static gain times and over [`ROBUST_GAIN`], and an extra first-order lag at the Nyquist
 /// frequency (a model's error grows above its band: the lag is 27° at half of Nyquist, a third
-/// of a sample there).
+/// of a sample there). For a stage whose modes are known only to a frequency (a twin:
+/// [`crate::stage::Mechanics::known_to_hz`]), also one variant per probe mode above it
+/// ([`PROBE_MODE_FACTORS`]): a mode the chirp did not reach, with an anti-resonance
+/// [`PROBE_ANTIRESONANCE_RATIO`] below it and the damping of the stage's least damped mode.
+/// This is a probe, not a proof: a mode between the probes, or of a larger residue, is only
+/// seen by a chirp that covers it.
 pub fn robust_variants(stage: &StageConfig) -> Vec<StageConfig> {
-    let mut out = Vec::new();
+    let mut out = probe_mode_variants(stage);
     for f in [ROBUST_GAIN, 1.0 / ROBUST_GAIN] {
         let mut s = stage.clone();
         s.mechanics.dc_gain *= f;
@@ -157,6 +178,91 @@ pub fn robust_variants(stage: &StageConfig) -> Vec<StageConfig> {
     s.amplifier.bandwidth_hz = 1.0 / (1.0 / bw + 1.0 / nyquist);
     out.push(s);
     out
+}
+
+/// The probe-mode variants of [`robust_variants`] (none for a stage whose file lists every
+/// mode), at the frequencies returned by [`probe_mode_frequencies_hz`].
+fn probe_mode_variants(stage: &StageConfig) -> Vec<StageConfig> {
+    let zeta = stage
+        .mechanics
+        .modes
+        .iter()
+        .map(|m| m.zeta)
+        .fold(f64::INFINITY, f64::min);
+    probe_mode_frequencies_hz(stage)
+        .into_iter()
+        .map(|f| {
+            let mut s = stage.clone();
+            let m = &mut s.mechanics;
+            m.modes.push(crate::stage::Mode { freq_hz: f, zeta });
+            m.antiresonances.push(crate::stage::Mode {
+                freq_hz: PROBE_ANTIRESONANCE_RATIO * f,
+                zeta,
+            });
+            m.known_to_hz = None;
+            s
+        })
+        .collect()
+}
+
+/// Frequencies of the probe modes of [`robust_variants`] (Hz): [`PROBE_MODE_FACTORS`] times
+/// the band top, below [`PROBE_NYQUIST_FRACTION`] of Nyquist; empty when the stage's modes
+/// are all known.
+pub fn probe_mode_frequencies_hz(stage: &StageConfig) -> Vec<f64> {
+    let Some(top) = stage.mechanics.known_to_hz else {
+        return vec![];
+    };
+    let limit = PROBE_NYQUIST_FRACTION * 0.5 * stage.timing.sample_rate_hz;
+    PROBE_MODE_FACTORS
+        .iter()
+        .map(|k| k * top)
+        .filter(|&f| f < limit)
+        .collect()
+}
+
+/// What a tuning on `stage` cannot vouch for: a stage whose modes are known only to a band
+/// that stops short of [`BAND_OVER_FIRST_MODE`] times its first mode (a twin from a chirp
+/// that ended near its first mode). Its figures are the model's; modes above the band, which
+/// the loop's crossover region reaches, can make them worse on the hardware (on a stage with a
+/// second mode at 3 times the first, a proposed controller tuned on a twin from a chirp to 1.4
+/// times the first holds, but at several times the twin's MAX). `probes`: the loop was checked
+/// against the probe modes ([`robust_variants`]).
+pub fn model_band_warnings(stage: &StageConfig, probes: bool) -> Vec<String> {
+    let (Some(top), Some(first)) = (
+        stage.mechanics.known_to_hz,
+        stage
+            .mechanics
+            .modes
+            .iter()
+            .map(|m| m.freq_hz)
+            .reduce(f64::min),
+    ) else {
+        return vec![];
+    };
+    if top >= BAND_OVER_FIRST_MODE * first * (1.0 - 1e-9) {
+        return vec![];
+    }
+    let checked = if probes && !probe_mode_frequencies_hz(stage).is_empty() {
+        let f: Vec<String> = probe_mode_frequencies_hz(stage)
+            .iter()
+            .map(|f| format!("{f:.0}"))
+            .collect();
+        format!(
+            "the loop was checked to hold with a probe mode at {} Hz",
+            f.join(", ")
+        )
+    } else {
+        "the loop was not checked against any mode above the band".to_string()
+    };
+    vec![format!(
+        "band: the stage's modes are known only to {} Hz, {:.2} times its first mode ({} Hz): \
+         the tuned figures are the model's, and modes above the band can make them worse on \
+         the hardware ({checked}); identify from a chirp to at least {} Hz",
+        crate::error::sig(top),
+        top / first,
+        crate::error::sig(first),
+        crate::error::sig(BAND_OVER_FIRST_MODE * first)
+    )]
 }
 
 /// Metrics of one parameter set.

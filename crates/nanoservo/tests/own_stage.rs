@@ -557,3 +557,164 @@ fn table1_reports_loops_that_do_not_hold_as_such() {
         "{out}"
     );
 }
+
+/// Stage E: stage D with its first mode at 1.05 kHz and its second at 3.2 kHz beside a
+/// 2.9 kHz anti-resonance, so that the default chirp (to 1.5 kHz, 1.43 times the first mode)
+/// sees one mode and nothing of the roll-off region beyond it.
+fn stage_e_toml() -> String {
+    let d = nanoservo::stage::EXAMPLE_STAGES_TOML
+        .iter()
+        .find(|(n, _)| *n == "stage_d")
+        .unwrap()
+        .1;
+    let e = d
+        .replace(
+            "freq_hz = 560.0, zeta = 0.015",
+            "freq_hz = 1050.0, zeta = 0.015",
+        )
+        .replace(
+            "freq_hz = 1800.0, zeta = 0.03",
+            "freq_hz = 3200.0, zeta = 0.03",
+        )
+        .replace(
+            "freq_hz = 1500.0, zeta = 0.02",
+            "freq_hz = 2900.0, zeta = 0.02",
+        );
+    assert_ne!(e, d);
+    e
+}
+
+#[test]
+fn probe_modes_stand_above_the_band_of_a_stage_known_only_to_it() {
+    let mut st = stage_d();
+    // a stage's own file lists every mode: no probe
+    assert!(nanoservo::tune::probe_mode_frequencies_hz(&st).is_empty());
+    assert_eq!(nanoservo::tune::robust_variants(&st).len(), 3);
+    st.mechanics.known_to_hz = Some(1500.0);
+    // half-octave steps from twice the band's top, below 0.9 x Nyquist (11.25 kHz at 25 kHz)
+    let f = nanoservo::tune::probe_mode_frequencies_hz(&st);
+    let expected = [3000.0, 4245.0, 6000.0, 8490.0];
+    assert_eq!(f.len(), expected.len(), "{f:?}");
+    for (a, b) in f.iter().zip(expected) {
+        assert!((a - b).abs() < 1e-9, "{f:?}");
+    }
+    let v = nanoservo::tune::robust_variants(&st);
+    assert_eq!(v.len(), 3 + expected.len());
+    let zeta = 0.015; // stage D's least damped mode
+    for (s, fp) in v.iter().zip(expected) {
+        let m = &s.mechanics;
+        assert_eq!(m.modes.len(), st.mechanics.modes.len() + 1);
+        let added = m.modes.last().unwrap();
+        let anti = m.antiresonances.last().unwrap();
+        assert!((added.freq_hz - fp).abs() < 1e-9 && added.zeta == zeta);
+        assert!((anti.freq_hz - 0.9 * fp).abs() < 1e-9 && anti.zeta == zeta);
+        // the probe's static gain is the stage's: the pair's gains cancel at DC
+        let (g, g0) = (s.mechanics_zpk(), st.mechanics_zpk());
+        let dc = |z: &Zpk| z.eval(C64::new(0.0, 0.0)).re;
+        assert!((dc(&g) / dc(&g0) - 1.0).abs() < 1e-12);
+        assert_eq!(m.known_to_hz, None);
+    }
+}
+
+#[test]
+fn a_twin_from_a_chirp_that_stops_near_the_first_mode_says_so_and_its_loops_hold() {
+    // without the probe modes, the proposed controller tuned on this twin lost the loop on the
+    // true stage (|e| 8.2 um at 0.12 s) with no warning anywhere
+    let dir = scratch_dir();
+    let path = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    let e_file = crate::scratch_file("own_stage_e.toml", &stage_e_toml());
+    let e = e_file.to_str().unwrap();
+    let cli = |args: &[&str]| {
+        let (code, out, err) = run_cli(args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        out
+    };
+    cli(&[
+        "experiment",
+        "chirp",
+        "--stage",
+        e,
+        "--out",
+        &path("e_c.csv"),
+    ]);
+    cli(&[
+        "experiment",
+        "hysteresis",
+        "--stage",
+        e,
+        "--out",
+        &path("e_h.csv"),
+    ]);
+    cli(&[
+        "identify",
+        "--data",
+        &path("e_c.csv"),
+        "--out",
+        &path("e_m.toml"),
+    ]);
+    cli(&[
+        "identify-hysteresis",
+        "--data",
+        &path("e_h.csv"),
+        "--out",
+        &path("e_bw.toml"),
+    ]);
+    let built = cli(&[
+        "stage",
+        "build",
+        "--model",
+        &path("e_m.toml"),
+        "--hysteresis",
+        &path("e_bw.toml"),
+        "--out",
+        &path("e_twin.toml"),
+        "--amp-gain",
+        "15",
+        "--amp-range",
+        "-30,150",
+        "--sensor-v-per-um",
+        "0.1",
+    ]);
+    assert!(
+        built.contains("warning     band:") && built.contains("1.43 times its first mode"),
+        "{built}"
+    );
+    let twin = StageConfig::from_file(&dir.join("e_twin.toml")).unwrap();
+    assert_eq!(twin.mechanics.known_to_hz, Some(1500.0));
+    let t = json(&cli(&[
+        "tune",
+        "--stage",
+        &path("e_twin.toml"),
+        "--controller",
+        "fotsmc",
+        "--budget",
+        "60",
+        "--json",
+        "--out",
+        &path("e_fotsmc.toml"),
+    ]));
+    let w = t["warnings"].as_array().unwrap();
+    assert!(
+        w.iter().any(|w| w.as_str().unwrap().starts_with("band:")),
+        "{w:?}"
+    );
+    assert_eq!(t["probe_modes_hz"].as_array().unwrap().len(), 4);
+    let r = json(&cli(&[
+        "track",
+        "--stage",
+        e,
+        "--design-from",
+        &path("e_twin.toml"),
+        "--params",
+        &path("e_fotsmc.toml"),
+        "--controller",
+        "fotsmc",
+        "--freq",
+        "50",
+        "--json",
+    ]));
+    // the loop holds on the true stage (measured 1.31 %), at several times the twin's figure
+    // (0.29 %): what the warning says
+    let actual = r["max_pct"].as_f64().unwrap();
+    assert!(actual < 2.0, "{actual}");
+}

@@ -54,7 +54,8 @@ pub struct TuneArgs {
     #[command(flatten)]
     design: super::DesignArgs,
     /// Demand that every candidate also holds on variants of the stage (its static gain x and
-    /// / 1.25, an extra lag at Nyquist): `auto` (default) demands it of any stage but the
+    /// / 1.25, an extra lag at Nyquist, and for a stage known only to a band, such as a twin,
+    /// a probe mode at each of 2-5.66 times the band's top): `auto` (default) demands it of any stage but the
     /// embedded reference (a stage file, a twin above all, is a model of hardware, and the
     /// tuned loop must survive the model's error), `on` or `off` always.
     #[arg(long, value_parser = ["auto", "on", "off"], default_value = "auto")]
@@ -175,7 +176,13 @@ pub fn run(a: &TuneArgs) -> CliResult {
     // the tuned loop's margins (linear controllers), on the stage it was tuned on
     let margins =
         nanoservo::analysis::controller_margins_on(a.controller, &t.params, &d.stage, &stage)?;
-    let warnings = a.controller.spec().warnings(&t.params, &d.stage);
+    let mut warnings = a.controller.spec().warnings(&t.params, &d.stage);
+    warnings.extend(tune::model_band_warnings(&stage, spec.hold_on_variants));
+    let probes_hz = if spec.hold_on_variants {
+        tune::probe_mode_frequencies_hz(&stage)
+    } else {
+        vec![]
+    };
     let robust = t.robust.is_some();
     let (c0, c1) = (t.start.objective(robust), t.tuned.objective(robust));
     let improvement = match (c0, c1) {
@@ -214,6 +221,7 @@ pub fn run(a: &TuneArgs) -> CliResult {
                 "robust": t.robust,
                 "loop": margins,
                 "hold_on_variants": spec.hold_on_variants,
+                "probe_modes_hz": probes_hz,
                 "stage": a.setup.stage_name(),
                 "design_from": d.name,
                 "start_scaling": super::start_json(&d),
@@ -238,6 +246,14 @@ pub fn run(a: &TuneArgs) -> CliResult {
     super::print_start(&d)?;
     for (name, v0, v1) in &t.knobs {
         out!("  {name:<36} {v0:>12.5e} -> {v1:>12.5e}");
+    }
+    if !probes_hz.is_empty() {
+        let f: Vec<String> = probes_hz.iter().map(|f| format!("{f:.0}")).collect();
+        out!(
+            "  probes      the loop must hold with a mode at {} Hz (the stage is known to {} Hz)",
+            f.join(", "),
+            stage.mechanics.known_to_hz.unwrap_or(f64::NAN)
+        );
     }
     out!("  start  {}", fmt_cells(&t.start));
     out!("  tuned  {}", fmt_cells(&t.tuned));

@@ -127,6 +127,13 @@ pub struct Mechanics {
     /// fewer than poles.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub real_zeros_hz: Vec<f64>,
+    /// Highest frequency the lists above are known to (Hz): for a stage built from an
+    /// identified model (a twin), the top of the model's band. Above it the hardware may have
+    /// modes the file does not list, and tuning on the stage checks the loop against one
+    /// ([`crate::tune::robust_variants`]). `None`: the description is complete (a stage's own
+    /// file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub known_to_hz: Option<f64>,
 }
 
 /// Capacitive sensor: first-order low-pass, white noise at the sampling instant.
@@ -392,6 +399,9 @@ impl StageConfig {
                 f_lo,
                 f_hi,
             )?;
+        }
+        if let Some(f) = m.known_to_hz {
+            check_range(file, "mechanics.known_to_hz", f, f_lo, f_hi)?;
         }
         let s = &self.sensor;
         check_range(

@@ -27,6 +27,11 @@ use nanoservo_core::ParamError;
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 
+/// A model band that stops below this multiple of the first mode is flagged: the loop's
+/// crossover and the first mode's roll-off, where a mode the chirp did not reach acts on the
+/// loop, lie within it.
+pub const BAND_OVER_FIRST_MODE: f64 = 2.0;
+
 /// The datasheet numbers a twin needs and the records cannot give; `None`: the default.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Datasheet {
@@ -334,6 +339,20 @@ pub fn build(
     }
     modes.sort_by(|a, b| a.0.total_cmp(&b.0));
     anti.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // a band that stops short of twice the first mode leaves the loop's roll-off region (and
+    // any mode there) outside the model: the tuning's probe mode stands for it, the data do not
+    let first = modes[0].0;
+    if model.fmax_hz < BAND_OVER_FIRST_MODE * first * (1.0 - 1e-9) {
+        warnings.push(format!(
+            "band: {model_name} is known to {} Hz, {:.2} times its first mode ({} Hz); modes \
+             above the band are not in the twin, and a controller tuned on it is checked only \
+             against probe modes there; record the chirp to at least {} Hz to see them",
+            crate::error::sig(model.fmax_hz),
+            model.fmax_hz / first,
+            crate::error::sig(first),
+            crate::error::sig((BAND_OVER_FIRST_MODE * first).min(0.4 * model.sample_rate_hz))
+        ));
+    }
     // the element at the stack
     let (gs, gv) = (g.value * s.value, g.value);
     let mut t = String::new();
@@ -429,6 +448,11 @@ pub fn build(
             let _ = writeln!(w, "{name} = [{}]  # {what}", items.join(", "));
         }
     };
+    let _ = writeln!(
+        w,
+        "known_to_hz = {}  # {model_name}: the top of its band; modes above it are unknown",
+        num(model.fmax_hz)
+    );
     reals(w, "real_poles_hz", &real_poles, "real poles at -2 pi f");
     reals(
         w,
