@@ -718,3 +718,46 @@ fn a_twin_from_a_chirp_that_stops_near_the_first_mode_says_so_and_its_loops_hold
     let actual = r["max_pct"].as_f64().unwrap();
     assert!(actual < 2.0, "{actual}");
 }
+
+#[test]
+fn experiment_chirp_no_precondition_records_the_unconditioned_sweep() {
+    // the flag reaches the experiment: its record is the library's unconditioned one sample
+    // for sample (to the file's 9 and 7 decimals), and not the preconditioned one
+    let st = stage_d();
+    let d_file = crate::scratch_file(
+        "own_stage_d_np.toml",
+        nanoservo::stage::EXAMPLE_STAGES_TOML
+            .iter()
+            .find(|(n, _)| *n == "stage_d")
+            .unwrap()
+            .1,
+    );
+    let dir = scratch_dir();
+    let out = dir.join("np_c.csv");
+    let (code, text, err) = run_cli(&[
+        "experiment",
+        "chirp",
+        "--stage",
+        d_file.to_str().unwrap(),
+        "--no-precondition",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!text.contains("precondition: the sweep once"), "{text}");
+    let rec = Record::from_csv_file(&out).unwrap();
+    let (expected, _) = experiment::run_chirp_with(&st, 1, &Chirp::paper(), false).unwrap();
+    assert_eq!(rec.len(), expected.len());
+    let worst = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    };
+    assert!(worst(&rec.u, &expected.u) <= 5e-10);
+    let wy = worst(&rec.y, &expected.y);
+    assert!(wy <= 5.1e-8, "{wy}");
+    // the preconditioned record differs well beyond the file's rounding
+    let (conditioned, _) = run_chirp(&st, 1, &Chirp::paper()).unwrap();
+    assert!(worst(&conditioned.y, &expected.y) > 1e-4);
+}
