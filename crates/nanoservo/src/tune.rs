@@ -165,18 +165,34 @@ pub const PROBE_ANTIRESONANCE_RATIO: f64 = 0.9;
 /// This is a probe, not a proof: a mode between the probes, or of a larger residue, is only
 /// seen by a chirp that covers it.
 pub fn robust_variants(stage: &StageConfig) -> Vec<StageConfig> {
-    let mut out = probe_mode_variants(stage);
-    for f in [ROBUST_GAIN, 1.0 / ROBUST_GAIN] {
+    labelled_variants(stage)
+        .into_iter()
+        .map(|(_, s)| s)
+        .collect()
+}
+
+/// [`robust_variants`] with what each one is (`mode at 3000 Hz`, `gain x 1.25`, `gain /
+/// 1.25`, `lag at Nyquist`), in the same order.
+pub fn labelled_variants(stage: &StageConfig) -> Vec<(String, StageConfig)> {
+    let mut out: Vec<(String, StageConfig)> = probe_mode_frequencies_hz(stage)
+        .into_iter()
+        .zip(probe_mode_variants(stage))
+        .map(|(f, s)| (format!("mode at {f:.0} Hz"), s))
+        .collect();
+    for (f, what) in [
+        (ROBUST_GAIN, format!("gain x {ROBUST_GAIN}")),
+        (1.0 / ROBUST_GAIN, format!("gain / {ROBUST_GAIN}")),
+    ] {
         let mut s = stage.clone();
         s.mechanics.dc_gain *= f;
-        out.push(s);
+        out.push((what, s));
     }
     let mut s = stage.clone();
     let nyquist = 0.5 * stage.timing.sample_rate_hz;
     let bw = s.amplifier.bandwidth_hz;
     // two first-order lags as one with the sum of their time constants
     s.amplifier.bandwidth_hz = 1.0 / (1.0 / bw + 1.0 / nyquist);
-    out.push(s);
+    out.push(("lag at Nyquist".to_string(), s));
     out
 }
 
@@ -305,6 +321,91 @@ pub struct Tuned {
     pub method: &'static str,
     /// The robust tuning's settings, if robust.
     pub robust: Option<RobustSpec>,
+    /// With [`TuneSpec::hold_on_variants`]: the tuned loop's figures on each of the stage's
+    /// [`labelled_variants`] (how far its figures rest on the model being exact).
+    pub variants: Vec<VariantFigure>,
+}
+
+/// The tuned loop on one variant of the stage.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct VariantFigure {
+    /// What the variant is ([`labelled_variants`]).
+    pub variant: String,
+    /// The cost (mean metric over the tuning's frequencies, %); `None`: the loop does not hold.
+    pub cost: Option<f64>,
+}
+
+/// A tuned cost that rises above this factor on a variant of the stage is flagged
+/// ([`sensitivity_warnings`]): a PID's MAX moves by about the variants' 25 % of gain (measured
+/// 1.24 at most on stages D and E), a loop on a knife edge by several times.
+pub const SENSITIVITY_FACTOR: f64 = 1.5;
+
+/// The tuned loop's figures on each of `setup.plant`'s [`labelled_variants`].
+pub fn variant_figures(spec: &TuneSpec, params: &Params, setup: Setup<'_>) -> Vec<VariantFigure> {
+    let metric = |rms: f64, max: f64| match spec.objective {
+        Objective::Rms => rms,
+        Objective::Max => max,
+    };
+    labelled_variants(setup.plant)
+        .into_par_iter()
+        .map(|(variant, v)| {
+            let cost =
+                LoopBuilder::for_setup(spec.controller, params, Setup { plant: &v, ..setup })
+                    .build()
+                    .ok()
+                    .and_then(|lp| {
+                        let mut sum = 0.0;
+                        for &f in &spec.freqs_hz {
+                            let o = lp.run(&RunSpec::triangle(&params.reference, f)).ok()?;
+                            sum += metric(o.metrics.rms_pct, o.metrics.max_pct);
+                        }
+                        Some(sum / spec.freqs_hz.len().max(1) as f64)
+                    });
+            VariantFigure { variant, cost }
+        })
+        .collect()
+}
+
+/// What the variants say of a tuned figure: a variant on which the loop does not hold, or
+/// whose cost exceeds [`SENSITIVITY_FACTOR`] times the tuned one (`objective` names the
+/// metric), is a warning that the figure rests on the model being exact.
+pub fn sensitivity_warnings(
+    tuned_cost: f64,
+    variants: &[VariantFigure],
+    objective: Objective,
+) -> Vec<String> {
+    let lost: Vec<&str> = variants
+        .iter()
+        .filter(|v| v.cost.is_none())
+        .map(|v| v.variant.as_str())
+        .collect();
+    let mut out = Vec::new();
+    if !lost.is_empty() {
+        out.push(format!(
+            "sensitivity: the tuned loop does not hold on the stage with {}",
+            lost.join(", ")
+        ));
+    }
+    let high: Vec<String> = variants
+        .iter()
+        .filter_map(|v| {
+            v.cost
+                .filter(|c| *c > SENSITIVITY_FACTOR * tuned_cost)
+                .map(|c| (v, c))
+        })
+        .map(|(v, c)| format!("{:.3} % with {}", c, v.variant))
+        .collect();
+    if !high.is_empty() {
+        out.push(format!(
+            "sensitivity: the tuned {} of {:.3} % becomes {}: the figure holds only as far as \
+             the model does (a robust tuning over an ensemble of stages trades some of it for \
+             margin)",
+            objective.label(),
+            tuned_cost,
+            high.join(", ")
+        ));
+    }
+    out
 }
 
 /// Score a parameter set: infeasible (`cost: None`) when a linear controller's linearised
@@ -805,6 +906,11 @@ pub fn tune(
         .zip(&start_values)
         .map(|(k, v0)| (k.name, *v0, (k.get)(&params)))
         .collect();
+    let variants = if spec.hold_on_variants {
+        variant_figures(spec, &params, setup)
+    } else {
+        vec![]
+    };
     Ok(Tuned {
         params,
         start,
@@ -813,5 +919,6 @@ pub fn tune(
         evaluations: best.evaluations,
         method: optimizer.name(),
         robust: spec.robust,
+        variants,
     })
 }

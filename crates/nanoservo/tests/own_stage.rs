@@ -699,6 +699,16 @@ fn a_twin_from_a_chirp_that_stops_near_the_first_mode_says_so_and_its_loops_hold
         "{w:?}"
     );
     assert_eq!(t["probe_modes_hz"].as_array().unwrap().len(), 4);
+    assert_eq!(t["variants"].as_array().unwrap().len(), 4 + 3);
+    // the tuned figure rests on the model's gain (measured: 0.293 % becomes 6.2 % and 9.3 %
+    // with the gain x and / 1.25): said
+    assert!(
+        w.iter().any(|w| w
+            .as_str()
+            .unwrap()
+            .starts_with("sensitivity: the tuned MAX")),
+        "{w:?}"
+    );
     let r = json(&cli(&[
         "track",
         "--stage",
@@ -760,4 +770,69 @@ fn experiment_chirp_no_precondition_records_the_unconditioned_sweep() {
     // the preconditioned record differs well beyond the file's rounding
     let (conditioned, _) = run_chirp(&st, 1, &Chirp::paper()).unwrap();
     assert!(worst(&conditioned.y, &expected.y) > 1e-4);
+}
+
+#[test]
+fn variants_that_move_a_tuned_figure_are_named() {
+    use nanoservo::tune::{Objective, SENSITIVITY_FACTOR, VariantFigure, sensitivity_warnings};
+    let v = |variant: &str, cost: Option<f64>| VariantFigure {
+        variant: variant.into(),
+        cost,
+    };
+    // within the factor: nothing to say (a PID's MAX moves with the gain)
+    let calm = [v("gain x 1.25", Some(1.24)), v("gain / 1.25", Some(0.8))];
+    assert!(sensitivity_warnings(1.0, &calm, Objective::Max).is_empty());
+    assert!(
+        sensitivity_warnings(1.0, &[v("a", Some(SENSITIVITY_FACTOR))], Objective::Max).is_empty()
+    );
+    // beyond it, each variant that exceeds it with its figure; a lost loop separately
+    let w = sensitivity_warnings(
+        1.284,
+        &[
+            v("mode at 3000 Hz", Some(1.389)),
+            v("gain x 1.25", Some(27.26)),
+            v("gain / 1.25", Some(16.101)),
+            v("lag at Nyquist", None),
+        ],
+        Objective::Max,
+    );
+    assert_eq!(w.len(), 2, "{w:?}");
+    assert_eq!(
+        w[0],
+        "sensitivity: the tuned loop does not hold on the stage with lag at Nyquist"
+    );
+    assert!(
+        w[1].starts_with(
+            "sensitivity: the tuned MAX of 1.284 % becomes 27.260 % with gain x 1.25, 16.101 % \
+             with gain / 1.25:"
+        ),
+        "{}",
+        w[1]
+    );
+    assert!(!w[1].contains("3000"));
+    // and the labels are the variants', in robust_variants' order
+    let mut st = stage_d();
+    st.mechanics.known_to_hz = Some(1500.0);
+    let labels: Vec<String> = nanoservo::tune::labelled_variants(&st)
+        .into_iter()
+        .map(|(l, _)| l)
+        .collect();
+    assert_eq!(
+        labels,
+        [
+            "mode at 3000 Hz",
+            "mode at 4245 Hz",
+            "mode at 6000 Hz",
+            "mode at 8490 Hz",
+            "gain x 1.25",
+            "gain / 1.25",
+            "lag at Nyquist"
+        ]
+    );
+    let plain: Vec<StageConfig> = nanoservo::tune::labelled_variants(&st)
+        .into_iter()
+        .map(|(_, s)| s)
+        .collect();
+    assert_eq!(plain, nanoservo::tune::robust_variants(&st));
+    assert!((plain[4].mechanics.dc_gain / st.mechanics.dc_gain - 1.25).abs() < 1e-15);
 }

@@ -178,6 +178,9 @@ pub fn run(a: &TuneArgs) -> CliResult {
         nanoservo::analysis::controller_margins_on(a.controller, &t.params, &d.stage, &stage)?;
     let mut warnings = a.controller.spec().warnings(&t.params, &d.stage);
     warnings.extend(tune::model_band_warnings(&stage, spec.hold_on_variants));
+    if let Some(cost) = t.tuned.cost.filter(|_| t.robust.is_none()) {
+        warnings.extend(tune::sensitivity_warnings(cost, &t.variants, a.objective));
+    }
     let probes_hz = if spec.hold_on_variants {
         tune::probe_mode_frequencies_hz(&stage)
     } else {
@@ -222,6 +225,7 @@ pub fn run(a: &TuneArgs) -> CliResult {
                 "loop": margins,
                 "hold_on_variants": spec.hold_on_variants,
                 "probe_modes_hz": probes_hz,
+                "variants": t.variants,
                 "stage": a.setup.stage_name(),
                 "design_from": d.name,
                 "start_scaling": super::start_json(&d),
@@ -284,6 +288,21 @@ pub fn run(a: &TuneArgs) -> CliResult {
             "  holds on {h0} -> {h1} of the {} stages (a stage that does not hold costs {} %)",
             r.ensemble.samples,
             tune::FAILED_STAGE_COST_PCT
+        );
+    }
+    if !t.variants.is_empty() {
+        let v: Vec<String> = t
+            .variants
+            .iter()
+            .map(|v| match v.cost {
+                Some(c) => format!("{} {c:.3} %", v.variant),
+                None => format!("{} does not hold", v.variant),
+            })
+            .collect();
+        out!(
+            "  variants    tuned {} {}",
+            a.objective.label(),
+            v.join(", ")
         );
     }
     for w in &warnings {
