@@ -178,7 +178,7 @@ pub fn run(a: &TuneArgs) -> CliResult {
         nanoservo::analysis::controller_margins_on(a.controller, &t.params, &d.stage, &stage)?;
     let mut warnings = a.controller.spec().warnings(&t.params, &d.stage);
     warnings.extend(tune::model_band_warnings(&stage, spec.hold_on_variants));
-    if let Some(cost) = t.tuned.cost.filter(|_| t.robust.is_none()) {
+    if let Some(cost) = t.tuned.cost {
         warnings.extend(tune::sensitivity_warnings(cost, &t.variants, a.objective));
     }
     let probes_hz = if spec.hold_on_variants {
