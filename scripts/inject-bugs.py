@@ -24,8 +24,10 @@ ROOT = Path(__file__).resolve().parent.parent
 CORE = ["cargo", "test", "--release", "-p", "nanoservo-core", "--lib", "--tests", "--no-fail-fast"]
 
 
-def std(filt):
-    return ["cargo", "test", "--release", "-p", "nanoservo", "--test", "all", "--", filt]
+def std(filt, lib=False):
+    """The std crate's integration tests (and its unit tests with `lib`) matching `filt`."""
+    unit = ["--lib", "--no-fail-fast"] if lib else []
+    return ["cargo", "test", "--release", "-p", "nanoservo", *unit, "--test", "all", "--", filt]
 
 
 FULL = ["cargo", "test", "--release", "--workspace", "--no-fail-fast"]
@@ -134,7 +136,7 @@ BUGS = [
         "crates/nanoservo/src/ident/fit.rs",
         "(df / f).sqrt() / mag",
         "df.sqrt() / mag",
-        std("ident::"),
+        std("ident::", lib=True),
     ),
     (
         14,
@@ -146,10 +148,25 @@ BUGS = [
     ),
 ]
 
-FAILED_TEST = re.compile(r"^test (\S+) \.\.\. FAILED", re.M)
+FAILED_TEST = re.compile(r"^test (\S+) \.\.\. FAILED")
 BUILD_ERROR = re.compile(r"^error(\[E\d+\])?: ", re.M)
-BINARY = re.compile(r"^\s+Running (\S+)", re.M)
+BINARY = re.compile(r"^\s+Running (\S+)")
 CRASH = re.compile(r"error: test failed, to rerun pass `([^`]*)`.*\n\nCaused by:\n\s+process didn't exit successfully: .*\((signal: [^)]*)\)")
+
+
+def failing_tests(out):
+    """`binary:test` for every failing test in cargo's output (binary: `lib` or the test file)."""
+    found, binary = [], "?"
+    for line in out.splitlines():
+        m = BINARY.match(line)
+        if m:
+            path = m.group(1)
+            binary = "lib" if path.startswith("unittests") else Path(path).stem
+            continue
+        m = FAILED_TEST.match(line)
+        if m and f"{binary}:{m.group(1)}" not in found:
+            found.append(f"{binary}:{m.group(1)}")
+    return found
 
 
 def run(cmd, timeout):
@@ -227,7 +244,7 @@ def main():
             f.write_text(original)
         if args.log_dir:
             (Path(args.log_dir) / f"bug-{bid}.log").write_text(out)
-        failed = sorted(set(FAILED_TEST.findall(out)))
+        failed = failing_tests(out)
         crashes = [f"{b} ({s})" for b, s in CRASH.findall(out)]
         head = f"bug {bid:2} {desc} [{path}] ({secs:.0f} s):"
         if rc is None:

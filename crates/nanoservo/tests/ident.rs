@@ -859,3 +859,83 @@ fn errors_against_truth_sampled(stage: &StageConfig, m: &IdentifiedModel) -> (f6
         .collect();
     (median(&e), e.iter().cloned().fold(0.0, f64::max))
 }
+
+/// `sum_i x_i e^{-j 2 pi k i / n}`, by direct summation.
+fn dft_bin(x: &[f64], k: usize) -> C64 {
+    let n = x.len() as f64;
+    x.iter()
+        .enumerate()
+        .map(|(i, &v)| v * C64::from_polar(1.0, -2.0 * PI * (k * i) as f64 / n))
+        .sum()
+}
+
+/// The whole-record estimate's smoothed `H` is the local linear least-squares fit
+/// `Y_j ≈ (a + b (j - k)) U_j` over `DANIELL_HALF_WIDTH` bins either side, taken at bin `k`:
+/// checked against that fit solved here another way (the slope orthogonalised against the
+/// `|U_j|²`-weighted mean, not the normal equations) on DFTs summed here directly. The command
+/// is white noise, so the weights are far from symmetric about any bin, and the output a
+/// resonance (400 Hz, ζ = 0.02) whose `H` turns fast across the window.
+#[test]
+fn the_smoothed_estimate_is_the_local_linear_fit() {
+    let (fs, n) = (10_000.0, 8192);
+    // at rest over the first 1000 and last 2000 samples (the resonance rings down by e^-10)
+    let mut state = 0x2545_f491_4f6c_dd1d_u64;
+    let mut u = vec![0.0; n];
+    for v in &mut u[1000..n - 2000] {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        *v = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+    }
+    let (r, th) = ((-0.02 * 2.0 * PI * 400.0 / fs).exp(), 2.0 * PI * 400.0 / fs);
+    let mut y = vec![0.0; n];
+    for i in 2..n {
+        y[i] = u[i - 1] + 2.0 * r * th.cos() * y[i - 1] - r * r * y[i - 2];
+    }
+    let t: Vec<f64> = (0..n).map(|i| i as f64 / fs).collect();
+    let rec = Record::from_samples(&t, &u, &y, "white").unwrap();
+    let est = frf::estimate(&rec, Estimator::Fourier, 20.0, 1000.0, "white").unwrap();
+    let df = fs / n as f64;
+    let w = frf::DANIELL_HALF_WIDTH;
+    // the estimator removes the output's drift below the band first (`frf::output_drift`)
+    let drift = frf::output_drift(&rec, 20.0);
+    let y: Vec<f64> = y.iter().zip(&drift).map(|(y, d)| y - d).collect();
+    let (mut raw, mut worst, mut slope_effect) = (0.0f64, 0.0f64, 0.0f64);
+    for (i, &f) in est.freq_hz.iter().enumerate().step_by(5) {
+        let k = (f / df).round() as usize;
+        if !(100.0..=800.0).contains(&f) {
+            continue;
+        }
+        let (uf, yf): (Vec<C64>, Vec<C64>) = (k - w..=k + w)
+            .map(|j| (dft_bin(&u, j), dft_bin(&y, j)))
+            .unzip();
+        let wt: Vec<f64> = uf.iter().map(|u| u.norm_sqr()).collect();
+        let g: Vec<C64> = yf.iter().zip(&uf).map(|(y, u)| y / u).collect();
+        let x: Vec<f64> = (0..=2 * w).map(|j| j as f64 - w as f64).collect();
+        let sw: f64 = wt.iter().sum();
+        let xbar = wt.iter().zip(&x).map(|(w, x)| w * x).sum::<f64>() / sw;
+        let c0 = wt.iter().zip(&g).map(|(w, g)| g * *w).sum::<C64>() / sw;
+        let (num, den) = wt
+            .iter()
+            .zip(&x)
+            .zip(&g)
+            .fold((C64::new(0.0, 0.0), 0.0), |(n, d), ((w, x), g)| {
+                (n + g * (w * (x - xbar)), d + w * (x - xbar).powi(2))
+            });
+        let a = c0 - num / den * xbar;
+        raw = raw.max((est.h[i] - g[w]).norm() / g[w].norm());
+        worst = worst.max((est.h_smooth[i] - a).norm() / a.norm());
+        slope_effect = slope_effect.max((c0 - a).norm() / a.norm());
+    }
+    // measured: raw H 7.5e-13, smoothed 2.3e-13 at worst; the slope term moves `a` by up to
+    // 21 % of |a| (a plain weighted average is that far off)
+    assert!(raw < 3e-12, "raw H against Y_k/U_k: {raw:e}");
+    assert!(
+        worst < 1e-12,
+        "smoothed H against the local linear fit: {worst:e}"
+    );
+    assert!(
+        slope_effect > 0.1,
+        "the slope term matters here: {slope_effect}"
+    );
+}

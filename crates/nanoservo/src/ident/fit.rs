@@ -160,3 +160,53 @@ pub fn median(v: &[f64]) -> f64 {
         0.5 * (s[n / 2 - 1] + s[n / 2])
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The weights written out: at `f = 10, 100, 1000` Hz on a 0.5 Hz grid, `|H| = 2, 1, 0.25`
+    /// and `γ² = 0.99, 0.5, 0.9`, `w = sqrt(Δf/f) / |H| * sqrt(γ²/(1 - γ² + 0.01))`, by hand:
+    /// `sqrt(0.05)/2 sqrt(49.5) = 0.786 6`, `sqrt(0.005) sqrt(0.5/0.51) = 0.070 01`,
+    /// `sqrt(0.0005)/0.25 sqrt(0.9/0.11) = 0.255 8`; so a decade carries the same weight
+    /// whatever its frequency, and a zero `H` none.
+    #[test]
+    fn weights_are_relative_per_decade_and_by_coherence() {
+        let f = [10.0, 100.0, 1000.0, 50.0];
+        let g = [
+            C64::new(0.0, 2.0),
+            C64::new(0.6, -0.8),
+            C64::new(-0.25, 0.0),
+            C64::new(0.0, 0.0),
+        ];
+        let w = weights(&f, &g, &[0.99, 0.5, 0.9, 0.9], 0.5);
+        let want = [
+            0.05f64.sqrt() / 2.0 * 49.5f64.sqrt(),
+            0.005f64.sqrt() * (0.5f64 / 0.51).sqrt(),
+            0.0005f64.sqrt() / 0.25 * (0.9f64 / 0.11).sqrt(),
+            0.0,
+        ];
+        for (k, (w, want)) in w.iter().zip(want).enumerate() {
+            assert!((w - want).abs() <= 1e-14 * want, "{k}: {w} vs {want}");
+        }
+        assert!((w[0] - 0.7866).abs() < 1e-4 && (w[1] - 0.07001).abs() < 1e-5);
+        assert!((w[2] - 0.2558).abs() < 1e-4);
+        // equal weight per decade: for |H| = 1, γ² = 0.99 (γ²/(1 - γ² + 0.01) = 49.5) sum w^2 / 49.5
+        // over the bins of [f, 10 f) is the left Riemann sum of the integral of df/f, ln 10,
+        // plus its Euler-Maclaurin end term (Δf/2)(1/f - 1/(10 f)) = 0.225/f (next term 5e-5)
+        for lo in [20.0, 200.0] {
+            let f: Vec<f64> = (0..)
+                .map(|i| lo + 0.5 * i as f64)
+                .take_while(|&f| f < 10.0 * lo)
+                .collect();
+            let one = vec![C64::new(1.0, 0.0); f.len()];
+            let w = weights(&f, &one, &vec![0.99; f.len()], 0.5);
+            let decade: f64 = w.iter().map(|w| w * w).sum::<f64>() / 49.5;
+            assert!(
+                (decade - 10f64.ln() - 0.225 / lo).abs() < 1e-4,
+                "[{lo}, {}) Hz: {decade}",
+                10.0 * lo
+            );
+        }
+    }
+}
