@@ -334,3 +334,62 @@ fn a_recorder_samples_every_nth_step() {
     assert_eq!(got, want);
     assert_eq!(rec.capacity(), 8);
 }
+
+/// A byte changed behind a checksum made good again (a writer's bug, not a transmission
+/// error) is refused or read as another valid image, never a panic: every byte of a FOTSMC
+/// image (the richest layout: counts, kinds, exponents, the reaching law) set in turn to each
+/// of the values at and around the format's bounds.
+#[test]
+fn any_byte_behind_a_good_checksum_is_refused_or_read_never_a_panic() {
+    let d = Deployment::new(controller("fotsmc"), loop_spec()).unwrap();
+    let mut image = [0u8; 2048];
+    let n = d.to_bytes(&mut image).unwrap();
+    let mut refused = 0;
+    for i in 0..n - 4 {
+        for v in [0u8, 1, 2, 3, 4, 5, 6, 9, 10, 11, 0x7f, 0x80, 0xfe, 0xff] {
+            let mut bad = image[..n].to_vec();
+            if bad[i] == v {
+                continue;
+            }
+            bad[i] = v;
+            let crc = crc32(&bad[..n - 4]);
+            bad[n - 4..].copy_from_slice(&crc.to_le_bytes());
+            if Deployment::from_bytes(&bad).is_err() {
+                refused += 1;
+            }
+        }
+    }
+    // most such changes are caught by the fields' own checks
+    assert!(refused > 0);
+}
+
+/// The reaching law's kind is checked against the kinds the format has: one past the last
+/// is refused by name (the reaching-law tag sits right after the manifold's `p` and `q`).
+#[test]
+fn a_reaching_kind_beyond_the_format_is_refused_by_name() {
+    let d = Deployment::new(controller("fotsmc"), loop_spec()).unwrap();
+    let mut image = [0u8; 2048];
+    let n = d.to_bytes(&mut image).unwrap();
+    // byte 149 is the exponent count (see above), then count u32s of p and of q
+    let count = image[149] as usize;
+    let at = 150 + 8 * count;
+    let mut found = false;
+    for kinds in 5u8..=6 {
+        let mut bad = image[..n].to_vec();
+        assert!(bad[at] < 5, "reaching kind byte {at} = {}", bad[at]);
+        bad[at] = kinds;
+        let crc = crc32(&bad[..n - 4]);
+        bad[n - 4..].copy_from_slice(&crc.to_le_bytes());
+        match Deployment::from_bytes(&bad) {
+            Err(LoadError::BadValue {
+                field: "reaching.kind",
+                value,
+            }) => {
+                assert_eq!(value, u32::from(kinds));
+                found = true;
+            }
+            other => panic!("kind {kinds}: {other:?}"),
+        }
+    }
+    assert!(found);
+}
