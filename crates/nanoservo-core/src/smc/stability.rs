@@ -64,8 +64,15 @@ mod tests {
         ReachingLaw::new(kind, p, d1, d2).unwrap()
     }
 
-    /// Time for `ds/dt = R(s)` (explicit Euler at `dt`) to bring `|s|` below `tol`.
+    /// Every settling time these tests expect is below this (s): a law that has not settled
+    /// by then has failed, and a bound that exceeds it is wrong (this keeps a broken bound
+    /// from running the Euler loop for hours).
+    const SETTLE_CAP_S: f64 = 1.0;
+
+    /// Time for `ds/dt = R(s)` (explicit Euler at `dt`) to bring `|s|` below `tol`, if within
+    /// `t_max` (at most [`SETTLE_CAP_S`]).
     fn settle(kind: ReachingKind, s0: f64, dt: f64, tol: f64, t_max: f64) -> Option<f64> {
+        let t_max = t_max.min(SETTLE_CAP_S);
         let mut l = law(kind, dt);
         let mut s = s0;
         let mut t = 0.0;
@@ -229,6 +236,10 @@ mod tests {
         // eq. (27) and (28): a = phi1 with exponent lambda1/lambda2 > 1, b = phi2 with 3/7 < 1
         let bound =
             stability::lemma3_bound(p.phi1(), p.lambda12(), p.phi2(), p.lambda34()).unwrap();
+        assert!(
+            bound > 0.0 && bound < SETTLE_CAP_S,
+            "Lemma 3 bound {bound} s"
+        );
         for kind in [ReachingKind::FixedTime, ReachingKind::FastFixedTime] {
             for &s0 in &[0.01, 1.0, 30.0, 1e4, -1e4] {
                 let t = settle(kind, s0, 1e-6, 1e-6, 2.0 * bound).unwrap_or(f64::INFINITY);
@@ -254,7 +265,12 @@ mod tests {
     fn eq56_bound() -> f64 {
         let p = params();
         let c2 = stability::phi2_prime(&p, 0.0, 0.0, 1.0);
-        stability::settling_time_bound(&p, 1.0, c2).unwrap()
+        let bound = stability::settling_time_bound(&p, 1.0, c2).unwrap();
+        assert!(
+            bound > 0.0 && bound < SETTLE_CAP_S / 4.0,
+            "eq. (56) bound {bound} s"
+        );
+        bound
     }
 
     #[test]
