@@ -127,7 +127,7 @@ fn hint(e: &LoadError) -> &'static str {
     match e {
         LoadError::UnsupportedVersion { .. } => "",
         LoadError::BadMagic | LoadError::TooShort { .. } => {
-            " (expected a file written by `nanoservo export --out`)"
+            " (expected a file written by `nanoservo export`)"
         }
         _ => " (re-export it with `nanoservo export`)",
     }

@@ -150,6 +150,8 @@ pub enum Setting {
     TuneBudget,
     /// Cost evaluations of each tuning inside the reproduction.
     ReproduceTuneBudget,
+    /// Recomputing the shipped results (the reproduction's retuning).
+    Retune,
     /// The parameter set a tuning run starts from.
     TuneStart,
     /// The TDE error bound `Δ̄` of eq. (15).
@@ -228,7 +230,7 @@ pub enum Setting {
 
 impl Setting {
     /// Every setting.
-    pub const ALL: [Setting; 50] = [
+    pub const ALL: [Setting; 51] = [
         Setting::ReferenceFrequency,
         Setting::ReferenceAmplitude,
         Setting::Reference,
@@ -241,6 +243,7 @@ impl Setting {
         Setting::TuneFrequencies,
         Setting::TuneBudget,
         Setting::ReproduceTuneBudget,
+        Setting::Retune,
         Setting::TuneStart,
         Setting::DeltaBar,
         Setting::ModelPoles,
@@ -298,6 +301,7 @@ impl std::fmt::Display for Setting {
             Setting::TuneFrequencies => "tuning frequencies",
             Setting::TuneBudget => "tuning budget",
             Setting::ReproduceTuneBudget => "tuning budget of the reproduction",
+            Setting::Retune => "the reproduction's retuning",
             Setting::TuneStart => "starting parameters",
             Setting::DeltaBar => "TDE error bound",
             Setting::ModelPoles => "number of poles",

@@ -64,6 +64,7 @@ pub fn flag(s: Setting) -> Option<&'static str> {
         Setting::TuneFrequencies => "--freq",
         Setting::TuneBudget => "--budget",
         Setting::ReproduceTuneBudget => "--tune-budget",
+        Setting::Retune => "`cargo run --release -- reproduce --retune`",
         Setting::TuneStart => "--params",
         Setting::DeltaBar => "--delta-bar",
         Setting::ModelPoles => "--poles",

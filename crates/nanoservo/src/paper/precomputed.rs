@@ -381,7 +381,8 @@ pub struct Precomputed {
     pub ablations: AblationFile,
 }
 
-const WRITTEN_BY: &str = "nanoservo reproduce --retune";
+/// Who wrote a results file (the files record it; the command line is the CLI's business).
+const WRITTEN_BY: &str = "nanoservo reproduce, retuning";
 
 fn knob_signature(kind: ControllerKind) -> String {
     format!("{:?}", kind.spec().knobs())
@@ -442,7 +443,8 @@ fn ensemble_hash(
 
 fn stale_error(what: &str, why: &str) -> Error {
     Error::NoSolution(format!(
-        "{what} is stale ({why}): regenerate it with `cargo run --release -- reproduce --retune`"
+        "{what} is stale ({why}): regenerate it ({})",
+        crate::error::Setting::Retune
     ))
 }
 
@@ -582,7 +584,7 @@ impl Precomputed {
     pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>> {
         std::fs::create_dir_all(dir).map_err(file_io::io_error("create", dir))?;
         let header = "# nanoservo's shipped results (see src/paper/precomputed.rs): written by \
-                      `nanoservo reproduce --retune`; a test fails when they are stale.\n";
+                      the reproduction's retuning; a test fails when they are stale.\n";
         let texts = [
             toml::to_string(&self.tuned).expect("plain data serialises"),
             toml::to_string(&self.robust).expect("plain data serialises"),
