@@ -287,6 +287,37 @@ mod tests {
         }
     }
 
+    /// `commit` swaps pending and committed, `reset` zeroes both and starts over, and `Debug`
+    /// shows the committed surfaces.
+    #[test]
+    fn work_commits_resets_and_shows_its_committed_surfaces() {
+        let m = paper();
+        let e = [1e-7, 2e-4, -3e-1, 40.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let mut w = ManifoldWork::default();
+        m.evaluate_into(&e, 1.0, &mut w);
+        // s_0 = e_0: the first surface is the error itself
+        assert_eq!(w.pending()[0], 1e-7);
+        assert_eq!(w.committed(), &[0.0; MAX_ORDER]);
+        let pending = *w.pending();
+        w.commit();
+        assert_eq!(w.committed(), &pending);
+        let shown = std::format!("{w:?}");
+        assert!(
+            shown.starts_with("ManifoldWork { surfaces: [1e-7,") && shown.ends_with(", .. }"),
+            "{shown}"
+        );
+        w.reset();
+        assert_eq!(w.committed(), &[0.0; MAX_ORDER]);
+        assert_eq!(w.pending(), &[0.0; MAX_ORDER]);
+        // after a reset the next commit lands where a fresh work's would
+        let mut fresh = ManifoldWork::default();
+        m.evaluate_into(&e, 1.0, &mut fresh);
+        m.evaluate_into(&e, 1.0, &mut w);
+        fresh.commit();
+        w.commit();
+        assert_eq!(fresh.committed(), w.committed());
+    }
+
     #[test]
     fn validation() {
         assert!(paper().order() == 10);
