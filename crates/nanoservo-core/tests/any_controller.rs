@@ -59,6 +59,9 @@ fn it_steps_resets_and_latches_as_the_controller_it_holds() {
                 inner.last_step_fault(),
                 "{name} k = {k}"
             );
+            // the step that read NaN is the one that faulted, by its own account
+            let expected = (k == 40).then_some(Fault::BadInput);
+            assert_eq!(inner.last_step_fault(), expected, "{name} k = {k}");
             assert_eq!(any.fault(), inner.fault(), "{name} k = {k}");
         }
         assert!(moved, "{name}: the command never left the operating point");

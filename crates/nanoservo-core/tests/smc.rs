@@ -177,6 +177,47 @@ fn lsmc_holds_its_operating_point() {
     }
 }
 
+/// The proposed controller on the same core: at rest it holds the operating point, and its
+/// TDE carries the same static disturbance `b̄_0 u - ā_0 y` as the LSMC's (the estimate is
+/// the core's, from the command and output history alone).
+#[test]
+fn fotsmc_holds_its_operating_point_with_the_core_s_estimate() {
+    use nanoservo_core::filter::fractional::OustaloupParams;
+    use nanoservo_core::smc::manifold::ManifoldParams;
+    use nanoservo_core::smc::reaching::{ReachingKind, ReachingLaw, ReachingParams};
+    use nanoservo_core::smc::{Fotsmc, FotsmcParams};
+    let op = OperatingPoint { y: 1.4e-5, u: 6.0 };
+    let design = DesignModel::new(2, WS, &A, B0, &[], T).unwrap();
+    let l = OutputLimits::new(0.0, 10.0).unwrap();
+    let core = SmcCoreParams::new(design, l, Sensing::Ideal, 1, None)
+        .unwrap()
+        .with_position_unit(UNIT)
+        .unwrap();
+    let p = ReachingParams::new(820.0, 40.0, 0.0, [6, 115], [4, 115], [5, 3, 3, 7]).unwrap();
+    let d1 = OustaloupParams::new(-p.mu1(), 1.0, 2000.0, 4, T).unwrap();
+    let d2 = OustaloupParams::new(-p.mu2(), 1.0, 2000.0, 4, T).unwrap();
+    let law = ReachingLaw::new(ReachingKind::FractionalFastFixedTime, p, d1, d2).unwrap();
+    let manifold = ManifoldParams::new(2, 0.005, 1.25e-4, &[25], &[13]).unwrap();
+    let mut c = Fotsmc::new(FotsmcParams::new(core, manifold, law).unwrap());
+    c.reset(op).unwrap();
+    let r = [op.y, 0.0, 0.0];
+    for k in 0..20 {
+        let u = c.step(&StepInput {
+            reference: &r,
+            y: op.y,
+            reference_ahead: Some(&r),
+            derivatives: Some(&r),
+        });
+        assert!((u - op.u).abs() < 1e-12, "k {k}: {u}");
+    }
+    let want = B0 * op.u - A[0] * op.y;
+    assert!(
+        (c.disturbance_estimate() - want).abs() < 1e-12 * want,
+        "{} vs {want}",
+        c.disturbance_estimate()
+    );
+}
+
 /// The highest design order (10, with y^(0..=10)) resets and holds its operating point.
 #[test]
 fn an_order_ten_lsmc_holds_its_operating_point() {

@@ -294,10 +294,21 @@ fn composition_adds_clamps_and_latches() {
     assert_eq!(step(&mut c, 0.0, 0.01), 6.0);
     assert_eq!(step(&mut c, 0.0, 1.0), 10.0, "clamped to the limits");
     let before = c.learner().clone();
+    assert_eq!(c.last_step_fault(), None);
     assert_eq!(step(&mut c, 0.0, f64::NAN), 10.0, "held");
     assert_eq!(c.fault(), Some(Fault::BadInput));
+    assert_eq!(
+        c.last_step_fault(),
+        Some(Fault::BadInput),
+        "this step's fault"
+    );
     assert_eq!(c.learner().iteration(), before.iteration());
     assert_eq!(step(&mut c, 0.0, 0.0), 10.0, "latched until reset");
+    assert_eq!(
+        c.last_step_fault(),
+        Some(Fault::BadInput),
+        "a latched step is held, with the fault"
+    );
     assert_eq!(
         c.controller().2,
         6,
@@ -305,6 +316,7 @@ fn composition_adds_clamps_and_latches() {
     );
     c.reset(OperatingPoint { y: 0.0, u: 5.0 }).unwrap();
     assert_eq!((c.fault(), step(&mut c, 0.0, 0.0)), (None, 5.0));
+    assert_eq!(c.last_step_fault(), None);
 }
 
 /// What a byte format stores (period, start, form, the Q-filter's and the update filter's
