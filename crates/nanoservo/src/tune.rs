@@ -24,7 +24,7 @@ use crate::error::{Error, Result, Setting};
 use crate::optimize::Optimizer;
 use crate::sim::{self, RunSpec};
 use crate::stage::StageConfig;
-use crate::stage::twin::BAND_OVER_FIRST_MODE;
+use crate::stage::twin::{BAND_OVER_FIRST_MODE, band_short_of_first_mode};
 use rayon::prelude::*;
 
 /// Which metric to minimise.
@@ -54,6 +54,14 @@ impl Objective {
         match self {
             Objective::Rms => "RMS",
             Objective::Max => "MAX",
+        }
+    }
+
+    /// This metric of a run's `(rms, max)` (%).
+    pub fn pick(self, rms: f64, max: f64) -> f64 {
+        match self {
+            Objective::Rms => rms,
+            Objective::Max => max,
         }
     }
 }
@@ -174,9 +182,8 @@ pub fn robust_variants(stage: &StageConfig) -> Vec<StageConfig> {
 /// [`robust_variants`] with what each one is (`mode at 3000 Hz`, `gain x 1.25`, `gain /
 /// 1.25`, `lag at Nyquist`), in the same order.
 pub fn labelled_variants(stage: &StageConfig) -> Vec<(String, StageConfig)> {
-    let mut out: Vec<(String, StageConfig)> = probe_mode_frequencies_hz(stage)
+    let mut out: Vec<(String, StageConfig)> = probe_mode_variants(stage)
         .into_iter()
-        .zip(probe_mode_variants(stage))
         .map(|(f, s)| (format!("mode at {f:.0} Hz"), s))
         .collect();
     for (f, what) in [
@@ -196,9 +203,9 @@ pub fn labelled_variants(stage: &StageConfig) -> Vec<(String, StageConfig)> {
     out
 }
 
-/// The probe-mode variants of [`robust_variants`] (none for a stage whose file lists every
-/// mode), at the frequencies returned by [`probe_mode_frequencies_hz`].
-fn probe_mode_variants(stage: &StageConfig) -> Vec<StageConfig> {
+/// The probe-mode variants of [`robust_variants`] with their probe's frequency (Hz; none for
+/// a stage whose file lists every mode), at [`probe_mode_frequencies_hz`].
+fn probe_mode_variants(stage: &StageConfig) -> Vec<(f64, StageConfig)> {
     let zeta = stage
         .mechanics
         .modes
@@ -216,7 +223,7 @@ fn probe_mode_variants(stage: &StageConfig) -> Vec<StageConfig> {
                 zeta,
             });
             m.known_to_hz = None;
-            s
+            (f, s)
         })
         .collect()
 }
@@ -234,6 +241,14 @@ pub fn probe_mode_frequencies_hz(stage: &StageConfig) -> Vec<f64> {
         .map(|k| k * top)
         .filter(|&f| f < limit)
         .collect()
+}
+
+/// Frequencies as `3000, 4245` (Hz, to the hertz).
+pub fn hz_list(f_hz: &[f64]) -> String {
+    f_hz.iter()
+        .map(|f| format!("{f:.0}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// What a tuning on `stage` cannot vouch for: a stage whose modes are known only to a band
@@ -255,20 +270,21 @@ pub fn model_band_warnings(stage: &StageConfig, probes: bool) -> Vec<String> {
     ) else {
         return vec![];
     };
-    if top >= BAND_OVER_FIRST_MODE * first * (1.0 - 1e-9) {
+    if !band_short_of_first_mode(top, first) {
         return vec![];
     }
-    let checked = if probes && !probe_mode_frequencies_hz(stage).is_empty() {
-        let f: Vec<String> = probe_mode_frequencies_hz(stage)
-            .iter()
-            .map(|f| format!("{f:.0}"))
-            .collect();
+    let probes_hz = if probes {
+        probe_mode_frequencies_hz(stage)
+    } else {
+        vec![]
+    };
+    let checked = if probes_hz.is_empty() {
+        "the loop was not checked against any mode above the band".to_string()
+    } else {
         format!(
             "the loop was checked to hold with a probe mode at {} Hz",
-            f.join(", ")
+            hz_list(&probes_hz)
         )
-    } else {
-        "the loop was not checked against any mode above the band".to_string()
     };
     vec![format!(
         "band: the stage's modes are known only to {} Hz, {:.2} times its first mode ({} Hz): \
@@ -342,10 +358,7 @@ pub const SENSITIVITY_FACTOR: f64 = 1.5;
 
 /// The tuned loop's figures on each of `setup.plant`'s [`labelled_variants`].
 pub fn variant_figures(spec: &TuneSpec, params: &Params, setup: Setup<'_>) -> Vec<VariantFigure> {
-    let metric = |rms: f64, max: f64| match spec.objective {
-        Objective::Rms => rms,
-        Objective::Max => max,
-    };
+    let metric = |rms: f64, max: f64| spec.objective.pick(rms, max);
     labelled_variants(setup.plant)
         .into_par_iter()
         .map(|(variant, v)| {
@@ -484,10 +497,7 @@ fn score_on(
     let Ok(lp) = LoopBuilder::for_setup(spec.controller, params, setup).build() else {
         return infeasible;
     };
-    let metric = |rms: f64, max: f64| match spec.objective {
-        Objective::Rms => rms,
-        Objective::Max => max,
-    };
+    let metric = |rms: f64, max: f64| spec.objective.pick(rms, max);
     let n = spec.freqs_hz.len();
     let mut done: Vec<Option<(f64, f64)>> = vec![None; n];
     let mut order: Vec<usize> = (0..n).collect();

@@ -252,10 +252,9 @@ pub fn run(a: &TuneArgs) -> CliResult {
         out!("  {name:<36} {v0:>12.5e} -> {v1:>12.5e}");
     }
     if !probes_hz.is_empty() {
-        let f: Vec<String> = probes_hz.iter().map(|f| format!("{f:.0}")).collect();
         out!(
             "  probes      the loop must hold with a mode at {} Hz (the stage is known to {} Hz)",
-            f.join(", "),
+            tune::hz_list(&probes_hz),
             stage.mechanics.known_to_hz.unwrap_or(f64::NAN)
         );
     }

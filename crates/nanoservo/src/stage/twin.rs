@@ -32,6 +32,12 @@ use std::fmt::Write as _;
 /// loop, lie within it.
 pub const BAND_OVER_FIRST_MODE: f64 = 2.0;
 
+/// A model known to `top_hz` stops short of [`BAND_OVER_FIRST_MODE`] times its first mode
+/// `first_hz` (to a relative 1e-9, so that a chirp to exactly twice the mode is enough).
+pub fn band_short_of_first_mode(top_hz: f64, first_hz: f64) -> bool {
+    top_hz < BAND_OVER_FIRST_MODE * first_hz * (1.0 - 1e-9)
+}
+
 /// The datasheet numbers a twin needs and the records cannot give; `None`: the default.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Datasheet {
@@ -342,7 +348,7 @@ pub fn build(
     // a band that stops short of twice the first mode leaves the loop's roll-off region (and
     // any mode there) outside the model: the tuning's probe mode stands for it, the data do not
     let first = modes[0].0;
-    if model.fmax_hz < BAND_OVER_FIRST_MODE * first * (1.0 - 1e-9) {
+    if band_short_of_first_mode(model.fmax_hz, first) {
         warnings.push(format!(
             "band: {model_name} is known to {} Hz, {:.2} times its first mode ({} Hz); modes \
              above the band are not in the twin, and a controller tuned on it is checked only \
