@@ -266,3 +266,38 @@ fn an_operating_point_whose_rest_overflows_is_refused() {
     assert_eq!(c.fault(), Some(nanoservo_core::Fault::BadInput));
     assert_eq!(c.disturbance_estimate(), before);
 }
+
+/// A reading whose TDE terms are finite but would overflow the next estimate is refused at
+/// the step that reads it, the state as it was: with `ω_s = 1` and `b̄_0 = 2` (so that `V̄`
+/// and the command stay finite), `y'' = -1.7e308` then `+1.7e308` makes `Δ̂ = +1.7e308` (from
+/// the first) and `Δ̂ + ȳ'' + Σ ā ȳ` overflow at the second, where the command is still finite
+/// (clamped at 10 V): eq. (12) at the next step would be `inf - inf`.
+#[test]
+fn a_reading_that_would_overflow_the_next_estimate_is_refused() {
+    let design = DesignModel::new(2, 1.0, &A, 2.0, &[], T).unwrap();
+    let l = OutputLimits::new(0.0, 10.0).unwrap();
+    let core = SmcCoreParams::new(design, l, Sensing::Ideal, 1, None).unwrap();
+    let mut c = Lsmc::new(LsmcParams::new(core, BETA, KL, KS).unwrap());
+    c.reset(OperatingPoint { y: 0.0, u: 5.0 }).unwrap();
+    let r = [0.0; 3];
+    let step = |c: &mut Lsmc, ydd: f64| {
+        let d = [0.0, 0.0, ydd];
+        c.step(&StepInput {
+            reference: &r,
+            y: 0.0,
+            reference_ahead: None,
+            derivatives: Some(&d),
+        })
+    };
+    let u1 = step(&mut c, -1.7e308);
+    assert_eq!(c.last_step_fault(), None);
+    assert!(u1.is_finite());
+    let estimate = c.disturbance_estimate();
+    let u2 = step(&mut c, 1.7e308);
+    assert_eq!(
+        c.last_step_fault(),
+        Some(nanoservo_core::Fault::NonFiniteLaw)
+    );
+    assert_eq!(u2, u1, "the last command held");
+    assert_eq!(c.disturbance_estimate(), estimate, "the state as it was");
+}

@@ -288,6 +288,19 @@ mod tests {
         assert_eq!(p.sample_period_s(), 5e-5);
     }
 
+    /// `Debug` shows the parameters and the committed states only (the pending bank is
+    /// scratch): after a step it shows the step's states, the same as its `states()`.
+    #[test]
+    fn debug_shows_the_parameters_and_the_committed_states() {
+        let p = OustaloupParams::new(-0.3, 1.0, 2000.0, 4, 5e-5).unwrap();
+        let mut d = Oustaloup::new(p);
+        d.step(1.0);
+        let shown = std::format!("{d:?}");
+        let want = std::format!("Oustaloup {{ p: {p:?}, states: {:?} }}", d.states());
+        assert_eq!(shown, want);
+        assert!(d.states().iter().any(|s| *s != BiquadState::default()), "the step moved no state");
+    }
+
     #[test]
     fn validation() {
         assert!(OustaloupParams::new(-0.05, 1.0, 5000.0, 4, 5e-5).is_ok());

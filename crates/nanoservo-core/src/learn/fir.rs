@@ -220,6 +220,10 @@ mod tests {
         // n = 3: taps 1, 2 at offsets 1, 2 (b shifts by one): 0.5, 1.0 there
         let c = convolve_circular::<4, 4, 8>(&a, &b, 3).unwrap();
         assert_eq!(c.taps(), &[0.0, 0.5, 1.0]);
+        // n = CAP = 8, the largest period it holds: taps at offsets 7 and 8 wrap to 7 and 0
+        let a = Fir::<4>::new(&[1.0, 2.0], 6).unwrap();
+        let c = convolve_circular::<4, 4, 8>(&a, &b, 8).unwrap();
+        assert_eq!(c.taps(), &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5]);
     }
 
     /// `2 m - 1` taps from `m` halves: one more than the capacity, or none, is refused with

@@ -394,6 +394,23 @@ mod tests {
         }
     }
 
+    /// The integral's bounds are `[u_min, u_max] - C_PPF(0) y`: at rest at 5 V with the PPF
+    /// holding 3.64 V (`y` = 2.8 V of sensor signal), the integral is 1.36 V, inside
+    /// `[-3.64, 6.36]`, and the command holds 5 V; it is not lifted to `u_min + C_PPF(0) y`.
+    #[test]
+    fn at_rest_in_range_the_integral_is_not_moved_by_its_bounds() {
+        let mut c = ppfi(1494.0);
+        let y0 = 1.4e-5;
+        c.reset(OperatingPoint { y: y0, u: 5.0 }).unwrap();
+        let held = c.params().ppf_section().dc_gain() * y0 * 2e5;
+        assert!((c.integral() - (5.0 - held)).abs() < 1e-12 && c.integral() < held);
+        for _ in 0..20 {
+            let u = c.step(&StepInput::new(&[y0], y0));
+            assert!((u - 5.0).abs() < 1e-12, "{u}");
+            assert!((c.integral() - (5.0 - held)).abs() < 1e-12);
+        }
+    }
+
     #[test]
     fn an_absurd_measurement_winds_the_integral_by_one_span_at_most() {
         let mut c = ppfi(1494.0);

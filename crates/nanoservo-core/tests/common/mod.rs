@@ -13,7 +13,10 @@ use nanoservo_core::smc::design_model::DesignModel;
 use nanoservo_core::smc::manifold::ManifoldParams;
 use nanoservo_core::smc::observer::{Matrix, ObserverParams};
 use nanoservo_core::smc::reaching::{ReachingKind, ReachingLaw, ReachingParams};
-use nanoservo_core::smc::{Fotsmc, FotsmcParams, Lsmc, LsmcParams, Sensing, SmcCoreParams};
+use nanoservo_core::bouc_wen::BoucWenParams;
+use nanoservo_core::smc::{
+    Fotsmc, FotsmcParams, InverseHysteresis, Lsmc, LsmcParams, Sensing, SmcCoreParams,
+};
 
 pub const T: f64 = 5e-5;
 pub const SENSOR_V_PER_M: f64 = 2e5;
@@ -87,8 +90,8 @@ fn observer() -> ObserverParams {
     .unwrap()
 }
 
-/// `(name, controller)` for each of the six (the LSMC also under measured sensing), at rest
-/// (not reset).
+/// `(name, controller)` for each of the six (the LSMC also under measured sensing, and with a
+/// delay of 2 and an inverse hysteresis), at rest (not reset).
 pub fn controllers() -> Vec<(&'static str, AnyController)> {
     let l = limits();
     let ppfi = PpfIParams::new(
@@ -101,6 +104,20 @@ pub fn controllers() -> Vec<(&'static str, AnyController)> {
     )
     .unwrap();
     let lsmc = LsmcParams::new(smc_core(), 2e-4, 2.0, 0.05).unwrap();
+    // a delay of 2 samples (the TDE pairs with the command two back, not the one every other
+    // loop here has) and an inverse hysteresis: Low & Guo's element (µm/V) behind a gain of 10
+    let delayed = {
+        let design = DesignModel::new(2, 4500.0, &[1.0, 0.016], 2.8e-6, &[], T).unwrap();
+        let inverse = InverseHysteresis {
+            element: BoucWenParams::new(1.0773, 0.40648, 0.00833, 0.00833).unwrap(),
+            amp_gain: 10.0,
+        };
+        let core = SmcCoreParams::new(design, limits(), Sensing::Ideal, 2, Some(inverse))
+            .unwrap()
+            .with_position_unit(1e-6)
+            .unwrap();
+        LsmcParams::new(core, 2e-4, 2.0, 0.05).unwrap()
+    };
     let measured = {
         let design = DesignModel::new(2, 4500.0, &[1.0, 0.016], 2.8e-6, &[], T).unwrap();
         let sensing = Sensing::Measured {
@@ -133,6 +150,10 @@ pub fn controllers() -> Vec<(&'static str, AnyController)> {
         ("ppfi", AnyController::PpfI(PpfI::new(ppfi))),
         ("lsmc", AnyController::Lsmc(Lsmc::new(lsmc))),
         ("lsmc-measured", AnyController::Lsmc(Lsmc::new(measured))),
+        (
+            "lsmc-delayed-hysteresis",
+            AnyController::Lsmc(Lsmc::new(delayed)),
+        ),
         ("fotsmc", AnyController::Fotsmc(Fotsmc::new(fotsmc))),
         (
             "notch-pid",
