@@ -329,6 +329,28 @@ mod tests {
         BoucWenParams::new(1.0773, 0.40648, 0.00833, 0.00833).unwrap()
     }
 
+    /// From rest, a step to the largest finite input either way leaves `h` finite and inside
+    /// its bound `α1/(α2 + α3)` (the loop's rest state relies on it: `SmcCore::at_rest`).
+    #[test]
+    fn the_largest_step_from_rest_leaves_h_finite_and_bounded() {
+        let p = params();
+        let bound = p.alpha1() / (p.alpha2() + p.alpha3());
+        for u in [f64::MAX, -f64::MAX] {
+            let mut el = BoucWen::new(p, 0.0);
+            el.step(u);
+            let h = el.h();
+            assert!(
+                h.is_finite() && h.abs() <= bound * (1.0 + 1e-12),
+                "{u}: h = {h}"
+            );
+            assert!(
+                h * u > 0.0 && (h.abs() - bound).abs() < 1e-9 * bound,
+                "{u}: h = {h}"
+            );
+            assert_eq!(el.input(), u);
+        }
+    }
+
     #[test]
     fn rejects_unbounded_classes() {
         assert!(matches!(

@@ -298,7 +298,10 @@ mod tests {
         let shown = std::format!("{d:?}");
         let want = std::format!("Oustaloup {{ p: {p:?}, states: {:?} }}", d.states());
         assert_eq!(shown, want);
-        assert!(d.states().iter().any(|s| *s != BiquadState::default()), "the step moved no state");
+        assert!(
+            d.states().iter().any(|s| *s != BiquadState::default()),
+            "the step moved no state"
+        );
     }
 
     #[test]

@@ -309,6 +309,33 @@ mod tests {
         assert!(close(response(&secs[2], p * t), (0.5, -0.5)));
     }
 
+    /// A section is prewarped up to `w T = 0.9 π` and plain Tustin above: a lone real zero
+    /// `p` with `p T = 1.0` is exact at `p` (`p/(p + jp) = (1 - j)/2`); one with `p T = 3.0`
+    /// (above `0.9 π`) and one with `p T = 4.0` (above Nyquist) map by `s = (2/T)(z-1)/(z+1)`,
+    /// so at `ω T = 1` each is the analog `p/(p + j ω_a)` at `ω_a = (2/T) tan(1/2)`.
+    #[test]
+    fn sections_are_prewarped_below_nine_tenths_of_nyquist_only() {
+        let (ws, t) = (4500.0, 5e-5);
+        let section = |p_t: f64| {
+            let re = -p_t / t / ws;
+            let m = DesignModel::new(2, ws, &[1.0, 1.0], 1.0, &[(re, 0.0)], t).unwrap();
+            m.inverse_b_sections()[0]
+        };
+        let close = |got: (f64, f64), want: (f64, f64)| {
+            let e = ((got.0 - want.0).powi(2) + (got.1 - want.1).powi(2)).sqrt();
+            e < 1e-12 * (want.0 * want.0 + want.1 * want.1).sqrt()
+        };
+        let got = response(&section(1.0), 1.0);
+        assert!(close(got, (0.5, -0.5)), "{got:?}");
+        let wa = (2.0 / t) * 0.5f64.tan();
+        for p_t in [3.0, 4.0] {
+            let p = p_t / t;
+            let want = (p * p / (p * p + wa * wa), -p * wa / (p * p + wa * wa));
+            let got = response(&section(p_t), 1.0);
+            assert!(close(got, want), "p T = {p_t}: {got:?} against {want:?}");
+        }
+    }
+
     #[test]
     fn non_minimum_phase_b_is_rejected() {
         let r = DesignModel::new(4, 4500.0, &[1.0, 2.0, 3.0, 1.0], 1.0, &[(0.5, 2.0)], 5e-5);

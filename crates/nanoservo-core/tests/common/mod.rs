@@ -3,6 +3,7 @@
 #![allow(dead_code)] // each test file uses its part
 
 use nanoservo_core::AnyController;
+use nanoservo_core::bouc_wen::BoucWenParams;
 use nanoservo_core::controller::{OperatingPoint, OutputLimits};
 use nanoservo_core::deploy::LoopSpec;
 use nanoservo_core::filter::fractional::OustaloupParams;
@@ -13,7 +14,6 @@ use nanoservo_core::smc::design_model::DesignModel;
 use nanoservo_core::smc::manifold::ManifoldParams;
 use nanoservo_core::smc::observer::{Matrix, ObserverParams};
 use nanoservo_core::smc::reaching::{ReachingKind, ReachingLaw, ReachingParams};
-use nanoservo_core::bouc_wen::BoucWenParams;
 use nanoservo_core::smc::{
     Fotsmc, FotsmcParams, InverseHysteresis, Lsmc, LsmcParams, Sensing, SmcCoreParams,
 };
