@@ -81,13 +81,16 @@ fn conditional_integration_stops_at_the_headroom() {
         ((6.5, 2.0, 3.0, 11.5), 7.0),
         // above, already past the headroom: held, not pulled back
         ((8.0, 2.0, 3.0, 13.0), 8.0),
-        // above, pushing down: free
+        // above, pushing down: free (the output 3 + 8 - 2 = 9 would be back inside, or
+        // still above with a larger rest)
         ((8.0, -2.0, 3.0, 9.0), 6.0),
+        ((8.0, -2.0, 5.0, 11.0), 6.0),
         // below, pushing down: down to -3 (the headroom 0 - 3)
         ((-2.5, -2.0, 3.0, -1.5), -3.0),
         ((-4.0, -2.0, 3.0, -3.0), -4.0),
-        // below, pushing up: free
+        // below, pushing up: free (back inside, or still below)
         ((-4.0, 2.0, 3.0, 1.0), -2.0),
+        ((-4.0, 2.0, 1.0, -1.0), -2.0),
         // above with a small increment: the full increment (short of the headroom)
         ((5.0, 0.5, 3.0, 11.0), 5.5),
         ((5.0, 0.5, 4.0, 10.5), 5.5),
