@@ -2,10 +2,16 @@
 //! on an order-2 design without zeros (ideal sensing): the TDE from the command `d` samples
 //! back, the surface and its required `ē^(n)`, the command through `1/B̄ = 1/b̄_0`, clamping.
 
+mod common;
+
 use nanoservo_core::bouc_wen::{BoucWen, BoucWenParams};
 use nanoservo_core::controller::{Controller, OperatingPoint, OutputLimits, StepInput};
 use nanoservo_core::smc::design_model::DesignModel;
-use nanoservo_core::smc::{InverseHysteresis, Lsmc, LsmcParams, Sensing, SmcCoreParams};
+use nanoservo_core::smc::observer::Observer;
+use nanoservo_core::smc::{
+    DisturbanceEstimate, Fotsmc, FotsmcParams, InverseHysteresis, Lsmc, LsmcParams, Sensing,
+    SmcCoreParams,
+};
 
 const T: f64 = 5e-5;
 const WS: f64 = 4500.0;
@@ -300,4 +306,67 @@ fn a_reading_that_would_overflow_the_next_estimate_is_refused() {
     );
     assert_eq!(u2, u1, "the last command held");
     assert_eq!(c.disturbance_estimate(), estimate, "the state as it was");
+}
+
+/// Under measured sensing, `Δ̂` from the observer when chosen (the ablation), from the TDE by
+/// default: at rest with the reading held, the observer's correction is zero, so the step's
+/// `Δ̂` is the settled observer's `Σ d_i z_i` (an observer settled here by hand at `V̄ = b̄_0 u`),
+/// where the TDE's is `b̄_0 u - ā_0 y` (0 here); both controllers report the observer's
+/// estimate.
+#[test]
+fn the_observer_s_disturbance_replaces_the_tde_when_chosen() {
+    let obs_p = common::observer();
+    let mut settled = Observer::new();
+    assert!(settled.settle(&obs_p, B0 * 5.0, 1.4e-5));
+    let by_hand = settled.disturbance(&obs_p);
+    let op = OperatingPoint { y: 1.4e-5, u: 5.0 };
+    let tde = B0 * op.u - A[0] * op.y;
+    assert!((by_hand - tde).abs() > 1e-6, "{by_hand} against {tde}");
+    let core = |source| {
+        let design = DesignModel::new(2, WS, &A, B0, &[], T).unwrap();
+        let sensing = Sensing::Measured {
+            observer: common::observer(),
+            predict_steps: 1,
+        };
+        let l = OutputLimits::new(0.0, 10.0).unwrap();
+        SmcCoreParams::new(design, l, sensing, 1, None)
+            .unwrap()
+            .with_position_unit(UNIT)
+            .unwrap()
+            .with_disturbance_estimate(source)
+            .unwrap()
+    };
+    let r = [op.y, 0.0, 0.0];
+    let input = StepInput {
+        reference: &r,
+        y: op.y,
+        reference_ahead: Some(&r),
+        derivatives: None,
+    };
+    for (source, want) in [
+        (DisturbanceEstimate::Observer, by_hand),
+        (DisturbanceEstimate::Tde, tde),
+        (DisturbanceEstimate::Off, 0.0),
+    ] {
+        let mut c = Lsmc::new(LsmcParams::new(core(source), BETA, KL, KS).unwrap());
+        c.reset(op).unwrap();
+        assert_eq!(c.observer_disturbance(), Some(by_hand), "{source:?}");
+        c.step(&input);
+        assert_eq!(c.last_step_fault(), None);
+        let got = c.disturbance_estimate();
+        assert!(
+            (got - want).abs() <= 1e-12 * by_hand.abs(),
+            "{source:?}: {got} against {want}"
+        );
+    }
+    let design = common::controller("fotsmc");
+    let nanoservo_core::AnyController::Fotsmc(ideal) = design else {
+        unreachable!()
+    };
+    let (m, law) = (*ideal.manifold(), *ideal.reaching());
+    let fp = FotsmcParams::new(core(DisturbanceEstimate::Observer), m, law).unwrap();
+    let mut f = Fotsmc::new(fp);
+    f.reset(op).unwrap();
+    assert_eq!(f.observer_disturbance(), Some(by_hand));
+    assert_eq!(ideal.observer_disturbance(), None);
 }

@@ -87,6 +87,40 @@ fn foh_of_integrator_integrates_a_ramp_exactly() {
     let g0 = (e - 1.0) / p - g1;
     assert!((f.gamma0[(0, 0)] - g0).abs() < 1e-13 * g0.abs());
     assert!((f.gamma1[(0, 0)] - g1).abs() < 1e-13 * g1.abs());
+    // two inputs, weights 1 and -2 on the same lag: each input's column is its weight times
+    // the single-input blocks (each input has its own slope state in the augmented matrix)
+    let b2 = DMatrix::from_row_slice(1, 2, &[1.0, -2.0]);
+    let f = foh_blocks(&DMatrix::from_element(1, 1, p), &b2, h).unwrap();
+    for (j, w) in [1.0, -2.0].into_iter().enumerate() {
+        assert!(
+            (f.gamma0[(0, j)] - w * g0).abs() < 1e-13 * g0.abs(),
+            "input {j}"
+        );
+        assert!(
+            (f.gamma1[(0, j)] - w * g1).abs() < 1e-13 * g1.abs(),
+            "input {j}"
+        );
+    }
+    // an interval that is not a positive finite time is refused
+    for bad in [0.0, -h, f64::INFINITY, f64::NAN] {
+        assert!(foh_blocks(&a, &b, bad).is_err(), "h = {bad}");
+    }
+}
+
+/// A sample period that is not a positive finite time is refused.
+#[test]
+fn zoh_refuses_a_period_that_is_not_a_positive_time() {
+    let ss = StateSpace::new(
+        DMatrix::from_element(1, 1, -1.0),
+        DMatrix::from_element(1, 1, 1.0),
+        DMatrix::from_element(1, 1, 1.0),
+        DMatrix::zeros(1, 1),
+    )
+    .unwrap();
+    for bad in [0.0, -T, f64::INFINITY, f64::NAN] {
+        assert!(zoh(&ss, bad).is_err(), "T = {bad}");
+    }
+    assert!(zoh(&ss, T).is_ok());
 }
 
 #[test]

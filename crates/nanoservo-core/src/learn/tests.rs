@@ -169,6 +169,10 @@ fn ilc_freezes_after_its_iterations() {
     let want = e[7 * n..].iter().fold(0.0f64, |m, v| m.max(v.abs()));
     assert_eq!(s.max_abs_error_m, want);
     let ms = e[7 * n..].iter().map(|v| v * v).sum::<f64>() / n as f64;
+    assert!(
+        ms > 0.0 && want > ms.sqrt(),
+        "a period with an error that varies"
+    );
     assert!((s.rms_error_m - ms.sqrt()).abs() <= 1e-15 * ms.sqrt());
 }
 
@@ -357,4 +361,42 @@ fn learner_output_is_bit_exact() {
         }
     }
     assert_eq!(digest, 0x55d0_4224_6b9c_91e3, "digest {digest:#x}");
+}
+
+/// A period's account of its feedforward: the peak `|f|` and the samples at the bound
+/// `f_max` (counted, not only flagged), against the commands the learner returned in it.
+#[test]
+fn a_period_counts_its_clipped_samples_and_its_peak() {
+    let (n, b, f_max) = (16, 2.0, 0.4);
+    let p = LearnerParams::new(
+        n,
+        0,
+        LearnForm::Ilc { iterations: 0 },
+        Fir::identity(),
+        &Fir::<CAP>::p_type(0.3, 1).unwrap(),
+        f_max,
+    )
+    .unwrap();
+    let mut l = Learner::new(p);
+    let mut u_prev = 0.0;
+    let mut f_period = std::vec::Vec::new();
+    for k in 0..6 * n {
+        let e = b * u_prev - reference(k, n);
+        let f = l.step(e);
+        u_prev = f;
+        if k % n == 0 {
+            f_period.clear();
+        }
+        f_period.push(f);
+    }
+    let s = l.last_period().unwrap();
+    assert_eq!(s.period, 5);
+    let clipped = f_period.iter().filter(|f| f.abs() >= f_max).count() as u32;
+    assert!(
+        clipped >= 2 && (clipped as usize) < n,
+        "{clipped} of {n} at the bound"
+    );
+    assert_eq!(s.clipped_samples, clipped);
+    let peak = f_period.iter().fold(0.0f64, |m, f| m.max(f.abs()));
+    assert_eq!(s.peak_feedforward_v, peak);
 }

@@ -207,6 +207,11 @@ mod tests {
         let dh = h.d();
         assert_eq!(dh.len(), 4);
         assert!((dh.derivative(0) - 1.0).abs() < 1e-12 && (dh.derivative(3) + 48.0).abs() < 1e-12);
+        // a constant's derivative knows no coefficient
+        assert!(!h.is_empty() && !dh.is_empty());
+        let c = Jet::from_derivatives(&[3.0]).d();
+        assert!(c.is_empty());
+        assert_eq!(c.len(), 0);
     }
 
     #[test]

@@ -43,7 +43,7 @@ fn smc_core() -> SmcCoreParams {
 /// A 9-state observer for the order-2 design (arbitrary stable matrices: the tests that use it
 /// compare the controller with itself through an image, not with a plant). Nine states so that
 /// its `deriv` matrix (3 x 9 = 27 entries) is larger than any shorter buffer for it would be.
-fn observer() -> ObserverParams {
+pub fn observer() -> ObserverParams {
     const D: usize = 9;
     let mut phi = [0.0; D * D];
     for i in 0..D {
