@@ -5,7 +5,7 @@
 //! 10th-order realisations (condition of `sI - A` near lightly damped poles).
 
 use nalgebra::DMatrix;
-use nanoservo::lti::{C64, Modal, StateSpace, Zpk, foh_blocks, zoh};
+use nanoservo::lti::{C64, Modal, Section, StateSpace, Zpk, foh_blocks, zoh};
 use std::f64::consts::PI;
 
 const T: f64 = 5e-5; // 20 kHz
@@ -253,4 +253,107 @@ fn unpaired_complex_root_is_rejected() {
         1.0,
     );
     assert!(matches!(r, Err(nanoservo::lti::LtiError::Improper { .. })));
+}
+
+/// `n(s)/d(s)` written out.
+fn ratio(num: [f64; 3], den: [f64; 3], s: C64) -> C64 {
+    (s * s * num[0] + s * num[1] + num[2]) / (s * s * den[0] + s * den[1] + den[2])
+}
+
+/// Each kind of section (a complex pole pair, a real pair, one pole; proper and strictly
+/// proper): its `eval` is the ratio of its polynomials, and its realisation's response is the
+/// section's, at frequencies below, at and above its poles.
+#[test]
+fn sections_and_their_realisations_are_the_ratio_of_their_polynomials() {
+    let sections = [
+        ([0.0, 3.0, 7.0], [1.0, 0.4, 4.0]), // complex pair, strictly proper
+        ([2.0, 3.0, 7.0], [1.0, 0.4, 4.0]), // complex pair, proper
+        ([0.0, 3.0, 7.0], [1.0, 5.0, 4.0]), // real pair -1, -4
+        ([0.5, -3.0, 7.0], [2.0, 10.0, 8.0]), // real pair, not monic
+        ([0.0, 1.5, 3.0], [0.0, 1.0, 6.0]), // one pole
+    ];
+    for (num, den) in sections {
+        let sec = Section { num, den };
+        let ss = sec.realise().unwrap();
+        for w in [0.1, 1.0, 2.0, 7.0, 50.0] {
+            let s = C64::new(0.0, w);
+            let want = ratio(num, den, s);
+            let got = sec.eval(s);
+            assert!(
+                rel(got, want) < 1e-14,
+                "{num:?}/{den:?} at {w}: {got} against {want}"
+            );
+            let got = ss.eval(s).unwrap();
+            assert!(
+                rel(got, want) < 1e-13,
+                "realised {num:?}/{den:?} at {w}: {got} against {want}"
+            );
+        }
+    }
+}
+
+/// A model with a zero at the origin, real zeros and a complex pair, over real and complex
+/// poles: its sections multiply back to the model (every zero placed in a section, the
+/// normalisation undone by the last one's gain), and so does their cascade's realisation.
+#[test]
+fn sections_multiply_back_to_the_model() {
+    let w = |f: f64| 2.0 * PI * f;
+    let mut zeros = vec![
+        C64::new(0.0, 0.0),
+        C64::new(-w(40.0), 0.0),
+        C64::new(-w(900.0), 0.0),
+    ];
+    zeros.extend(Zpk::pair(w(1900.0), 0.03));
+    let mut poles = vec![
+        C64::new(-w(5.0), 0.0),
+        C64::new(-w(300.0), 0.0),
+        C64::new(-w(5e3), 0.0),
+    ];
+    poles.extend(Zpk::pair(w(716.0), 0.01));
+    poles.extend(Zpk::pair(w(2150.0), 0.02));
+    let model = Zpk::new(zeros, poles, 3.0e4).unwrap();
+    let sections = model.to_sections().unwrap();
+    let ss = StateSpace::from_sections(&sections).unwrap();
+    for f in [1.0, 40.0, 716.0, 1900.0, 2150.0, 9000.0] {
+        let s = C64::new(0.0, w(f));
+        let want = model.eval(s);
+        let got: C64 = sections.iter().map(|sec| sec.eval(s)).product();
+        assert!(rel(got, want) < 1e-12, "{f} Hz: {got} against {want}");
+        assert!(rel(ss.eval(s).unwrap(), want) < 1e-9, "realised, {f} Hz");
+    }
+}
+
+/// A biquad of the core as a discrete state-space model: its response at `z = e^{jθ}` is
+/// `(b0 + b1 z^-1 + b2 z^-2)/(1 + a1 z^-1 + a2 z^-2)`, written out.
+#[test]
+fn a_biquad_s_state_space_model_has_its_response() {
+    let bq = nanoservo_core::filter::Biquad {
+        b: [0.3, -0.2, 0.15],
+        a: [-1.1, 0.4],
+    };
+    let ss = StateSpace::from_biquad(&bq);
+    for th in [0.01, 0.3, 1.0, 2.5] {
+        let zi = C64::new(0.0, -th).exp();
+        let want =
+            (bq.b[0] + zi * bq.b[1] + zi * zi * bq.b[2]) / (1.0 + zi * bq.a[0] + zi * zi * bq.a[1]);
+        let got = ss.eval(C64::new(0.0, th).exp()).unwrap();
+        assert!(rel(got, want) < 1e-13, "θ = {th}: {got} against {want}");
+    }
+}
+
+/// The scalar DARE `x = a² x/(1 + g x) + h` against its root
+/// `x = (h g + a² - 1 + sqrt((h g + a² - 1)² + 4 g h))/(2 g)`, for a solution near 1 and
+/// one near 3e6 (the stopping test is relative).
+#[test]
+fn the_doubling_solves_the_scalar_riccati_equation() {
+    for (a, g, h) in [(0.9, 0.5, 1.0), (0.999, 1e-8, 1e5), (1.2, 2.0, 0.3)] {
+        let m = |v: f64| DMatrix::from_element(1, 1, v);
+        let x = nanoservo::lti::dare_doubling(&m(a), &m(g), &m(h)).unwrap()[(0, 0)];
+        let c = h * g + a * a - 1.0;
+        let want = (c + (c * c + 4.0 * g * h).sqrt()) / (2.0 * g);
+        assert!(
+            (x - want).abs() < 1e-12 * want,
+            "a {a} g {g} h {h}: {x} against {want}"
+        );
+    }
 }
