@@ -342,11 +342,16 @@ fn a_biquad_s_state_space_model_has_its_response() {
 }
 
 /// The scalar DARE `x = a² x/(1 + g x) + h` against its root
-/// `x = (h g + a² - 1 + sqrt((h g + a² - 1)² + 4 g h))/(2 g)`, for a solution near 1 and
-/// one near 3e6 (the stopping test is relative).
+/// `x = (h g + a² - 1 + sqrt((h g + a² - 1)² + 4 g h))/(2 g)`, for solutions near 1, 3e6 and
+/// 5e-12 (the stopping test is relative: an absolute one would stop the last at once).
 #[test]
 fn the_doubling_solves_the_scalar_riccati_equation() {
-    for (a, g, h) in [(0.9, 0.5, 1.0), (0.999, 1e-8, 1e5), (1.2, 2.0, 0.3)] {
+    for (a, g, h) in [
+        (0.9, 0.5, 1.0),
+        (0.999, 1e-8, 1e5),
+        (1.2, 2.0, 0.3),
+        (0.9, 0.5, 1e-12),
+    ] {
         let m = |v: f64| DMatrix::from_element(1, 1, v);
         let x = nanoservo::lti::dare_doubling(&m(a), &m(g), &m(h)).unwrap()[(0, 0)];
         let c = h * g + a * a - 1.0;

@@ -125,6 +125,19 @@ fn a_learned_image_round_trips_every_field_and_steps_the_same() {
     }
 }
 
+/// The shortest period the format holds, 2 samples, is written and read back (1 is refused
+/// by name below).
+#[test]
+fn a_learner_of_the_shortest_period_round_trips() {
+    let l = Fir::<CAP>::p_type(0.3, 1).unwrap();
+    let p = LearnerParams::new(2, 0, LearnForm::Rc, Fir::identity(), &l, 1.5).unwrap();
+    let d = LearnedDeployment::new(Learned::new(pid(), p, spec().limits), spec()).unwrap();
+    let b = bytes(&d);
+    let loaded = LearnedDeployment::<CAP>::from_bytes(&b).unwrap();
+    assert_eq!(loaded.controller().learner().params(), &p);
+    assert_eq!(loaded.controller().learner().params().period(), 2);
+}
+
 #[test]
 fn plain_images_stay_version_1_and_the_kinds_are_not_confused() {
     let plain = Deployment::new(pid(), spec()).unwrap();
