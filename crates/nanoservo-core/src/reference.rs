@@ -500,6 +500,20 @@ mod tests {
         }
     }
 
+    /// After 2^24 s (about 194 days) at 50 Hz the phase is reduced to its period first: at
+    /// `t = 2^24 s` (838,860,800 whole periods, exact in f64) the sine is at its zero
+    /// crossing to the last bit, rising at `A ω`; an unreduced phase (`2π · 8.4e8`) would
+    /// carry an error of 7e-8 rad there.
+    #[test]
+    fn a_sine_keeps_full_precision_after_a_long_run() {
+        let s = Sine::new(1.4e-5, 2e-6, 50.0).unwrap();
+        let mut o = [0.0; 2];
+        s.eval(16_777_216.0, &mut o);
+        assert_eq!(o[0], 1.4e-5);
+        let slope = 2e-6 * 2.0 * PI * 50.0;
+        assert!((o[1] - slope).abs() < 1e-15 * slope, "{}", o[1]);
+    }
+
     #[test]
     fn rounded_triangle_is_c2_and_peaks_exactly() {
         let r = RoundedTriangle::new(0.0, 1.0, 10.0, 0.4).unwrap();

@@ -285,6 +285,21 @@ mod tests {
             .is_err()
         );
         assert!(NotchPidParams::new(pid(), &[ok, ok, ok], T).is_err());
+        // equal dampings are the limit of a notch, not a peak: accepted, and flat (the
+        // section's zeros are its poles)
+        let flat = Notch {
+            zeta_zero: 0.4,
+            ..ok
+        }
+        .section(T)
+        .unwrap();
+        for f in [10.0, 716.0, 5000.0] {
+            assert!(
+                (gain(&flat, f) - 1.0).abs() < 1e-12,
+                "{f} Hz: {}",
+                gain(&flat, f)
+            );
+        }
     }
 
     #[test]
