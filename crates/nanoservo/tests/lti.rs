@@ -342,8 +342,9 @@ fn a_biquad_s_state_space_model_has_its_response() {
 }
 
 /// The scalar DARE `x = a² x/(1 + g x) + h` against its root
-/// `x = (h g + a² - 1 + sqrt((h g + a² - 1)² + 4 g h))/(2 g)`, for solutions near 1, 3e6 and
-/// 5e-12 (the stopping test is relative: an absolute one would stop the last at once).
+/// `x = (c + sqrt(c² + 4 g h))/(2 g) = 2 h/(sqrt(c² + 4 g h) - c)`, `c = h g + a² - 1`, for
+/// solutions near 1, 3e6 and 5e-12 (the stopping test is relative: an absolute one would
+/// stop the last at once).
 #[test]
 fn the_doubling_solves_the_scalar_riccati_equation() {
     for (a, g, h) in [
@@ -355,7 +356,13 @@ fn the_doubling_solves_the_scalar_riccati_equation() {
         let m = |v: f64| DMatrix::from_element(1, 1, v);
         let x = nanoservo::lti::dare_doubling(&m(a), &m(g), &m(h)).unwrap()[(0, 0)];
         let c = h * g + a * a - 1.0;
-        let want = (c + (c * c + 4.0 * g * h).sqrt()) / (2.0 * g);
+        // the form without cancellation for either sign of c
+        let root = (c * c + 4.0 * g * h).sqrt();
+        let want = if c > 0.0 {
+            (c + root) / (2.0 * g)
+        } else {
+            2.0 * h / (root - c)
+        };
         assert!(
             (x - want).abs() < 1e-12 * want,
             "a {a} g {g} h {h}: {x} against {want}"

@@ -194,6 +194,26 @@ fn metrics_are_on_the_measured_position_over_the_window() {
     let max = e.iter().map(|v| v.abs()).fold(0.0, f64::max);
     assert!((out.metrics.rms_pct - 100.0 * rms / range).abs() < 1e-9);
     assert!((out.metrics.max_pct - 100.0 * max / range).abs() < 1e-9);
+    // the command's mean and peak-to-peak over the same window, and the samples simulated
+    let u = &tr.u[from..];
+    let mean = u.iter().sum::<f64>() / u.len() as f64;
+    let pp = u.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        - u.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(
+        (out.u_mean_v - mean).abs() < 1e-12 * mean.abs(),
+        "{} against {mean}",
+        out.u_mean_v
+    );
+    assert!(
+        (out.u_pp_v - pp).abs() < 1e-12 * pp,
+        "{} against {pp}",
+        out.u_pp_v
+    );
+    assert_eq!(out.samples as usize, tr.t.len());
+    // (warm-up + measured periods) x 20 kHz / 50 Hz
+    let periods = f64::from(sp.warmup_periods + sp.measure_periods);
+    assert_eq!(sim::run_samples(20e3, &sp), periods * 400.0);
+    assert_eq!(tr.t.len() as f64, periods * 400.0);
     // 30 nm of noise on a 4 um range: the true-position figures are visibly different
     assert!(
         (out.metrics.max_pct - out.metrics_true.max_pct).abs() > 0.1,
@@ -345,5 +365,53 @@ fn a_controller_fault_stops_the_run_and_is_named() {
             }
             other => panic!("{kind:?}: {other:?}"),
         }
+    }
+}
+
+/// The stage hands a controller its true derivatives only when asked, up to the order asked.
+#[test]
+fn the_stage_offers_true_derivatives_up_to_the_order_enabled() {
+    use nanoservo::sim::Plant;
+    let st = StageConfig::reference();
+    let mut plant = StagePlant::of(&st).instantiate(1).unwrap();
+    assert_eq!(Plant::derivative_order(&plant), None);
+    plant.enable_derivatives(2).unwrap();
+    assert_eq!(Plant::derivative_order(&plant), Some(2));
+}
+
+/// The reference's settings are checked when parameters are read, each refusal naming its
+/// field: an amplitude past a nanopositioner's travel, no measured period, too many periods.
+#[test]
+fn reference_settings_out_of_range_are_refused_by_name() {
+    use nanoservo::control::DEFAULT_PARAMETERS_TOML;
+    let with = |from: &str, to: &str| {
+        assert!(DEFAULT_PARAMETERS_TOML.contains(from), "{from}");
+        Params::from_toml_str(&DEFAULT_PARAMETERS_TOML.replacen(from, to, 1), "test")
+    };
+    assert!(with("amplitude_um = 2.0", "amplitude_um = 2.0").is_ok());
+    for (from, to, field) in [
+        (
+            "amplitude_um = 2.0",
+            "amplitude_um = 1500.0",
+            "reference.amplitude_um",
+        ),
+        (
+            "amplitude_um = 2.0",
+            "amplitude_um = -1.0",
+            "reference.amplitude_um",
+        ),
+        (
+            "measure_periods = ",
+            "measure_periods = 0 #",
+            "reference.measure_periods",
+        ),
+        (
+            "warmup_periods = ",
+            "warmup_periods = 4000000000 #",
+            "reference.warmup_periods",
+        ),
+    ] {
+        let err = with(from, to).unwrap_err().to_string();
+        assert!(err.contains(field), "{to}: {err}");
     }
 }
