@@ -125,17 +125,19 @@ fn a_learned_image_round_trips_every_field_and_steps_the_same() {
     }
 }
 
-/// The shortest period the format holds, 2 samples, is written and read back (1 is refused
-/// by name below).
+/// The shortest period the format holds, 2 samples, and the longest the build holds, its
+/// capacity, are written and read back (1 and `CAP + 1` are refused by name below).
 #[test]
-fn a_learner_of_the_shortest_period_round_trips() {
+fn learners_of_the_shortest_and_the_longest_period_round_trip() {
     let l = Fir::<CAP>::p_type(0.3, 1).unwrap();
-    let p = LearnerParams::new(2, 0, LearnForm::Rc, Fir::identity(), &l, 1.5).unwrap();
-    let d = LearnedDeployment::new(Learned::new(pid(), p, spec().limits), spec()).unwrap();
-    let b = bytes(&d);
-    let loaded = LearnedDeployment::<CAP>::from_bytes(&b).unwrap();
-    assert_eq!(loaded.controller().learner().params(), &p);
-    assert_eq!(loaded.controller().learner().params().period(), 2);
+    for period in [2, CAP] {
+        let p = LearnerParams::new(period, 0, LearnForm::Rc, Fir::identity(), &l, 1.5).unwrap();
+        let d = LearnedDeployment::new(Learned::new(pid(), p, spec().limits), spec()).unwrap();
+        let b = bytes(&d);
+        let loaded = LearnedDeployment::<CAP>::from_bytes(&b).unwrap();
+        assert_eq!(loaded.controller().learner().params(), &p);
+        assert_eq!(loaded.controller().learner().params().period(), period);
+    }
 }
 
 #[test]

@@ -318,7 +318,15 @@ fn composition_adds_clamps_and_latches() {
         6,
         "the controller is not stepped while latched"
     );
+    assert!(
+        c.learner().last_period().is_some(),
+        "a period was completed"
+    );
     c.reset(OperatingPoint { y: 0.0, u: 5.0 }).unwrap();
+    // everything learned is forgotten: the learner is a fresh one
+    let fresh = Learner::new(p);
+    assert_eq!(c.learner().last_period(), None);
+    assert_eq!(c.learner().iteration(), fresh.iteration());
     assert_eq!((c.fault(), step(&mut c, 0.0, 0.0)), (None, 5.0));
     assert_eq!(c.last_step_fault(), None);
 }
