@@ -393,3 +393,45 @@ fn a_reaching_kind_beyond_the_format_is_refused_by_name() {
     }
     assert!(found);
 }
+
+/// The largest observer the format holds (14 states on an order-10 design: an 11 x 14 `deriv`
+/// matrix) through bytes and back, stepping as the controller by hand.
+#[test]
+fn the_largest_observer_round_trips() {
+    use nanoservo_core::smc::design_model::DesignModel;
+    use nanoservo_core::smc::observer::MAX_OBSERVER_DIM;
+    use nanoservo_core::smc::{Lsmc, LsmcParams, MAX_ORDER, Sensing, SmcCoreParams};
+    let a = [1.0, 3.0, 5.0, 6.0, 5.0, 4.0, 3.0, 2.0, 1.0, 0.5];
+    let design = DesignModel::new(MAX_ORDER, 4500.0, &a, 2.8e-6, &[], T).unwrap();
+    let sensing = Sensing::Measured {
+        observer: common::observer_of(MAX_ORDER, MAX_OBSERVER_DIM),
+        predict_steps: 1,
+    };
+    let core = SmcCoreParams::new(design, common::limits(), sensing, 1, None)
+        .unwrap()
+        .with_position_unit(1e-6)
+        .unwrap();
+    let c = AnyController::Lsmc(Lsmc::new(LsmcParams::new(core, 2e-4, 2.0, 0.05).unwrap()));
+    let mut by_hand = c.clone();
+    by_hand.reset(OP).unwrap();
+    let d = Deployment::new(c, loop_spec()).unwrap();
+    let mut image = vec![0u8; d.encoded_len()];
+    let n = d.to_bytes(&mut image).unwrap();
+    let mut loaded = Deployment::from_bytes(&image[..n]).unwrap();
+    let mut again = vec![0u8; n];
+    assert_eq!(loaded.to_bytes(&mut again), Ok(n));
+    assert_eq!(again, image);
+    for k in 0..20 {
+        let y_v = wobble(k) * SENSOR_V_PER_M;
+        let got = loaded.step(y_v, None);
+        let [now, ahead] = reference(k);
+        let want = by_hand.step(&StepInput {
+            reference: &now,
+            y: y_v / SENSOR_V_PER_M,
+            reference_ahead: Some(&ahead),
+            derivatives: None,
+        });
+        assert_eq!(got.u_v.to_bits(), want.to_bits(), "k = {k}");
+        assert_eq!(got.fault, None, "k = {k}");
+    }
+}

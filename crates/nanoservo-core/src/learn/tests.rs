@@ -408,3 +408,22 @@ fn a_period_counts_its_clipped_samples_and_its_peak() {
     let peak = f_period.iter().fold(0.0f64, |m, f| m.max(f.abs()));
     assert_eq!(s.peak_feedforward_v, peak);
 }
+
+/// Repetitive control looks ahead at most one period: an update filter whose last tap is at
+/// `+N` is accepted, one at `N + 1` refused by name.
+#[test]
+fn repetitive_control_looks_ahead_one_period_at_most() {
+    let n = 12;
+    let with_lead = |lead: i32| {
+        let l = Fir::<CAP>::p_type(0.3, lead).unwrap();
+        LearnerParams::new(n, 0, LearnForm::Rc, Fir::identity(), &l, 1.0)
+    };
+    assert!(with_lead(n as i32).is_ok());
+    assert!(matches!(
+        with_lead(n as i32 + 1),
+        Err(crate::ParamError::Constraint {
+            name: "learning_filter",
+            ..
+        })
+    ));
+}

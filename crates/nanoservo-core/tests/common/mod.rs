@@ -44,48 +44,57 @@ fn smc_core() -> SmcCoreParams {
 /// compare the controller with itself through an image, not with a plant). Nine states so that
 /// its `deriv` matrix (3 x 9 = 27 entries) is larger than any shorter buffer for it would be.
 pub fn observer() -> ObserverParams {
-    const D: usize = 9;
-    let mut phi = [0.0; D * D];
-    for i in 0..D {
-        phi[i * D + i] = 0.5 + 0.04 * i as f64;
-        if i + 1 < D {
-            phi[i * D + i + 1] = 0.1;
-            phi[(i + 1) * D + i] = -0.05;
+    observer_of(2, 9)
+}
+
+/// A `dim`-state observer for an order-`n` design (`dim > n`), built as [`observer`] is:
+/// the derivative rows pick `y, y', ...` and the last state is the disturbance.
+pub fn observer_of(n: usize, dim: usize) -> ObserverParams {
+    let d = dim;
+    let mut phi = vec![0.0; d * d];
+    for i in 0..d {
+        phi[i * d + i] = 0.5 + 0.36 * i as f64 / d as f64; // 0.5 + 0.04 i for 9 states
+        if i + 1 < d {
+            phi[i * d + i + 1] = 0.1;
+            phi[(i + 1) * d + i] = -0.05;
         }
     }
-    let mut deriv = [0.0; 3 * D];
-    deriv[0] = 1.0; // y
-    deriv[D + 1] = 1.0; // y'
-    deriv[2 * D] = -1.0; // y'' = -y - 0.016 y' + disturbance
-    deriv[2 * D + 1] = -0.016;
-    deriv[2 * D + D - 1] = 1.0;
+    let mut deriv = vec![0.0; (n + 1) * d];
+    for k in 0..n {
+        deriv[k * d + k] = 1.0; // y^(k)
+    }
+    // y^(n) = -y - 0.016 y' + disturbance
+    deriv[n * d] = -1.0;
+    deriv[n * d + 1] = -0.016;
+    deriv[n * d + d - 1] = 1.0;
     let unit = |i: usize| {
-        let mut v = [0.0; D];
+        let mut v = vec![0.0; d];
         v[i] = 1.0;
         v
     };
-    let gain: Vec<f64> = (0..D).map(|i| 0.5 / (1.0 + i as f64)).collect();
-    let gamma: Vec<f64> = (0..D).map(|i| 0.02 * i as f64).collect();
+    let gain: Vec<f64> = (0..d).map(|i| 0.5 / (1.0 + i as f64)).collect();
+    let gamma: Vec<f64> = (0..d).map(|i| 0.02 * i as f64).collect();
     let mut rest_d = unit(0);
-    rest_d[D - 1] = 1.0;
+    rest_d[d - 1] = 1.0;
+    let rest_u: Vec<f64> = unit(0).iter().map(|v| 2.8e-6 * v).collect();
     ObserverParams::new(
-        2,
+        n,
         Matrix {
-            rows: D,
-            cols: D,
+            rows: d,
+            cols: d,
             data: &phi,
         },
         &gamma,
         &unit(0),
         &gain,
         Matrix {
-            rows: 3,
-            cols: D,
+            rows: n + 1,
+            cols: d,
             data: &deriv,
         },
-        &unit(0).map(|v| 2.8e-6 * v),
+        &rest_u,
         &rest_d,
-        &unit(D - 1),
+        &unit(d - 1),
     )
     .unwrap()
 }
