@@ -209,6 +209,11 @@ mod tests {
             assert!((lin.value(k).unwrap() - u).abs() < 1e-12, "k = {k}");
             let f = f0 * (f1 / f0).powf(tk / d);
             assert!((log.frequency_at(k) - f).abs() < 1e-12 * f, "k = {k}");
+            // the log sweep's phase, 2π f0 D (exp(r t/D) - 1)/r with r = ln(f1/f0)
+            let r = (f1 / f0).ln();
+            let th = 2.0 * PI * f0 * d * ((r * tk / d).exp() - 1.0) / r;
+            let u = c + a * th.sin();
+            assert!((log.value(k).unwrap() - u).abs() < 1e-12, "log, k = {k}");
         }
         assert_eq!(lin.value(100), None);
         let first: std::vec::Vec<f64> = lin.by_ref().take(3).collect();

@@ -410,7 +410,7 @@ fn a_period_counts_its_clipped_samples_and_its_peak() {
 }
 
 /// Repetitive control looks ahead at most one period: an update filter whose last tap is at
-/// `+N` is accepted, one at `N + 1` refused by name.
+/// `+N` is accepted, one at `N + 1` refused by name; and its ring holds what it looks back.
 #[test]
 fn repetitive_control_looks_ahead_one_period_at_most() {
     let n = 12;
@@ -419,6 +419,14 @@ fn repetitive_control_looks_ahead_one_period_at_most() {
         LearnerParams::new(n, 0, LearnForm::Rc, Fir::identity(), &l, 1.0)
     };
     assert!(with_lead(n as i32).is_ok());
+    // ... and back at most one period before the last: a period of the whole capacity with a
+    // 5-tap zero-phase Q (two samples back) fits the ring of 2 CAP; a filter reaching CAP + 1
+    // samples back does not
+    let q = Fir::zero_phase(&[0.5, 0.2, 0.05]).unwrap();
+    let l = Fir::<CAP>::p_type(0.3, 1).unwrap();
+    assert!(LearnerParams::new(CAP, 0, LearnForm::Rc, q, &l, 1.0).is_ok());
+    let far = Fir::<CAP>::p_type(0.3, -(CAP as i32) - 1).unwrap();
+    assert!(LearnerParams::new(CAP, 0, LearnForm::Rc, Fir::identity(), &far, 1.0).is_err());
     assert!(matches!(
         with_lead(n as i32 + 1),
         Err(crate::ParamError::Constraint {
