@@ -370,3 +370,32 @@ fn the_observer_s_disturbance_replaces_the_tde_when_chosen() {
     assert_eq!(f.observer_disturbance(), Some(by_hand));
     assert_eq!(ideal.observer_disturbance(), None);
 }
+
+/// eq. (23): the fractional fast fixed-time rate is `-(φ1 D^μ1 sig(s)^λ̌ + φ2 D^μ2 sig(s)^(λ3/λ4))`,
+/// against two Oustaloup operators stepped here on the same surfaces (both terms matter:
+/// `φ2 = 40` beside `φ1 = 820`).
+#[test]
+fn the_fractional_reaching_rate_is_eq_23() {
+    use nanoservo_core::filter::fractional::{Oustaloup, OustaloupParams};
+    use nanoservo_core::smc::reaching::{ReachingKind, ReachingLaw, ReachingParams, sig};
+    let p = ReachingParams::new(820.0, 40.0, 0.0, [6, 115], [4, 115], [5, 3, 3, 7]).unwrap();
+    let d1 = OustaloupParams::new(-p.mu1(), 1.0, 2000.0, 4, T).unwrap();
+    let d2 = OustaloupParams::new(-p.mu2(), 1.0, 2000.0, 4, T).unwrap();
+    let mut law = ReachingLaw::new(ReachingKind::FractionalFastFixedTime, p, d1, d2).unwrap();
+    let (mut o1, mut o2) = (Oustaloup::new(d1), Oustaloup::new(d2));
+    for k in 0..40 {
+        let s = 3.0 * (0.3 * k as f64).sin() - 0.2;
+        let a = o1.step(sig(s, p.lambda_check(s)));
+        let b = o2.step(sig(s, p.lambda34()));
+        let want = -(p.phi1() * a + p.phi2() * b);
+        let got = law.rate(s);
+        assert!(
+            (got - want).abs() <= 1e-13 * want.abs().max(1.0),
+            "k {k}: {got} against {want}"
+        );
+        assert!(
+            (p.phi2() * b).abs() > 1e-3 * want.abs(),
+            "k {k}: the φ2 term is visible"
+        );
+    }
+}
