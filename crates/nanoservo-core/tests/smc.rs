@@ -399,3 +399,47 @@ fn the_fractional_reaching_rate_is_eq_23() {
         );
     }
 }
+
+/// The proposed controller steps its reaching law on its last surface `s_{n-1}`: after each
+/// step its law's fractional memory is that of a law stepped here on the surfaces it reports.
+#[test]
+fn fotsmc_steps_its_reaching_law_on_the_last_surface() {
+    use nanoservo_core::filter::fractional::OustaloupParams;
+    use nanoservo_core::smc::manifold::ManifoldParams;
+    use nanoservo_core::smc::reaching::{ReachingKind, ReachingLaw, ReachingParams};
+    let design = DesignModel::new(2, WS, &A, B0, &[], T).unwrap();
+    let l = OutputLimits::new(-1e3, 1e3).unwrap();
+    let core = SmcCoreParams::new(design, l, Sensing::Ideal, 1, None)
+        .unwrap()
+        .with_position_unit(UNIT)
+        .unwrap();
+    let p = ReachingParams::new(820.0, 40.0, 0.0, [6, 115], [4, 115], [5, 3, 3, 7]).unwrap();
+    let d1 = OustaloupParams::new(-p.mu1(), 1.0, 2000.0, 4, T).unwrap();
+    let d2 = OustaloupParams::new(-p.mu2(), 1.0, 2000.0, 4, T).unwrap();
+    let law = ReachingLaw::new(ReachingKind::FractionalFastFixedTime, p, d1, d2).unwrap();
+    let manifold = ManifoldParams::new(2, 0.005, 1.25e-4, &[25], &[13]).unwrap();
+    let mut c = Fotsmc::new(FotsmcParams::new(core, manifold, law).unwrap());
+    let op = OperatingPoint { y: 1.4e-5, u: 5.0 };
+    c.reset(op).unwrap();
+    let mut by_hand = law;
+    for k in 0..12 {
+        let kf = k as f64;
+        let r = [op.y + 4e-9 * kf, 4e-4, 0.0];
+        let d = [op.y + 3e-9 * (0.7 * kf).sin(), 3e-4 * (0.3 * kf).cos(), 0.5];
+        c.step(&StepInput {
+            reference: &r,
+            y: d[0],
+            reference_ahead: None,
+            derivatives: Some(&d),
+        });
+        assert_eq!(c.last_step_fault(), None);
+        let s = c.surfaces()[1];
+        assert!(s.abs() > 1e-3, "k {k}: a surface away from zero ({s})");
+        by_hand.rate(s);
+        assert_eq!(
+            format!("{:?}", c.reaching()),
+            format!("{by_hand:?}"),
+            "k {k}"
+        );
+    }
+}

@@ -237,6 +237,19 @@ mod tests {
         assert_eq!(count(&[0.1; 5]), ("fir_taps", 9.0));
         assert_eq!(count(&[]), ("fir_taps", 1.0));
         assert!(Fir::<8>::zero_phase(&[0.1; 4]).is_ok());
+        // exactly the capacity (7 taps in 7)
+        assert_eq!(Fir::<7>::zero_phase(&[0.1; 4]).unwrap().taps().len(), 7);
+        // a product of exactly the capacity is formed, one tap more is refused with its count
+        let a = Fir::<4>::new(&[1.0, 2.0, 3.0, 4.0], 0).unwrap();
+        let b = Fir::<5>::new(&[1.0, 0.0, 0.0, 0.0, -1.0], 0).unwrap();
+        let c: Fir<8> = convolve(&a, &b).unwrap();
+        assert_eq!(c.taps(), &[1.0, 2.0, 3.0, 4.0, -1.0, -2.0, -3.0, -4.0]);
+        match convolve::<4, 5, 7>(&a, &b) {
+            Err(ParamError::OutOfRange { name, value, .. }) => {
+                assert_eq!((name, value), ("fir_taps", 8.0))
+            }
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]

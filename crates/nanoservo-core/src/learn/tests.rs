@@ -296,6 +296,7 @@ fn composition_adds_clamps_and_latches() {
     }
     // f = +100 e (L = -100 with e = y - r = 0.01): 5 + 1 = 6
     assert_eq!(step(&mut c, 0.0, 0.01), 6.0);
+    assert_eq!(c.command(), 6.0, "the last command");
     assert_eq!(step(&mut c, 0.0, 1.0), 10.0, "clamped to the limits");
     let before = c.learner().clone();
     assert_eq!(c.last_step_fault(), None);

@@ -211,6 +211,11 @@ mod tests {
         assert!(!h.is_empty() && !dh.is_empty());
         let c = Jet::from_derivatives(&[3.0]).d();
         assert!(c.is_empty());
+        // beyond the known order the derivative is zero, also at the capacity
+        assert_eq!(dh.derivative(4), 0.0);
+        let full = Jet::from_derivatives(&[1.0; JET_CAPACITY]);
+        assert_eq!(full.derivative(JET_CAPACITY - 1), 1.0);
+        assert_eq!(full.derivative(JET_CAPACITY), 0.0);
         assert_eq!(c.len(), 0);
     }
 
