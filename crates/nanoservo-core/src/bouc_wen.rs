@@ -518,6 +518,49 @@ mod tests {
         assert!(worst < 1e-13, "{worst}");
     }
 
+    /// Large jumps of either sign from any state (across the loop, from saturation to the
+    /// opposite one, tiny steps after big ones), on elements with `α3` of either sign and one
+    /// next to the invertibility limit: the compensator in series with a matched element is the
+    /// identity at every sample.
+    #[test]
+    fn inverse_is_exact_for_jumps_from_any_state() {
+        let sets = [
+            (1.0773, 0.40648, 0.00833, 0.00833),
+            (1.5, 0.4, 0.03, -0.01),
+            (1.0, 0.2, 0.05, 0.03),
+            (2.0 * 0.5 * 0.03 / 0.04 * (1.0 + 1e-6), 0.5, 0.03, 0.01),
+        ];
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for (d, a1, a2, a3) in sets {
+            let p = BoucWenParams::new(d, a1, a2, a3).unwrap();
+            let span = 4.0 * p.h_bound() * d;
+            let mut inv = InverseBoucWen::new(p, 0.0).unwrap();
+            let mut plant = BoucWen::new(p, 0.0);
+            let mut v = 0.0;
+            for k in 0..4000 {
+                let x = uniform();
+                v = match k % 4 {
+                    0 => span * (2.0 * x - 1.0),       // anywhere
+                    1 => -v + 1e-3 * span * (x - 0.5), // the opposite side
+                    2 => v + 1e-6 * span * (x - 0.5),  // a tiny step
+                    _ => v * (1.0 - 2.0 * x),          // back towards zero, maybe past it
+                };
+                let w = plant.step(inv.step(v));
+                assert!(
+                    (w - v).abs() <= 1e-12 * span,
+                    "set {:?}, k {k}: w {w} for v {v}",
+                    (d, a1, a2, a3)
+                );
+            }
+        }
+    }
+
     #[test]
     fn inverse_rejects_non_invertible_element() {
         // d below the largest slope 2 alpha1 alpha2 / (alpha2 + alpha3) = 0.8
