@@ -443,3 +443,24 @@ fn fotsmc_steps_its_reaching_law_on_the_last_surface() {
         );
     }
 }
+
+/// A non-finite reference one sample ahead is bad input even where the law would not use it
+/// (ideal sensing predicts nothing): refused with the state as it was.
+#[test]
+fn a_non_finite_reference_ahead_is_refused() {
+    let op = OperatingPoint { y: 1.4e-5, u: 5.0 };
+    let mut c = lsmc(1, (0.0, 10.0), false);
+    c.reset(op).unwrap();
+    let r = [op.y, 0.0, 0.0];
+    let ahead = [f64::NAN, 0.0, 0.0];
+    let before = c.disturbance_estimate();
+    let u = c.step(&StepInput {
+        reference: &r,
+        y: op.y,
+        reference_ahead: Some(&ahead),
+        derivatives: Some(&r),
+    });
+    assert_eq!(c.last_step_fault(), Some(nanoservo_core::Fault::BadInput));
+    assert_eq!(u, op.u, "the last command held");
+    assert_eq!(c.disturbance_estimate(), before);
+}

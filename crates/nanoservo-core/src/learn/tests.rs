@@ -436,3 +436,30 @@ fn repetitive_control_looks_ahead_one_period_at_most() {
         })
     ));
 }
+
+/// Repetitive control whose update filter reaches exactly one period ahead (a tap at `+N`
+/// reads the error of this very sample): `f_k = f_{k-N} - γ e_k`, written out over four
+/// periods of an arbitrary error sequence.
+#[test]
+fn repetitive_control_with_a_full_period_lead_uses_this_sample_s_error() {
+    let (n, gamma) = (8, 0.3);
+    let l = Fir::<CAP>::p_type(gamma, n as i32).unwrap();
+    let p = LearnerParams::new(n, 0, LearnForm::Rc, Fir::identity(), &l, 100.0).unwrap();
+    let mut learner = Learner::new(p);
+    let e: std::vec::Vec<f64> = (0..4 * n)
+        .map(|k| libm::sin(1.3 * k as f64) + 0.1)
+        .collect();
+    let mut f = std::vec::Vec::new();
+    for &ek in &e {
+        f.push(learner.step(ek));
+    }
+    for k in 0..4 * n {
+        let before = if k >= n { f[k - n] } else { 0.0 };
+        let want = before - gamma * e[k];
+        assert!(
+            (f[k] - want).abs() < 1e-15,
+            "k {k}: {} against {want}",
+            f[k]
+        );
+    }
+}
