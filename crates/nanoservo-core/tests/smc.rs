@@ -463,4 +463,23 @@ fn a_non_finite_reference_ahead_is_refused() {
     assert_eq!(c.last_step_fault(), Some(nanoservo_core::Fault::BadInput));
     assert_eq!(u, op.u, "the last command held");
     assert_eq!(c.disturbance_estimate(), before);
+    // so is a non-finite entry anywhere in the reference's derivatives up to the order (each
+    // from a fresh reset: a latched controller reports its fault whatever it reads)
+    for i in 0..3 {
+        c.reset(op).unwrap();
+        assert_eq!(c.fault(), None);
+        let mut bad = r;
+        bad[i] = f64::NAN;
+        c.step(&StepInput {
+            reference: &bad,
+            y: op.y,
+            reference_ahead: Some(&r),
+            derivatives: Some(&r),
+        });
+        assert_eq!(
+            c.last_step_fault(),
+            Some(nanoservo_core::Fault::BadInput),
+            "r^({i})"
+        );
+    }
 }

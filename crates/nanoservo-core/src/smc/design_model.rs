@@ -336,6 +336,28 @@ mod tests {
         }
     }
 
+    /// Stepping `1/B` in place and stepping it into a spare state then committing are the
+    /// same recursion (a real zero and a complex pair, so both kinds of section hold state).
+    #[test]
+    fn a_committed_step_is_the_step_in_place() {
+        let m =
+            DesignModel::new(4, 4500.0, &[1.0; 4], 1.0, &[(-0.3, 0.8), (-1.2, 0.0)], 5e-5).unwrap();
+        assert_eq!(m.inverse_b_sections().len(), 2);
+        let (mut in_place, mut committed) = (InverseBState::default(), InverseBState::default());
+        let mut next = InverseBState::default();
+        let mut moved = false;
+        for k in 0..30 {
+            let v = libm::sin(0.4 * k as f64);
+            let a = in_place.step(&m, v);
+            let b = committed.step_into(&m, v, &mut next).unwrap();
+            committed.commit(&m, &next);
+            assert_eq!(a.to_bits(), b.to_bits(), "k {k}");
+            assert_eq!(in_place, committed, "k {k}");
+            moved |= (a - v).abs() > 1e-3;
+        }
+        assert!(moved, "the sections hold state");
+    }
+
     #[test]
     fn non_minimum_phase_b_is_rejected() {
         let r = DesignModel::new(4, 4500.0, &[1.0, 2.0, 3.0, 1.0], 1.0, &[(0.5, 2.0)], 5e-5);
