@@ -121,3 +121,34 @@ pub fn non_negative(name: &'static str, value: f64) -> Result<f64, ParamError> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::format;
+
+    /// Each error names its parameter and value; numbers are plain when readable and in
+    /// exponent form when tiny or huge.
+    #[test]
+    fn messages_name_the_parameter_and_show_the_value() {
+        let e = ParamError::NonPositive {
+            name: "ki",
+            value: -2.5,
+        };
+        assert_eq!(format!("{e}"), "parameter `ki` must be > 0, got -2.5");
+        let e = ParamError::OutOfRange {
+            name: "delay",
+            value: 1e300,
+            min: 0.0,
+            max: 3.0,
+        };
+        assert_eq!(
+            format!("{e}"),
+            "parameter `delay` = 1e300 is outside [0, 3]"
+        );
+        let shown = |v: f64| format!("{}", Num(v));
+        assert_eq!(shown(1.5e-9), "1.5e-9");
+        assert_eq!(shown(0.25), "0.25");
+        assert_eq!(shown(f64::NAN), "NaN");
+    }
+}

@@ -213,6 +213,11 @@ mod tests {
         assert!(c.is_empty());
         // beyond the known order the derivative is zero, also at the capacity
         assert_eq!(dh.derivative(4), 0.0);
+        // sig(f)^r of no coefficient, or into no room, is nothing (and no panic)
+        let mut out = [7.0; 3];
+        sig_pow_into(&[], 1.5, &mut out, &mut [0.0; 3]);
+        assert_eq!(out, [0.0; 3]);
+        sig_pow_into(&[2.0, 1.0], 1.5, &mut [], &mut [0.0; 3]);
         let full = Jet::from_derivatives(&[1.0; JET_CAPACITY]);
         assert_eq!(full.derivative(JET_CAPACITY - 1), 1.0);
         assert_eq!(full.derivative(JET_CAPACITY), 0.0);
