@@ -149,6 +149,7 @@ mod tests {
         let shown = |v: f64| format!("{}", Num(v));
         assert_eq!(shown(1.5e-9), "1.5e-9");
         assert_eq!(shown(0.25), "0.25");
+        assert_eq!(shown(0.0), "0");
         assert_eq!(shown(f64::NAN), "NaN");
     }
 }

@@ -465,21 +465,54 @@ fn a_non_finite_reference_ahead_is_refused() {
     assert_eq!(c.disturbance_estimate(), before);
     // so is a non-finite entry anywhere in the reference's derivatives up to the order (each
     // from a fresh reset: a latched controller reports its fault whatever it reads)
-    for i in 0..3 {
+    for (i, ahead_too) in [(0, false), (1, false), (2, false), (1, true), (2, true)] {
         c.reset(op).unwrap();
         assert_eq!(c.fault(), None);
         let mut bad = r;
         bad[i] = f64::NAN;
+        let (now, next) = if ahead_too { (&r, &bad) } else { (&bad, &r) };
         c.step(&StepInput {
-            reference: &bad,
+            reference: now,
             y: op.y,
-            reference_ahead: Some(&r),
+            reference_ahead: Some(next),
             derivatives: Some(&r),
         });
         assert_eq!(
             c.last_step_fault(),
             Some(nanoservo_core::Fault::BadInput),
-            "r^({i})"
+            "r^({i}), ahead: {ahead_too}"
         );
     }
+}
+
+/// A surface gain `(β ω_s)^(n-1)` that underflows (a subnormal `β`) is refused when the
+/// controller is built, by name: every step divides by it.
+#[test]
+fn a_surface_gain_that_underflows_is_refused() {
+    use nanoservo_core::filter::fractional::OustaloupParams;
+    use nanoservo_core::smc::manifold::ManifoldParams;
+    use nanoservo_core::smc::reaching::{ReachingKind, ReachingLaw, ReachingParams};
+    let design = DesignModel::new(2, WS, &A, B0, &[], T).unwrap();
+    let l = OutputLimits::new(0.0, 10.0).unwrap();
+    let core = SmcCoreParams::new(design, l, Sensing::Ideal, 1, None).unwrap();
+    let p = ReachingParams::new(820.0, 40.0, 0.0, [6, 115], [4, 115], [5, 3, 3, 7]).unwrap();
+    let d1 = OustaloupParams::new(-p.mu1(), 1.0, 2000.0, 4, T).unwrap();
+    let d2 = OustaloupParams::new(-p.mu2(), 1.0, 2000.0, 4, T).unwrap();
+    let law = ReachingLaw::new(ReachingKind::FractionalFastFixedTime, p, d1, d2).unwrap();
+    let refused = |beta: f64| {
+        let manifold = ManifoldParams::new(2, 0.005, beta, &[25], &[13]).unwrap();
+        let f = FotsmcParams::new(core, manifold, law).map(|_| ());
+        let l = LsmcParams::new(core, beta, KL, KS).map(|_| ());
+        for r in [f, l] {
+            match r {
+                Err(nanoservo_core::ParamError::Constraint { name, .. }) => {
+                    assert_eq!(name, "beta")
+                }
+                other => return other.is_err(),
+            }
+        }
+        true
+    };
+    assert!(refused(1e-320), "a subnormal gain");
+    assert!(!refused(1.25e-4), "the paper's");
 }
