@@ -369,3 +369,23 @@ fn the_doubling_solves_the_scalar_riccati_equation() {
         );
     }
 }
+
+/// A section whose DC gain is infinite (an integrator) and which vanishes at its natural
+/// frequency (an undamped zero pair there) is normalised by neither: its sections still
+/// multiply back to the model, finite.
+#[test]
+fn a_section_infinite_at_dc_and_zero_at_its_frequency_multiplies_back() {
+    let p2 = 2.0 * PI * 300.0;
+    let zeros = vec![C64::new(0.0, p2), C64::new(0.0, -p2)];
+    let mut poles = vec![C64::new(0.0, 0.0), C64::new(-p2, 0.0)];
+    poles.extend(Zpk::pair(2.0 * PI * 2000.0, 0.1));
+    let model = Zpk::new(zeros, poles, 5.0).unwrap();
+    let sections = model.to_sections().unwrap();
+    for f in [10.0, 150.0, 700.0, 3000.0] {
+        let s = C64::new(0.0, 2.0 * PI * f);
+        let want = model.eval(s);
+        let got: C64 = sections.iter().map(|sec| sec.eval(s)).product();
+        assert!(got.re.is_finite() && got.im.is_finite(), "{f} Hz: {got}");
+        assert!(rel(got, want) < 1e-12, "{f} Hz: {got} against {want}");
+    }
+}
