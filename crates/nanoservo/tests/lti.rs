@@ -389,3 +389,20 @@ fn a_section_infinite_at_dc_and_zero_at_its_frequency_multiplies_back() {
         assert!(rel(got, want) < 1e-12, "{f} Hz: {got} against {want}");
     }
 }
+
+/// `scaled(k)` multiplies the output, direct feedthrough included: `k G(s)` at every `s`.
+#[test]
+fn a_scaled_model_is_k_times_the_model() {
+    let sec = Section {
+        num: [2.0, 3.0, 7.0],
+        den: [1.0, 0.4, 4.0],
+    };
+    let ss = sec.realise().unwrap();
+    let k = -2.5;
+    let scaled = ss.scaled(k);
+    for w in [0.0, 1.0, 2.0, 30.0] {
+        let s = C64::new(0.0, w);
+        let want = ss.eval(s).unwrap() * k;
+        assert!(rel(scaled.eval(s).unwrap(), want) < 1e-15, "{w}");
+    }
+}

@@ -140,6 +140,23 @@ fn learners_of_the_shortest_and_the_longest_period_round_trip() {
     }
 }
 
+/// A Q-filter of the most taps the format holds (`MAX_Q_TAPS` = 255) is written and read
+/// back, in a build whose capacity holds its update filter.
+#[test]
+fn a_q_filter_of_the_most_taps_round_trips() {
+    const BIG: usize = 512;
+    let q = Fir::zero_phase(&[1.0 / 255.0; 128]).unwrap();
+    assert_eq!(q.taps().len(), crate::learn::MAX_Q_TAPS);
+    let l = Fir::<BIG>::p_type(0.3, 1).unwrap();
+    let form = LearnForm::Ilc { iterations: 0 };
+    let p = LearnerParams::<BIG>::new(300, 0, form, q, &l, 1.5).unwrap();
+    let c = Learned::new(pid(), p, spec().limits);
+    let d = Box::new(LearnedDeployment::<BIG>::new(c, spec()).unwrap());
+    let b = bytes(d.as_ref());
+    let loaded = LearnedDeployment::<BIG>::from_bytes(&b).unwrap();
+    assert_eq!(loaded.controller().learner().params(), &p);
+}
+
 #[test]
 fn plain_images_stay_version_1_and_the_kinds_are_not_confused() {
     let plain = Deployment::new(pid(), spec()).unwrap();
@@ -219,6 +236,19 @@ fn every_corruption_of_a_learned_image_is_refused() {
         }
     );
     assert!(matches!(edit(o - 6, &[0]), LoadError::TrailingBytes { .. }));
+    // the learner section twice, both complete: the second is refused by its tag
+    let n = u32::from_le_bytes(good[o - 4..o].try_into().unwrap()) as usize;
+    let section = &good[o - 5..o + n];
+    let mut twice = good[..o - 6].to_vec();
+    twice.push(2);
+    twice.extend_from_slice(section);
+    twice.extend_from_slice(section);
+    twice.extend_from_slice(&[0; 4]);
+    refit(&mut twice);
+    assert_eq!(
+        LearnedDeployment::<CAP>::from_bytes(&twice).unwrap_err(),
+        bad("section.tag", 1)
+    );
     assert_eq!(edit(o - 5, &[7]), bad("section.tag", 7));
     assert_eq!(
         edit(o, &1u32.to_le_bytes()),

@@ -180,8 +180,9 @@ mod tests {
         assert_eq!(stability::settling_time_bound(&p, 1.0 - mu1, phi2p), None);
         assert!(stability::settling_time_bound(&p, 1.0 - mu1 + 1e-9, phi2p).is_some());
         // Lemma 3: 1/(a (m1 - 1)) + 1/(b (1 - m2)), only for a, b > 0, m1 > 1 > m2
-        let b3 = stability::lemma3_bound(2.0, 3.0, 4.0, 0.5).unwrap();
-        assert!((b3 - (0.25 + 0.5)).abs() < 1e-15);
+        // (a = 3, m1 = 3: a (m1 - 1) = 6, where a + (m1 - 1) = 5 and 2 (3 - 1) = 2 + (3 - 1))
+        let b3 = stability::lemma3_bound(3.0, 3.0, 4.0, 0.5).unwrap();
+        assert!((b3 - (1.0 / 6.0 + 0.5)).abs() < 1e-15);
         for (a, m1, b, m2) in [
             (0.0, 3.0, 4.0, 0.5),
             (2.0, 1.0, 4.0, 0.5),
