@@ -172,6 +172,8 @@ fn lsmc_holds_its_operating_point() {
                 derivatives: Some(&r),
             });
             assert!((u - op.u).abs() < 1e-12, "delay {delay} k {k}: {u}");
+            // held by the law at s = 0, not by a fault's hold of the last command
+            assert_eq!(c.last_step_fault(), None, "delay {delay} k {k}");
         }
         assert!(format!("{c:?}").contains("Work { .. }"));
         assert_eq!(c.observer_disturbance(), None); // ideal sensing has no observer
@@ -515,4 +517,34 @@ fn a_surface_gain_that_underflows_is_refused() {
     };
     assert!(refused(1e-320), "a subnormal gain");
     assert!(!refused(1.25e-4), "the paper's");
+}
+
+/// Under ideal sensing the control instant is now: the reference one sample ahead, given or
+/// not, changes nothing (only a predicting observer uses it).
+#[test]
+fn ideal_sensing_ignores_the_reference_ahead() {
+    let op = OperatingPoint { y: 1.4e-5, u: 5.0 };
+    let (mut with, mut without) = (lsmc(1, (0.0, 10.0), false), lsmc(1, (0.0, 10.0), false));
+    with.reset(op).unwrap();
+    without.reset(op).unwrap();
+    for k in 0..10 {
+        let kf = k as f64;
+        let r = [op.y + 4e-9 * kf, 4e-4, 0.0];
+        let ahead = [op.y + 4e-9 * (kf + 1.0) + 1e-9, 5e-4, 1.0];
+        let d = [op.y + 3e-9 * (0.7 * kf).sin(), 3e-4, 0.5];
+        let a = with.step(&StepInput {
+            reference: &r,
+            y: d[0],
+            reference_ahead: Some(&ahead),
+            derivatives: Some(&d),
+        });
+        let b = without.step(&StepInput {
+            reference: &r,
+            y: d[0],
+            reference_ahead: None,
+            derivatives: Some(&d),
+        });
+        assert_eq!(a.to_bits(), b.to_bits(), "k {k}");
+        assert_eq!(with.last_step_fault(), None);
+    }
 }

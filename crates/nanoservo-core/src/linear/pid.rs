@@ -332,6 +332,20 @@ mod tests {
         assert!(back[1] < 10.0, "{back:?}");
     }
 
+    /// With a proportional term the integral stops at the headroom `10 - k_p e` the command
+    /// leaves it: at 9.9 V, an error of 0.1 V (`k_p e` = 0.05 V) and an increment of 0.25 V,
+    /// the free command would be 10.2 V, so the integral rises to 9.95 V, not to the limit.
+    #[test]
+    fn the_integral_stops_at_the_headroom_the_proportional_term_leaves() {
+        let l = OutputLimits::new(0.0, 10.0).unwrap();
+        let mut c = Pid::new(PidParams::new(0.5, 1e5, 0.0, 5000.0, 5e-5, 2e5, l).unwrap());
+        c.reset(OperatingPoint { y: 0.0, u: 9.9 }).unwrap();
+        let u = c.step(&StepInput::new(&[0.1 / 2e5], 0.0));
+        assert_eq!(u, 10.0);
+        let i = c.state().integral();
+        assert!((i - 9.95).abs() < 1e-12, "{i}");
+    }
+
     #[test]
     fn an_absurd_measurement_cannot_wind_the_integral_out_of_the_actuator_range() {
         let mut c = pid((0.0, 10.0));
