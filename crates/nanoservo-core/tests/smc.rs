@@ -163,6 +163,9 @@ fn lsmc_holds_its_operating_point() {
     for delay in [0, 1, 3] {
         let mut c = lsmc(delay, (0.0, 10.0), false);
         c.reset(op).unwrap();
+        // the estimate at rest, before any step
+        let at_rest = B0 * op.u - A[0] * op.y;
+        assert!((c.disturbance_estimate() - at_rest).abs() < 1e-12 * at_rest);
         let r = [op.y, 0.0, 0.0];
         for k in 0..20 {
             let u = c.step(&StepInput {

@@ -151,6 +151,18 @@ impl Biquad {
 mod tests {
     use super::*;
 
+    /// A denominator that vanishes at `s = 2/T` (a pole there) has no Tustin image: refused
+    /// by name, never a section with infinite coefficients.
+    #[test]
+    fn a_denominator_vanishing_at_two_over_t_is_refused() {
+        let t = 5e-5;
+        let r = Biquad::tustin([0.0, 0.0, 1.0], [0.0, 1.0, -2.0 / t], t, None);
+        assert!(
+            matches!(r, Err(ParamError::Constraint { name: "den", .. })),
+            "{r:?}"
+        );
+    }
+
     /// Both steppers against the difference equation written out,
     /// `y_k = b0 x_k + b1 x_{k-1} + b2 x_{k-2} - a1 y_{k-1} - a2 y_{k-2}`, on a section with
     /// every coefficient non-zero.

@@ -365,6 +365,31 @@ mod tests {
         assert!((0.0..=10.0).contains(&u), "{u}");
     }
 
+    /// The wind-up test uses the command the step would give, `F` stepped on
+    /// `y + k_p e + I + ΔI`: with `k_p = 2` and a small error (0.01 V) that command moves by
+    /// `b0 (k_p e + ΔI)`, a few mV from rest at 9.9 V, so the increment integrates freely.
+    #[test]
+    fn an_increment_that_stays_inside_the_range_integrates_freely() {
+        let l = OutputLimits::new(0.0, 10.0).unwrap();
+        let p = IrcParams::new(3000.0, -1.5, 2.0, 1e5, T, 2e5, l).unwrap();
+        let b0 = p.damping.b[0];
+        let mut c = Irc::new(p);
+        let y0 = 1.4e-5;
+        c.reset(OperatingPoint { y: y0, u: 9.9 }).unwrap();
+        let rest = c.integral;
+        let e = 0.01;
+        let incr = 2.5 * e; // k_i T/2 e
+        assert!(b0 * (2.0 * e + incr) < 0.1 && b0 * (2.0 + e + incr) > 0.1);
+        let u = c.step(&StepInput::new(&[y0 + e / 2e5], y0));
+        let want = rest + incr;
+        assert!(
+            (c.integral - want).abs() < 1e-12,
+            "{} against {want}",
+            c.integral
+        );
+        assert!(u < 10.0, "{u}");
+    }
+
     #[test]
     fn feedthrough_must_be_negative_and_the_corner_below_nyquist() {
         let l = OutputLimits::new(0.0, 10.0).unwrap();

@@ -411,6 +411,21 @@ mod tests {
         }
     }
 
+    /// A reading far below the reference is taken one span below it: the integral then stops
+    /// at exactly `u_max - C_PPF(0) (r - span)`, `span = (u_max - u_min)/C_PPF(0)`.
+    #[test]
+    fn an_absurdly_low_reading_is_taken_one_span_below_the_reference() {
+        let mut c = ppfi(1494.0);
+        let y0 = 1.4e-5;
+        c.reset(OperatingPoint { y: y0, u: 5.0 }).unwrap();
+        let dc = c.params().ppf_section().dc_gain();
+        c.step(&StepInput::new(&[y0], -1e10));
+        let r = y0 * 2e5;
+        let want = 10.0 - dc * (r - 10.0 / dc);
+        let got = c.integral();
+        assert!((got - want).abs() < 1e-12 * want, "{got} against {want}");
+    }
+
     #[test]
     fn an_absurd_measurement_winds_the_integral_by_one_span_at_most() {
         let mut c = ppfi(1494.0);
