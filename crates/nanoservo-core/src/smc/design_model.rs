@@ -358,6 +358,16 @@ mod tests {
         assert!(moved, "the sections hold state");
     }
 
+    /// The most zeros `B` may have, eight real ones, are accepted and fill the four sections
+    /// (paired in order); a ninth is refused.
+    #[test]
+    fn eight_real_zeros_fill_the_four_sections() {
+        let zeros: std::vec::Vec<(f64, f64)> = (1..=9).map(|k| (-0.5 * k as f64, 0.0)).collect();
+        let m = DesignModel::new(10, 4500.0, &[1.0; 10], 1.0, &zeros[..8], 5e-5).unwrap();
+        assert_eq!(m.inverse_b_sections().len(), MAX_B_SECTIONS);
+        assert!(DesignModel::new(10, 4500.0, &[1.0; 10], 1.0, &zeros, 5e-5).is_err());
+    }
+
     #[test]
     fn non_minimum_phase_b_is_rejected() {
         let r = DesignModel::new(4, 4500.0, &[1.0, 2.0, 3.0, 1.0], 1.0, &[(0.5, 2.0)], 5e-5);
