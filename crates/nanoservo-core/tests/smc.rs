@@ -316,16 +316,18 @@ fn a_reading_that_would_overflow_the_next_estimate_is_refused() {
 /// Under measured sensing, `Δ̂` from the observer when chosen (the ablation), from the TDE by
 /// default: at rest with the reading held, the observer's correction is zero, so the step's
 /// `Δ̂` is the settled observer's `Σ d_i z_i` (an observer settled here by hand at `V̄ = b̄_0 u`),
-/// where the TDE's is `b̄_0 u - ā_0 y` (0 here); both controllers report the observer's
-/// estimate.
+/// where the TDE's is `b̄_0 u - ā_0 y` and the estimate off gives 0; both controllers report
+/// the observer's estimate.
 #[test]
 fn the_observer_s_disturbance_replaces_the_tde_when_chosen() {
     let obs_p = common::observer();
+    // 6 V where the model needs 5: the TDE's estimate is not 0
+    let op = OperatingPoint { y: 1.4e-5, u: 6.0 };
     let mut settled = Observer::new();
-    assert!(settled.settle(&obs_p, B0 * 5.0, 1.4e-5));
+    assert!(settled.settle(&obs_p, B0 * op.u, op.y));
     let by_hand = settled.disturbance(&obs_p);
-    let op = OperatingPoint { y: 1.4e-5, u: 5.0 };
     let tde = B0 * op.u - A[0] * op.y;
+    assert!(tde.abs() > 1e-6, "{tde}");
     assert!((by_hand - tde).abs() > 1e-6, "{by_hand} against {tde}");
     let core = |source| {
         let design = DesignModel::new(2, WS, &A, B0, &[], T).unwrap();
@@ -550,4 +552,26 @@ fn ideal_sensing_ignores_the_reference_ahead() {
         assert_eq!(a.to_bits(), b.to_bits(), "k {k}");
         assert_eq!(with.last_step_fault(), None);
     }
+}
+
+/// Under measured sensing with a one-step prediction, the control instant is one sample
+/// ahead: the reference given for it is the one tracked (two references ahead, two commands).
+#[test]
+fn a_predicting_observer_tracks_the_reference_ahead() {
+    let op = OperatingPoint { y: 1.4e-5, u: 5.0 };
+    let run = |ahead_offset: f64| {
+        let mut c = common::controller("lsmc-measured");
+        c.reset(op).unwrap();
+        let r = [op.y, 0.0, 0.0];
+        let ahead = [op.y + ahead_offset, 0.0, 0.0];
+        let u = c.step(&StepInput {
+            reference: &r,
+            y: op.y,
+            reference_ahead: Some(&ahead),
+            derivatives: None,
+        });
+        assert_eq!(c.last_step_fault(), None);
+        u
+    };
+    assert_ne!(run(0.0), run(2e-9));
 }

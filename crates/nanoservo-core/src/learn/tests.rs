@@ -421,13 +421,17 @@ fn repetitive_control_looks_ahead_one_period_at_most() {
     };
     assert!(with_lead(n as i32).is_ok());
     // ... and back at most one period before the last: a period of the whole capacity with a
-    // 5-tap zero-phase Q (two samples back) fits the ring of 2 CAP; a filter reaching CAP + 1
-    // samples back does not
+    // 5-tap zero-phase Q (two samples back) fits the ring of 2 CAP; so does a filter reaching
+    // CAP - 1 samples back (a ring of exactly 2 CAP); one reaching CAP back does not
     let q = Fir::zero_phase(&[0.5, 0.2, 0.05]).unwrap();
     let l = Fir::<CAP>::p_type(0.3, 1).unwrap();
     assert!(LearnerParams::new(CAP, 0, LearnForm::Rc, q, &l, 1.0).is_ok());
-    let far = Fir::<CAP>::p_type(0.3, -(CAP as i32) - 1).unwrap();
-    assert!(LearnerParams::new(CAP, 0, LearnForm::Rc, Fir::identity(), &far, 1.0).is_err());
+    let back = |lead: i32| {
+        let h = Fir::<CAP>::p_type(0.3, lead).unwrap();
+        LearnerParams::new(CAP, 0, LearnForm::Rc, Fir::identity(), &h, 1.0)
+    };
+    assert!(back(-(CAP as i32) + 1).is_ok());
+    assert!(back(-(CAP as i32)).is_err());
     assert!(matches!(
         with_lead(n as i32 + 1),
         Err(crate::ParamError::Constraint {
