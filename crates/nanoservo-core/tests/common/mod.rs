@@ -99,8 +99,9 @@ pub fn observer_of(n: usize, dim: usize) -> ObserverParams {
     .unwrap()
 }
 
-/// `(name, controller)` for each of the six (the LSMC also under measured sensing, and with a
-/// delay of 2 and an inverse hysteresis), at rest (not reset).
+/// `(name, controller)` for each of the six (the LSMC also under measured sensing, with the
+/// observer's disturbance estimate, and with a delay of 2 and an inverse hysteresis), at rest
+/// (not reset).
 pub fn controllers() -> Vec<(&'static str, AnyController)> {
     let l = limits();
     let ppfi = PpfIParams::new(
@@ -139,6 +140,14 @@ pub fn controllers() -> Vec<(&'static str, AnyController)> {
             .unwrap();
         LsmcParams::new(core, 2e-4, 2.0, 0.05).unwrap()
     };
+    // the same with the observer's disturbance estimate in place of the TDE (the ablation)
+    let observer_estimate = {
+        let core = *measured.core();
+        let core = core
+            .with_disturbance_estimate(nanoservo_core::smc::DisturbanceEstimate::Observer)
+            .unwrap();
+        LsmcParams::new(core, 2e-4, 2.0, 0.05).unwrap()
+    };
     let reaching = {
         let p = ReachingParams::new(820.0, 40.0, 0.0, [6, 115], [4, 115], [5, 3, 3, 7]).unwrap();
         let d1 = OustaloupParams::new(-p.mu1(), 1.0, 2000.0, 4, T).unwrap();
@@ -162,6 +171,10 @@ pub fn controllers() -> Vec<(&'static str, AnyController)> {
         (
             "lsmc-delayed-hysteresis",
             AnyController::Lsmc(Lsmc::new(delayed)),
+        ),
+        (
+            "lsmc-observer-estimate-measured",
+            AnyController::Lsmc(Lsmc::new(observer_estimate)),
         ),
         ("fotsmc", AnyController::Fotsmc(Fotsmc::new(fotsmc))),
         (
