@@ -143,6 +143,7 @@ mod tests {
             r.push([k as f64, -(k as f64)]);
         }
         assert_eq!(r.len(), 3);
+        assert!(!r.is_empty());
         assert_eq!(
             r.iter().map(|x| x[0]).collect::<std::vec::Vec<_>>(),
             [0.0, 1.0, 2.0]

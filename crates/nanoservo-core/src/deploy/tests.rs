@@ -140,6 +140,18 @@ fn learners_of_the_shortest_and_the_longest_period_round_trip() {
     }
 }
 
+/// An update filter of exactly the build's capacity (`CAP` taps) is written and read back.
+#[test]
+fn an_update_filter_of_the_capacity_round_trips() {
+    let l = Fir::<CAP>::new(&[0.01; CAP], 0).unwrap();
+    let form = LearnForm::Ilc { iterations: 0 };
+    let p = LearnerParams::new(CAP, 0, form, Fir::identity(), &l, 1.5).unwrap();
+    assert_eq!(p.update_filter().taps().len(), CAP);
+    let d = LearnedDeployment::new(Learned::new(pid(), p, spec().limits), spec()).unwrap();
+    let loaded = LearnedDeployment::<CAP>::from_bytes(&bytes(&d)).unwrap();
+    assert_eq!(loaded.controller().learner().params(), &p);
+}
+
 /// A Q-filter of the most taps the format holds (`MAX_Q_TAPS` = 255) is written and read
 /// back, in a build whose capacity holds its update filter.
 #[test]

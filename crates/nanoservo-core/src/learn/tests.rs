@@ -296,6 +296,13 @@ fn composition_adds_clamps_and_latches() {
     }
     // f = +100 e (L = -100 with e = y - r = 0.01): 5 + 1 = 6
     assert_eq!(step(&mut c, 0.0, 0.01), 6.0);
+    // the error is y - r, eq. (16): a reference of 0.02 with y = 0.03 gives the same e
+    let mut twin = Learned::new(Hold(0.0, None, 0, None), p, limits);
+    twin.reset(OperatingPoint { y: 0.0, u: 5.0 }).unwrap();
+    for _ in 0..4 {
+        assert_eq!(step(&mut twin, 0.02, 0.02), 5.0);
+    }
+    assert_eq!(step(&mut twin, 0.02, 0.03), 6.0);
     assert_eq!(c.command(), 6.0, "the last command");
     assert_eq!(step(&mut c, 0.0, 1.0), 10.0, "clamped to the limits");
     let before = c.learner().clone();
