@@ -6,8 +6,11 @@ mod common;
 
 use nanoservo_core::bouc_wen::{BoucWen, BoucWenParams};
 use nanoservo_core::controller::{Controller, OperatingPoint, OutputLimits, StepInput};
+use nanoservo_core::filter::fractional::OustaloupParams;
 use nanoservo_core::smc::design_model::DesignModel;
+use nanoservo_core::smc::manifold::ManifoldParams;
 use nanoservo_core::smc::observer::Observer;
+use nanoservo_core::smc::reaching::{ReachingKind, ReachingLaw, ReachingParams};
 use nanoservo_core::smc::{
     DisturbanceEstimate, Fotsmc, FotsmcParams, InverseHysteresis, Lsmc, LsmcParams, Sensing,
     SmcCoreParams,
@@ -22,18 +25,23 @@ const BETA: f64 = 2e-4;
 const KL: f64 = 2.0;
 const KS: f64 = 0.05;
 
-fn lsmc(delay: usize, limits: (f64, f64), hyst: bool) -> Lsmc {
+/// The order-2 core of these tests under ideal sensing, in µm: `delay` samples, command
+/// `limits` (V), with or without the inverse hysteresis.
+fn ideal_core(delay: usize, limits: (f64, f64), hyst: bool) -> SmcCoreParams {
     let design = DesignModel::new(2, WS, &A, B0, &[], T).unwrap();
     let l = OutputLimits::new(limits.0, limits.1).unwrap();
     let inverse = hyst.then(|| InverseHysteresis {
         element: bouc_wen(),
         amp_gain: AMP_GAIN,
     });
-    let core = SmcCoreParams::new(design, l, Sensing::Ideal, delay, inverse)
+    SmcCoreParams::new(design, l, Sensing::Ideal, delay, inverse)
         .unwrap()
         .with_position_unit(UNIT)
-        .unwrap();
-    Lsmc::new(LsmcParams::new(core, BETA, KL, KS).unwrap())
+        .unwrap()
+}
+
+fn lsmc(delay: usize, limits: (f64, f64), hyst: bool) -> Lsmc {
+    Lsmc::new(LsmcParams::new(ideal_core(delay, limits, hyst), BETA, KL, KS).unwrap())
 }
 
 /// The law by hand: scaled derivatives `ȳ^(k) = y^(k)/ω_s^k`, errors `ē_k = (ȳ^(k) - r̄^(k))/unit`,
@@ -104,6 +112,16 @@ const AMP_GAIN: f64 = 10.0;
 /// Low & Guo's piezo set (µm/V), an element with visible hysteresis at tens of volts.
 fn bouc_wen() -> BoucWenParams {
     BoucWenParams::new(1.0773, 0.40648, 0.00833, 0.00833).unwrap()
+}
+
+/// The paper's fractional fast fixed-time reaching law (eq. 23, `φ1 = 820`, `φ2 = 40`) at
+/// 20 kHz: its parameters, its two Oustaloup operators (1-2000 Hz, 4 sections) and the law.
+fn fractional_law() -> (ReachingParams, [OustaloupParams; 2], ReachingLaw) {
+    let p = ReachingParams::new(820.0, 40.0, 0.0, [6, 115], [4, 115], [5, 3, 3, 7]).unwrap();
+    let d1 = OustaloupParams::new(-p.mu1(), 1.0, 2000.0, 4, T).unwrap();
+    let d2 = OustaloupParams::new(-p.mu2(), 1.0, 2000.0, 4, T).unwrap();
+    let law = ReachingLaw::new(ReachingKind::FractionalFastFixedTime, p, d1, d2).unwrap();
+    (p, [d1, d2], law)
 }
 
 #[test]
@@ -193,21 +211,9 @@ fn lsmc_holds_its_operating_point() {
 /// the core's, from the command and output history alone).
 #[test]
 fn fotsmc_holds_its_operating_point_with_the_core_s_estimate() {
-    use nanoservo_core::filter::fractional::OustaloupParams;
-    use nanoservo_core::smc::manifold::ManifoldParams;
-    use nanoservo_core::smc::reaching::{ReachingKind, ReachingLaw, ReachingParams};
-    use nanoservo_core::smc::{Fotsmc, FotsmcParams};
     let op = OperatingPoint { y: 1.4e-5, u: 6.0 };
-    let design = DesignModel::new(2, WS, &A, B0, &[], T).unwrap();
-    let l = OutputLimits::new(0.0, 10.0).unwrap();
-    let core = SmcCoreParams::new(design, l, Sensing::Ideal, 1, None)
-        .unwrap()
-        .with_position_unit(UNIT)
-        .unwrap();
-    let p = ReachingParams::new(820.0, 40.0, 0.0, [6, 115], [4, 115], [5, 3, 3, 7]).unwrap();
-    let d1 = OustaloupParams::new(-p.mu1(), 1.0, 2000.0, 4, T).unwrap();
-    let d2 = OustaloupParams::new(-p.mu2(), 1.0, 2000.0, 4, T).unwrap();
-    let law = ReachingLaw::new(ReachingKind::FractionalFastFixedTime, p, d1, d2).unwrap();
+    let core = ideal_core(1, (0.0, 10.0), false);
+    let law = fractional_law().2;
     let manifold = ManifoldParams::new(2, 0.005, 1.25e-4, &[25], &[13]).unwrap();
     let mut c = Fotsmc::new(FotsmcParams::new(core, manifold, law).unwrap());
     c.reset(op).unwrap();
@@ -383,12 +389,9 @@ fn the_observer_s_disturbance_replaces_the_tde_when_chosen() {
 /// `φ2 = 40` beside `φ1 = 820`).
 #[test]
 fn the_fractional_reaching_rate_is_eq_23() {
-    use nanoservo_core::filter::fractional::{Oustaloup, OustaloupParams};
-    use nanoservo_core::smc::reaching::{ReachingKind, ReachingLaw, ReachingParams, sig};
-    let p = ReachingParams::new(820.0, 40.0, 0.0, [6, 115], [4, 115], [5, 3, 3, 7]).unwrap();
-    let d1 = OustaloupParams::new(-p.mu1(), 1.0, 2000.0, 4, T).unwrap();
-    let d2 = OustaloupParams::new(-p.mu2(), 1.0, 2000.0, 4, T).unwrap();
-    let mut law = ReachingLaw::new(ReachingKind::FractionalFastFixedTime, p, d1, d2).unwrap();
+    use nanoservo_core::filter::fractional::Oustaloup;
+    use nanoservo_core::smc::reaching::sig;
+    let (p, [d1, d2], mut law) = fractional_law();
     let (mut o1, mut o2) = (Oustaloup::new(d1), Oustaloup::new(d2));
     for k in 0..40 {
         let s = 3.0 * (0.3 * k as f64).sin() - 0.2;
@@ -411,19 +414,8 @@ fn the_fractional_reaching_rate_is_eq_23() {
 /// step its law's fractional memory is that of a law stepped here on the surfaces it reports.
 #[test]
 fn fotsmc_steps_its_reaching_law_on_the_last_surface() {
-    use nanoservo_core::filter::fractional::OustaloupParams;
-    use nanoservo_core::smc::manifold::ManifoldParams;
-    use nanoservo_core::smc::reaching::{ReachingKind, ReachingLaw, ReachingParams};
-    let design = DesignModel::new(2, WS, &A, B0, &[], T).unwrap();
-    let l = OutputLimits::new(-1e3, 1e3).unwrap();
-    let core = SmcCoreParams::new(design, l, Sensing::Ideal, 1, None)
-        .unwrap()
-        .with_position_unit(UNIT)
-        .unwrap();
-    let p = ReachingParams::new(820.0, 40.0, 0.0, [6, 115], [4, 115], [5, 3, 3, 7]).unwrap();
-    let d1 = OustaloupParams::new(-p.mu1(), 1.0, 2000.0, 4, T).unwrap();
-    let d2 = OustaloupParams::new(-p.mu2(), 1.0, 2000.0, 4, T).unwrap();
-    let law = ReachingLaw::new(ReachingKind::FractionalFastFixedTime, p, d1, d2).unwrap();
+    let core = ideal_core(1, (-1e3, 1e3), false);
+    let law = fractional_law().2;
     let manifold = ManifoldParams::new(2, 0.005, 1.25e-4, &[25], &[13]).unwrap();
     let mut c = Fotsmc::new(FotsmcParams::new(core, manifold, law).unwrap());
     let op = OperatingPoint { y: 1.4e-5, u: 5.0 };
@@ -496,16 +488,10 @@ fn a_non_finite_reference_ahead_is_refused() {
 /// controller is built, by name: every step divides by it.
 #[test]
 fn a_surface_gain_that_underflows_is_refused() {
-    use nanoservo_core::filter::fractional::OustaloupParams;
-    use nanoservo_core::smc::manifold::ManifoldParams;
-    use nanoservo_core::smc::reaching::{ReachingKind, ReachingLaw, ReachingParams};
     let design = DesignModel::new(2, WS, &A, B0, &[], T).unwrap();
     let l = OutputLimits::new(0.0, 10.0).unwrap();
     let core = SmcCoreParams::new(design, l, Sensing::Ideal, 1, None).unwrap();
-    let p = ReachingParams::new(820.0, 40.0, 0.0, [6, 115], [4, 115], [5, 3, 3, 7]).unwrap();
-    let d1 = OustaloupParams::new(-p.mu1(), 1.0, 2000.0, 4, T).unwrap();
-    let d2 = OustaloupParams::new(-p.mu2(), 1.0, 2000.0, 4, T).unwrap();
-    let law = ReachingLaw::new(ReachingKind::FractionalFastFixedTime, p, d1, d2).unwrap();
+    let law = fractional_law().2;
     let refused = |beta: f64| {
         let manifold = ManifoldParams::new(2, 0.005, beta, &[25], &[13]).unwrap();
         let f = FotsmcParams::new(core, manifold, law).map(|_| ());
