@@ -24,7 +24,73 @@ pub enum AnyController {
     Irc(Irc),
 }
 
+/// Which controller an [`AnyController`] holds: its tag in the export image
+/// ([`crate::deploy`]), whose reader matches it exhaustively.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// PID
+    Pid,
+    /// PPF+I
+    PpfI,
+    /// LSMC
+    Lsmc,
+    /// proposed
+    Fotsmc,
+    /// notch-PID
+    NotchPid,
+    /// IRC with integral tracking
+    Irc,
+}
+
+impl Kind {
+    /// Every kind (the image tests round-trip each one, so a kind missing here fails them).
+    pub const ALL: [Kind; 6] = [
+        Kind::Pid,
+        Kind::PpfI,
+        Kind::Lsmc,
+        Kind::Fotsmc,
+        Kind::NotchPid,
+        Kind::Irc,
+    ];
+
+    /// Its tag in the export image (never reused: an image names its controller by it).
+    ///
+    /// ```
+    /// use nanoservo_core::any_controller::Kind;
+    /// assert_eq!(Kind::Fotsmc.tag(), 4);
+    /// assert_eq!(Kind::from_tag(4), Some(Kind::Fotsmc));
+    /// assert_eq!(Kind::from_tag(0), None);
+    /// ```
+    pub const fn tag(self) -> u8 {
+        match self {
+            Kind::Pid => 1,
+            Kind::PpfI => 2,
+            Kind::Lsmc => 3,
+            Kind::Fotsmc => 4,
+            Kind::NotchPid => 5,
+            Kind::Irc => 6,
+        }
+    }
+
+    /// The kind of an image's tag, if any.
+    pub fn from_tag(tag: u8) -> Option<Kind> {
+        Kind::ALL.into_iter().find(|k| k.tag() == tag)
+    }
+}
+
 impl AnyController {
+    /// Which controller it is.
+    pub fn kind(&self) -> Kind {
+        match self {
+            AnyController::Pid(_) => Kind::Pid,
+            AnyController::PpfI(_) => Kind::PpfI,
+            AnyController::Lsmc(_) => Kind::Lsmc,
+            AnyController::Fotsmc(_) => Kind::Fotsmc,
+            AnyController::NotchPid(_) => Kind::NotchPid,
+            AnyController::Irc(_) => Kind::Irc,
+        }
+    }
+
     /// Sample period the controller was discretised at (s).
     pub fn sample_period_s(&self) -> f64 {
         match self {

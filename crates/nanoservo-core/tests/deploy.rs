@@ -8,6 +8,7 @@ use common::{
     OP, SENSOR_V_PER_M, T, controller, controllers, loop_spec, pid_params, triangle_at, wobble,
 };
 use nanoservo_core::AnyController;
+use nanoservo_core::any_controller::Kind;
 use nanoservo_core::controller::{Controller, Fault, OperatingPoint, StepInput};
 use nanoservo_core::deploy::{Deployment, LoadError, LoopSpec, Signal, crc32};
 use nanoservo_core::linear::Pid;
@@ -434,4 +435,41 @@ fn the_largest_observer_round_trips() {
         assert_eq!(got.u_v.to_bits(), want.to_bits(), "k = {k}");
         assert_eq!(got.fault, None, "k = {k}");
     }
+}
+
+/// The registry of kinds is whole: the test controllers cover every variant (an exhaustive
+/// match: a new variant is a compile error here until it is listed), and each one's kind is
+/// in `Kind::ALL` with a tag of its own that reads back to it (a kind left out of `ALL` fails
+/// here, and its images would not load).
+#[test]
+fn every_kind_is_in_the_registry_with_a_tag_of_its_own() {
+    let mut seen = [false; Kind::ALL.len()];
+    for (name, c) in controllers() {
+        let variant = match c {
+            AnyController::Pid(_) => 0,
+            AnyController::PpfI(_) => 1,
+            AnyController::Lsmc(_) => 2,
+            AnyController::Fotsmc(_) => 3,
+            AnyController::NotchPid(_) => 4,
+            AnyController::Irc(_) => 5,
+        };
+        seen[variant] = true;
+        let kind = c.kind();
+        assert!(
+            Kind::ALL.contains(&kind),
+            "{name}: {kind:?} is not in Kind::ALL"
+        );
+        assert_eq!(Kind::from_tag(kind.tag()), Some(kind), "{name}");
+    }
+    assert!(
+        seen.iter().all(|s| *s),
+        "tests/common controllers() misses a variant: {seen:?}"
+    );
+    for (i, a) in Kind::ALL.iter().enumerate() {
+        for b in &Kind::ALL[i + 1..] {
+            assert_ne!(a.tag(), b.tag(), "{a:?} and {b:?} share a tag");
+        }
+    }
+    assert_eq!(Kind::from_tag(0), None);
+    assert_eq!(Kind::from_tag(Kind::ALL.len() as u8 + 1), None);
 }

@@ -611,13 +611,6 @@ fn score_both(
 
 /// Triangle frequencies (Hz) at which a scaled sliding-mode start must hold.
 pub const HOLD_CHECK_FREQS_HZ: [f64; 3] = [25.0, 50.0, 100.0];
-/// Factor on a linear controller's gains per back-off step.
-pub const GAIN_BACK_OFF: f64 = 0.7;
-/// Factor on a sliding-mode controller's observer disturbance step per back-off step (the
-/// observer's bandwidth is what an unmodelled in-band mode destabilises first).
-pub const OBSERVER_BACK_OFF: f64 = 0.4;
-/// Factor on a sliding-mode controller's `β` every third back-off step.
-pub const BETA_BACK_OFF: f64 = 1.5;
 /// Most back-off steps.
 pub const MAX_BACK_OFF: usize = 12;
 
@@ -646,12 +639,11 @@ pub fn default_params(design: &StageConfig) -> (Params, Option<StartingPoint>) {
 /// The paper's parameters for `design` when none are given: unchanged for the reference
 /// stage; for any other, scaled from its first mode and gain
 /// ([`Params::scaled_for`](crate::control::Params::scaled_for)), then each loop checked on
-/// `design` (and its [`robust_variants`]) and backed off until it holds: a linear controller's
-/// gains times
-/// [`GAIN_BACK_OFF`] until its linearised loop has every closed-loop pole inside the unit
-/// circle at every hysteresis slope, a sliding-mode controller's observer disturbance step
-/// times [`OBSERVER_BACK_OFF`] (and every third step its `β` times [`BETA_BACK_OFF`]) until
-/// triangles at [`HOLD_CHECK_FREQS_HZ`] run without diverging. A loop that still does not hold
+/// `design` (and its [`robust_variants`]) and backed off by its own rule
+/// ([`ControllerSpec::back_off`](crate::control::ControllerSpec::back_off)) until it holds: a
+/// linear controller until its linearised loop has every closed-loop pole inside the unit
+/// circle at every hysteresis slope, a sliding-mode controller until triangles at
+/// [`HOLD_CHECK_FREQS_HZ`] run without diverging. A loop that still does not hold
 /// is left as scaled and said so.
 pub fn starting_params(base: &Params, design: &StageConfig) -> StartingPoint {
     let (mut params, scale) = base.scaled_for(design);
@@ -688,9 +680,10 @@ pub fn starting_params(base: &Params, design: &StageConfig) -> StartingPoint {
             }
         };
         let mut steps = 0;
+        let mut rule = String::new();
         while !holds(&params) && steps < MAX_BACK_OFF {
             steps += 1;
-            back_off(kind, &mut params, steps);
+            rule = kind.spec().back_off(&mut params, steps);
         }
         let label = kind.name();
         if !holds(&params) {
@@ -700,15 +693,8 @@ pub fn starting_params(base: &Params, design: &StageConfig) -> StartingPoint {
             ));
         } else if steps > 0 {
             notes.push(format!(
-                "{label}: backed off {steps} step(s) ({}) until the loop holds on the design stage",
-                if kind.is_sliding_mode() {
-                    format!(
-                        "observer disturbance step x {OBSERVER_BACK_OFF}, beta x {BETA_BACK_OFF} \
-                         every third"
-                    )
-                } else {
-                    format!("gains x {GAIN_BACK_OFF}")
-                }
+                "{label}: backed off {steps} step(s) ({rule}) until the loop holds on the design \
+                 stage"
             ));
         }
     }
@@ -716,40 +702,6 @@ pub fn starting_params(base: &Params, design: &StageConfig) -> StartingPoint {
         params,
         scale,
         notes,
-    }
-}
-
-/// Back-off step `step` (from 1) of `kind`'s parameters (see [`starting_params`]).
-fn back_off(kind: ControllerKind, p: &mut Params, step: usize) {
-    let g = GAIN_BACK_OFF;
-    match kind {
-        ControllerKind::Pid => {
-            p.pid.kp *= g;
-            p.pid.ki *= g;
-            p.pid.kd *= g;
-        }
-        ControllerKind::NotchPid => {
-            p.notch_pid.kp *= g;
-            p.notch_pid.ki *= g;
-            p.notch_pid.kd *= g;
-        }
-        ControllerKind::Ppfi => {
-            p.ppf_i.ki *= g;
-            for b in &mut p.ppf_i.ppf_num {
-                *b *= g;
-            }
-        }
-        ControllerKind::Irc => {
-            p.irc.damping_gain *= g;
-            p.irc.kp *= g;
-            p.irc.ki *= g;
-        }
-        ControllerKind::Lsmc | ControllerKind::Fotsmc => {
-            p.smc.observer_disturbance_step_nm *= OBSERVER_BACK_OFF;
-            if step % 3 == 0 {
-                p.smc.measured_beta *= BETA_BACK_OFF;
-            }
-        }
     }
 }
 

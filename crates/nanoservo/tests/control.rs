@@ -18,6 +18,26 @@ fn registry_names_are_unique_and_round_trip() {
     assert_eq!(ControllerKind::NotchPid.name(), "notch-pid");
 }
 
+/// The registry is whole: every real-time controller of the core (`Kind::ALL`, itself checked
+/// against every variant by the core's tests) is built by exactly one kind of
+/// `ControllerKind::ALL`. A controller added to `ControllerKind` but left out of `ALL` (which
+/// every loop over the controllers iterates: validation, checks against the stage, scaling,
+/// back-off, tables) fails here.
+#[test]
+fn the_registry_builds_every_core_controller_once() {
+    use nanoservo_core::any_controller::Kind;
+    let (p, st) = (Params::paper(), StageConfig::reference());
+    let built: Vec<Kind> = ControllerKind::ALL
+        .iter()
+        .map(|&k| LoopBuilder::new(k, &p, &st).build().unwrap().controller.kind())
+        .collect();
+    for kind in Kind::ALL {
+        let n = built.iter().filter(|b| **b == kind).count();
+        assert_eq!(n, 1, "{kind:?} is built by {n} entries of ControllerKind::ALL");
+    }
+    assert_eq!(built.len(), Kind::ALL.len());
+}
+
 /// Every controller of the registry builds on the reference stage in both sensing modes, and
 /// only the sliding-mode ones have a design order.
 #[test]

@@ -19,7 +19,7 @@
 //!             | operating point y_m f64, u_v f64 | reference ahead (samples) u8 (0..=3)
 //! reference   shape u8 (0 triangle, 1 sine, 2 rounded) | offset_m f64 | amplitude_m f64
 //!             | freq_hz f64 | [rounded: rounding f64]
-//! controller  kind u8 (1 pid, 2 ppfi, 3 lsmc, 4 fotsmc, 5 notch-pid, 6 irc) | body
+//! controller  kind u8 (`Kind::tag`: 1 pid, 2 ppfi, 3 lsmc, 4 fotsmc, 5 notch-pid, 6 irc) | body
 //!   pid        kp f64 | ki f64 | kd f64 | derivative_cutoff_hz f64
 //!   ppfi       ppf_num [f64; 3] | ppf_den [f64; 3] | ki f64
 //!   notch-pid  pid body | count u8 (0..=2) | count x (freq_hz f64, zeta_zero f64, zeta_pole f64)
@@ -47,7 +47,7 @@ use super::codec::{EncodeError, LoadError, Reader, Writer};
 use super::crc32::crc32;
 use super::learner_section;
 use super::loop_spec::LoopSpec;
-use crate::any_controller::AnyController;
+use crate::any_controller::{AnyController, Kind};
 use crate::bouc_wen::BoucWenParams;
 use crate::controller::{OperatingPoint, OutputLimits};
 use crate::filter::fractional::{MAX_OUSTALOUP_N, OustaloupParams};
@@ -76,13 +76,6 @@ pub const PLAIN_FORMAT_VERSION: u16 = 1;
 /// Header (magic, version, reserved, payload length) and checksum bytes around the payload.
 pub const FRAME_LEN: usize = HEADER_LEN + 4;
 const HEADER_LEN: usize = 12;
-
-const KIND_PID: u8 = 1;
-const KIND_PPFI: u8 = 2;
-const KIND_LSMC: u8 = 3;
-const KIND_FOTSMC: u8 = 4;
-const KIND_NOTCH_PID: u8 = 5;
-const KIND_IRC: u8 = 6;
 
 /// Section tag of a learned feedforward.
 const SECTION_LEARNER: u8 = 1;
@@ -236,20 +229,18 @@ fn payload(w: &mut Writer<'_>, controller: &AnyController, spec: &LoopSpec) {
     w.f64(spec.operating_point.u);
     w.count(spec.ahead_samples);
     write_reference(w, &spec.reference);
+    w.u8(controller.kind().tag());
     match controller {
         AnyController::Pid(c) => {
-            w.u8(KIND_PID);
             write_pid(w, c.params());
         }
         AnyController::PpfI(c) => {
-            w.u8(KIND_PPFI);
             let p = c.params();
             w.f64s(&p.ppf_num());
             w.f64s(&p.ppf_den());
             w.f64(p.ki());
         }
         AnyController::NotchPid(c) => {
-            w.u8(KIND_NOTCH_PID);
             let p = c.params();
             write_pid(w, p.pid());
             w.count(p.notches().len());
@@ -258,18 +249,15 @@ fn payload(w: &mut Writer<'_>, controller: &AnyController, spec: &LoopSpec) {
             }
         }
         AnyController::Irc(c) => {
-            w.u8(KIND_IRC);
             let p = c.params();
             w.f64s(&[p.damping_gain(), p.feedthrough(), p.kp(), p.ki()]);
         }
         AnyController::Lsmc(c) => {
-            w.u8(KIND_LSMC);
             write_core(w, c.core().params());
             let law = c.law();
             w.f64s(&[law.beta(), law.k_linear(), law.k_switch()]);
         }
         AnyController::Fotsmc(c) => {
-            w.u8(KIND_FOTSMC);
             write_core(w, c.core().params());
             let m = c.manifold();
             w.f64(m.alpha());
@@ -296,9 +284,14 @@ fn read_payload(r: &mut Reader<'_>) -> Result<(AnyController, LoopSpec), LoadErr
     };
     let ahead_samples = r.count("reference_ahead_samples", 0, MAX_DELAY)?;
     let reference = read_reference(r)?;
-    let controller = match r.u8("controller")? {
-        KIND_PID => AnyController::Pid(Pid::new(read_pid(r, t, s, limits)?)),
-        KIND_PPFI => {
+    let tag = r.u8("controller")?;
+    let kind = Kind::from_tag(tag).ok_or(LoadError::BadValue {
+        field: "controller",
+        value: tag as u32,
+    })?;
+    let controller = match kind {
+        Kind::Pid => AnyController::Pid(Pid::new(read_pid(r, t, s, limits)?)),
+        Kind::PpfI => {
             let mut num = [0.0; 3];
             let mut den = [0.0; 3];
             r.f64s("ppfi.ppf_num", &mut num)?;
@@ -306,7 +299,7 @@ fn read_payload(r: &mut Reader<'_>) -> Result<(AnyController, LoopSpec), LoadErr
             let ki = r.f64("ppfi.ki")?;
             AnyController::PpfI(PpfI::new(PpfIParams::new(num, den, ki, t, s, limits)?))
         }
-        KIND_NOTCH_PID => {
+        Kind::NotchPid => {
             let pid = read_pid(r, t, s, limits)?;
             let count = r.count("notch_pid.notches", 0, MAX_NOTCHES)?;
             let mut notches = [Notch {
@@ -325,21 +318,21 @@ fn read_payload(r: &mut Reader<'_>) -> Result<(AnyController, LoopSpec), LoadErr
                 t,
             )?))
         }
-        KIND_IRC => {
+        Kind::Irc => {
             let mut v = [0.0; 4];
             r.f64s("irc", &mut v)?;
             AnyController::Irc(Irc::new(IrcParams::new(
                 v[0], v[1], v[2], v[3], t, s, limits,
             )?))
         }
-        KIND_LSMC => {
+        Kind::Lsmc => {
             let core = read_core(r, t, limits)?;
             let beta = r.f64("lsmc.beta")?;
             let k_linear = r.f64("lsmc.k_linear")?;
             let k_switch = r.f64("lsmc.k_switch")?;
             AnyController::Lsmc(Lsmc::new(LsmcParams::new(core, beta, k_linear, k_switch)?))
         }
-        KIND_FOTSMC => {
+        Kind::Fotsmc => {
             let core = read_core(r, t, limits)?;
             let alpha = r.f64("manifold.alpha")?;
             let beta = r.f64("manifold.beta")?;
@@ -356,12 +349,6 @@ fn read_payload(r: &mut Reader<'_>) -> Result<(AnyController, LoopSpec), LoadErr
             let manifold = ManifoldParams::new(n, alpha, beta, &p[..count], &q[..count])?;
             let law = read_reaching(r, t)?;
             AnyController::Fotsmc(Fotsmc::new(FotsmcParams::new(core, manifold, law)?))
-        }
-        other => {
-            return Err(LoadError::BadValue {
-                field: "controller",
-                value: other as u32,
-            });
         }
     };
     let spec = LoopSpec {

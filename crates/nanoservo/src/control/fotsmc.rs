@@ -1,6 +1,7 @@
 //! The paper's controller: fractional-order fast terminal sliding-mode control with TDE
 //! (section 3), built on the shared sliding-mode design ([`super::smc::plan`]).
 
+use super::scaling::StageScale;
 use super::smc::{self, SmcConfig};
 use super::{
     AnyController, Built, ControllerInfo, ControllerSpec, DesignContext, Knob, Params, knob,
@@ -65,7 +66,7 @@ impl ReachingLawChoice {
 }
 
 impl ProposedConfig {
-    pub(super) fn validate(&self, c: &FieldCheck<'_>) -> Result<()> {
+    fn validate(&self, c: &FieldCheck<'_>) -> Result<()> {
         c.positive("proposed.alpha", self.alpha)?;
         c.positive("proposed.beta", self.beta)?;
         c.positive("proposed.phi1", self.phi1)?;
@@ -202,5 +203,21 @@ impl ControllerSpec for FotsmcSpec {
             knob!("proposed.phi2", proposed.phi2, (0.1, 10.0)),
             smc::observer_knob(),
         ]
+    }
+    fn validate(&self, params: &Params, file: &str) -> Result<()> {
+        params.proposed.validate(&FieldCheck::new(file))
+    }
+    /// Nothing of `[proposed]` depends on the stage (the shared design is checked when
+    /// built).
+    fn check_against(&self, _: &Params, _: &StageConfig) -> Result<()> {
+        Ok(())
+    }
+    /// The reaching rates `φ1`, `φ2` times `r_f` (the surface's `β` is `[smc]`'s).
+    fn scale(&self, params: &mut Params, sc: &StageScale, _stage: &StageConfig) {
+        params.proposed.phi1 *= sc.first_mode_ratio;
+        params.proposed.phi2 *= sc.first_mode_ratio;
+    }
+    fn back_off(&self, params: &mut Params, step: usize) -> String {
+        smc::back_off(&mut params.smc, step)
     }
 }

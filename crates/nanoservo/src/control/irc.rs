@@ -3,6 +3,7 @@
 //! 2010; see [`nanoservo_core::linear::irc`] for the formulation and the citations), beside
 //! the PPF+I of section 5.3.
 
+use super::scaling::{GAIN_BACK_OFF, StageScale, gain_back_off_rule};
 use super::{
     AnyController, Built, ControllerInfo, ControllerSpec, DesignContext, Knob, Params, knob,
     output_limits, param_err,
@@ -30,7 +31,7 @@ pub struct IrcConfig {
 }
 
 impl IrcConfig {
-    pub(super) fn validate(&self, c: &FieldCheck<'_>) -> Result<()> {
+    fn validate(&self, c: &FieldCheck<'_>) -> Result<()> {
         c.positive("irc.damping_gain", self.damping_gain)?;
         c.finite("irc.feedthrough", self.feedthrough)?;
         if self.feedthrough >= 0.0 {
@@ -127,5 +128,28 @@ impl ControllerSpec for IrcSpec {
             knob!("irc.kp", irc.kp, (0.25, 4.0)),
             knob!("irc.ki", irc.ki, (0.25, 4.0)),
         ]
+    }
+    fn validate(&self, params: &Params, file: &str) -> Result<()> {
+        params.irc.validate(&FieldCheck::new(file))
+    }
+    fn check_against(&self, params: &Params, stage: &StageConfig) -> Result<()> {
+        params.irc.core_params(stage).map(drop)
+    }
+    /// The damping loop `-k/s` on `G + D` keeps its shape with `k` times `r_f/r_g` and `D`
+    /// times `r_g`; the pole it induces, `k (|D| - G(0))`, then moves by `r_f`, and `ki`
+    /// with it (`kp` is V/V of the damped loop, unchanged).
+    fn scale(&self, params: &mut Params, sc: &StageScale, _stage: &StageConfig) {
+        let (rf, rg) = (sc.first_mode_ratio, sc.gain_ratio);
+        let c = &mut params.irc;
+        c.damping_gain *= rf / rg;
+        c.feedthrough *= rg;
+        c.ki *= rf;
+    }
+    fn back_off(&self, params: &mut Params, _step: usize) -> String {
+        let c = &mut params.irc;
+        for g in [&mut c.damping_gain, &mut c.kp, &mut c.ki] {
+            *g *= GAIN_BACK_OFF;
+        }
+        gain_back_off_rule()
     }
 }

@@ -2,6 +2,7 @@
 //! proposed controller ([`super::smc::plan`]): surface `sum binom(n-1, i) β^i e^(i)`, switching
 //! action `k_linear s + k_switch sign(s)`.
 
+use super::scaling::StageScale;
 use super::smc;
 use super::{
     AnyController, Built, ControllerInfo, ControllerSpec, DesignContext, Knob, Params, knob,
@@ -25,7 +26,7 @@ pub struct LsmcConfig {
 }
 
 impl LsmcConfig {
-    pub(super) fn validate(&self, c: &FieldCheck<'_>) -> Result<()> {
+    fn validate(&self, c: &FieldCheck<'_>) -> Result<()> {
         c.non_negative("lsmc.k_linear", self.k_linear)?;
         c.non_negative("lsmc.k_switch", self.k_switch)
     }
@@ -68,5 +69,19 @@ impl ControllerSpec for LsmcSpec {
             knob!("lsmc.k_switch", lsmc.k_switch, (0.01, 100.0)),
             smc::observer_knob(),
         ]
+    }
+    fn validate(&self, params: &Params, file: &str) -> Result<()> {
+        params.lsmc.validate(&FieldCheck::new(file))
+    }
+    /// Nothing of `[lsmc]` depends on the stage (the shared design is checked when built).
+    fn check_against(&self, _: &Params, _: &StageConfig) -> Result<()> {
+        Ok(())
+    }
+    /// The reaching rate `k_linear` times `r_f` (the surface's `β` is `[smc]`'s).
+    fn scale(&self, params: &mut Params, sc: &StageScale, _stage: &StageConfig) {
+        params.lsmc.k_linear *= sc.first_mode_ratio;
+    }
+    fn back_off(&self, params: &mut Params, step: usize) -> String {
+        smc::back_off(&mut params.smc, step)
     }
 }

@@ -176,6 +176,25 @@ pub trait ControllerSpec: Sync {
     fn feedback(&self, params: &Params, stage: &StageConfig) -> Result<Option<StateSpace>>;
     /// What `tune` searches.
     fn knobs(&self) -> Vec<Knob>;
+    /// Its section of `params` range-checked field by field (at load, whichever controller
+    /// runs); `file` names the parameters in errors.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] naming the file, the dotted field and the value.
+    fn validate(&self, params: &Params, file: &str) -> Result<()>;
+    /// Its section against the stage that runs (what depends on the sampling rate and the
+    /// stage, e.g. a corner below Nyquist), whichever controller runs.
+    ///
+    /// # Errors
+    /// [`Error::Param`] naming the section.
+    fn check_against(&self, params: &Params, stage: &StageConfig) -> Result<()>;
+    /// Its section (the paper's, for the reference stage) scaled for a stage that differs
+    /// from the reference by `scale` (see [`scaling`]); `stage` is that stage. The shared
+    /// `[smc]` section is scaled once by its owner, [`smc::scale`], not here.
+    fn scale(&self, params: &mut Params, scale: &scaling::StageScale, stage: &StageConfig);
+    /// Back-off step `step` (from 1) of its parameters, until its loop holds on a new stage
+    /// (`tune::starting_params`); returns the rule, for the notes (`gains x 0.7`).
+    fn back_off(&self, params: &mut Params, step: usize) -> String;
     /// Warnings about a parameter set on a stage that is valid but questionable (printed by the
     /// commands and listed in their `--json` `warnings`).
     fn warnings(&self, _params: &Params, _stage: &StageConfig) -> Vec<String> {

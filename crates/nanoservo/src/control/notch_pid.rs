@@ -8,6 +8,7 @@
 //! (the width).
 
 use super::pid::{self, PidConfig, pid_knobs};
+use super::scaling::{GAIN_BACK_OFF, StageScale, gain_back_off_rule, scale_pid_form};
 use super::{
     AnyController, Built, ControllerInfo, ControllerSpec, DesignContext, Knob, Params, param_err,
 };
@@ -40,7 +41,7 @@ pub struct NotchPidConfig {
 }
 
 impl NotchPidConfig {
-    pub(super) fn validate(&self, c: &FieldCheck<'_>) -> Result<()> {
+    fn validate(&self, c: &FieldCheck<'_>) -> Result<()> {
         self.pid().validate_as("notch_pid", c)?;
         if self.max_notches > MAX_NOTCHES {
             return Err(c.invalid(
@@ -153,5 +154,23 @@ impl ControllerSpec for NotchPidSpec {
             factors: (0.1, 2.0),
         });
         k
+    }
+    fn validate(&self, params: &Params, file: &str) -> Result<()> {
+        params.notch_pid.validate(&FieldCheck::new(file))
+    }
+    fn check_against(&self, params: &Params, stage: &StageConfig) -> Result<()> {
+        params.notch_pid.core_params(stage).map(drop)
+    }
+    fn scale(&self, params: &mut Params, sc: &StageScale, stage: &StageConfig) {
+        let c = &mut params.notch_pid;
+        let corner = &mut c.derivative_cutoff_hz;
+        scale_pid_form([&mut c.kp, &mut c.ki, &mut c.kd, corner], sc, stage);
+    }
+    fn back_off(&self, params: &mut Params, _step: usize) -> String {
+        let c = &mut params.notch_pid;
+        for g in [&mut c.kp, &mut c.ki, &mut c.kd] {
+            *g *= GAIN_BACK_OFF;
+        }
+        gain_back_off_rule()
     }
 }

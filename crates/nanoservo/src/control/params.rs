@@ -5,7 +5,7 @@
 //! (`[reference]`). A file overrides the embedded defaults field by field; every section is
 //! validated whichever controller is run.
 
-use super::Params;
+use super::{ControllerKind, Params};
 use crate::error::{Error, Result};
 use crate::util::field_check::FieldCheck;
 use std::path::Path;
@@ -65,7 +65,7 @@ impl Params {
         toml::to_string(self).expect("plain numbers and arrays serialise")
     }
 
-    /// Every linear controller's section against `stage` (what depends on the sampling rate
+    /// Every controller's section against `stage` (what depends on the sampling rate
     /// and the stage, e.g. a derivative corner or a damping corner below Nyquist), whichever
     /// controller is run: a file with a section that cannot be built is wrong even where that
     /// section is unused. `origin` names the parameters in errors.
@@ -73,15 +73,9 @@ impl Params {
     /// # Errors
     /// [`Error::Param`] naming the file and the section.
     pub fn check_against(&self, stage: &crate::stage::StageConfig, origin: &str) -> Result<()> {
-        let sections = [
-            self.pid.core_params(stage, "pid").map(drop),
-            self.ppf_i.core_params(stage).map(drop),
-            self.notch_pid.core_params(stage).map(drop),
-            self.irc.core_params(stage).map(drop),
-        ];
-        sections
+        ControllerKind::ALL
             .into_iter()
-            .collect::<Result<()>>()
+            .try_for_each(|k| k.spec().check_against(self, stage))
             .map_err(|e| match e {
                 Error::Param { context, source } => Error::Param {
                     context: format!(
@@ -96,13 +90,10 @@ impl Params {
 
     /// Every section, whichever controller is run.
     fn validate(&self, file: &str) -> Result<()> {
+        for kind in ControllerKind::ALL {
+            kind.spec().validate(self, file)?;
+        }
         let c = FieldCheck::new(file);
-        self.proposed.validate(&c)?;
-        self.pid.validate(&c)?;
-        self.ppf_i.validate(&c)?;
-        self.lsmc.validate(&c)?;
-        self.notch_pid.validate(&c)?;
-        self.irc.validate(&c)?;
         self.reference.validate(&c)?;
         self.smc.validate(&c, self.proposed.p.len())
     }

@@ -1,6 +1,7 @@
 //! The PID benchmark of section 5.3, `C(s) = kp + ki/s + kd s` (gains in sensor volts),
 //! with nanoservo's derivative filter.
 
+use super::scaling::{GAIN_BACK_OFF, StageScale, gain_back_off_rule, scale_pid_form};
 use super::{
     AnyController, Built, ControllerInfo, ControllerSpec, DesignContext, Knob, Params,
     output_limits, param_err,
@@ -27,10 +28,6 @@ pub struct PidConfig {
 }
 
 impl PidConfig {
-    pub(super) fn validate(&self, c: &FieldCheck<'_>) -> Result<()> {
-        self.validate_as("pid", c)
-    }
-
     /// Checks under `section` (the notch-PID embeds a PID section).
     pub(super) fn validate_as(&self, section: &str, c: &FieldCheck<'_>) -> Result<()> {
         c.non_negative(&format!("{section}.kp"), self.kp)?;
@@ -57,6 +54,23 @@ impl PidConfig {
             output_limits(stage)?,
         )
         .map_err(param_err(context))
+    }
+
+    /// Scaled for another stage ([`scale_pid_form`]).
+    pub(super) fn scale(&mut self, sc: &StageScale, stage: &StageConfig) {
+        let corner = &mut self.derivative_cutoff_hz;
+        scale_pid_form(
+            [&mut self.kp, &mut self.ki, &mut self.kd, corner],
+            sc,
+            stage,
+        );
+    }
+
+    /// One back-off step: every gain times [`GAIN_BACK_OFF`].
+    pub(super) fn back_off(&mut self) {
+        for g in [&mut self.kp, &mut self.ki, &mut self.kd] {
+            *g *= GAIN_BACK_OFF;
+        }
     }
 }
 
@@ -114,5 +128,18 @@ impl ControllerSpec for PidSpec {
     }
     fn knobs(&self) -> Vec<Knob> {
         pid_knobs!("pid", pid)
+    }
+    fn validate(&self, params: &Params, file: &str) -> Result<()> {
+        params.pid.validate_as("pid", &FieldCheck::new(file))
+    }
+    fn check_against(&self, params: &Params, stage: &StageConfig) -> Result<()> {
+        params.pid.core_params(stage, "pid").map(drop)
+    }
+    fn scale(&self, params: &mut Params, sc: &StageScale, stage: &StageConfig) {
+        params.pid.scale(sc, stage);
+    }
+    fn back_off(&self, params: &mut Params, _step: usize) -> String {
+        params.pid.back_off();
+        gain_back_off_rule()
     }
 }

@@ -1,6 +1,7 @@
 //! The PPF+I benchmark of section 5.3: positive position feedback damping in positive feedback
 //! on the measured position, with integral tracking around it.
 
+use super::scaling::{GAIN_BACK_OFF, StageScale, gain_back_off_rule};
 use super::{
     AnyController, Built, ControllerInfo, ControllerSpec, DesignContext, Knob, Params, knob,
     output_limits, param_err,
@@ -25,7 +26,7 @@ pub struct PpfIConfig {
 }
 
 impl PpfIConfig {
-    pub(super) fn validate(&self, c: &FieldCheck<'_>) -> Result<()> {
+    fn validate(&self, c: &FieldCheck<'_>) -> Result<()> {
         if self.ppf_num.is_empty() || self.ppf_num.len() > 3 {
             return Err(c.invalid(
                 "ppf_i.ppf_num",
@@ -140,5 +141,36 @@ impl ControllerSpec for PpfISpec {
             },
             knob!("ppf_i.ki", ppf_i.ki, (0.25, 4.0)),
         ]
+    }
+    fn validate(&self, params: &Params, file: &str) -> Result<()> {
+        params.ppf_i.validate(&FieldCheck::new(file))
+    }
+    fn check_against(&self, params: &Params, stage: &StageConfig) -> Result<()> {
+        params.ppf_i.core_params(stage).map(drop)
+    }
+    /// `C_PPF(s) = b/(s² + a1 s + a0)`: `ω² = a0` times `r_f²`, the static gain `b/a0` over
+    /// `r_g`; `ki r_f/r_g`.
+    fn scale(&self, params: &mut Params, sc: &StageScale, _stage: &StageConfig) {
+        let (rf, rg) = (sc.first_mode_ratio, sc.gain_ratio);
+        let c = &mut params.ppf_i;
+        let den = &mut c.ppf_den;
+        if den.len() == 3 {
+            den[1] *= rf;
+            den[2] *= rf * rf;
+        }
+        let n = c.ppf_num.len();
+        for (i, b) in c.ppf_num.iter_mut().enumerate() {
+            // coefficient of s^(n-1-i) against s^0 of the denominator
+            *b *= rf.powi(2 - (n - 1 - i) as i32) / rg;
+        }
+        c.ki *= rf / rg;
+    }
+    fn back_off(&self, params: &mut Params, _step: usize) -> String {
+        let c = &mut params.ppf_i;
+        c.ki *= GAIN_BACK_OFF;
+        for b in &mut c.ppf_num {
+            *b *= GAIN_BACK_OFF;
+        }
+        gain_back_off_rule()
     }
 }

@@ -63,57 +63,49 @@ impl StageScale {
     }
 }
 
+/// Factor on a linear controller's gains per back-off step.
+pub const GAIN_BACK_OFF: f64 = 0.7;
+/// Factor on a sliding-mode controller's observer disturbance step per back-off step (the
+/// observer's bandwidth is what an unmodelled in-band mode destabilises first).
+pub const OBSERVER_BACK_OFF: f64 = 0.4;
+/// Factor on a sliding-mode controller's `β` every third back-off step.
+pub const BETA_BACK_OFF: f64 = 1.5;
+
+/// The back-off rule of a linear controller's gains, for the notes.
+pub(super) fn gain_back_off_rule() -> String {
+    format!("gains x {GAIN_BACK_OFF}")
+}
+
+/// A PID-form section (`kp + ki/s + kd s` with a derivative corner) scaled: `kp/r_g`,
+/// `ki r_f/r_g`, `kd/(r_f r_g)`, the corner times `r_f` below 40 % of Nyquist.
+pub(super) fn scale_pid_form(
+    [kp, ki, kd, corner]: [&mut f64; 4],
+    sc: &StageScale,
+    stage: &StageConfig,
+) {
+    let (rf, rg) = (sc.first_mode_ratio, sc.gain_ratio);
+    let corner_cap = 0.4 * 0.5 * stage.timing.sample_rate_hz;
+    *kp /= rg;
+    *ki *= rf / rg;
+    *kd /= rf * rg;
+    *corner = (*corner * rf).min(corner_cap);
+}
+
 impl Params {
     /// These parameters (the paper's, for the reference stage) scaled for `stage` (see the
-    /// module docs); unchanged for the reference stage itself.
+    /// module docs): every controller's section by its own rule
+    /// ([`ControllerSpec::scale`](super::ControllerSpec::scale)), the shared `[smc]` section
+    /// once ([`super::smc::scale`]); unchanged for the reference stage itself.
     pub fn scaled_for(&self, stage: &StageConfig) -> (Params, StageScale) {
         let sc = StageScale::of(stage);
         if *stage == StageConfig::reference() {
             return (self.clone(), sc);
         }
-        let (rf, rg) = (sc.first_mode_ratio, sc.gain_ratio);
-        let corner_cap = 0.4 * 0.5 * stage.timing.sample_rate_hz;
         let mut p = self.clone();
-        for (kp, ki, kd, corner) in [
-            (
-                &mut p.pid.kp,
-                &mut p.pid.ki,
-                &mut p.pid.kd,
-                &mut p.pid.derivative_cutoff_hz,
-            ),
-            (
-                &mut p.notch_pid.kp,
-                &mut p.notch_pid.ki,
-                &mut p.notch_pid.kd,
-                &mut p.notch_pid.derivative_cutoff_hz,
-            ),
-        ] {
-            *kp /= rg;
-            *ki *= rf / rg;
-            *kd /= rf * rg;
-            *corner = (*corner * rf).min(corner_cap);
+        for kind in super::ControllerKind::ALL {
+            kind.spec().scale(&mut p, &sc, stage);
         }
-        // C_PPF(s) = b/(s² + a1 s + a0): ω² = a0 times rf², static gain b/a0 over rg
-        let den = &mut p.ppf_i.ppf_den;
-        if den.len() == 3 {
-            den[1] *= rf;
-            den[2] *= rf * rf;
-        }
-        let n = p.ppf_i.ppf_num.len();
-        for (i, b) in p.ppf_i.ppf_num.iter_mut().enumerate() {
-            // coefficient of s^(n-1-i) against s^0 of the denominator
-            *b *= rf.powi(2 - (n - 1 - i) as i32) / rg;
-        }
-        p.ppf_i.ki *= rf / rg;
-        // IRC: the damping loop -k/s on G + D keeps its shape with k times rf/rg and D
-        // times rg; the pole it induces, k (|D| - G(0)), then moves by rf, and ki with it
-        p.irc.damping_gain *= rf / rg;
-        p.irc.feedthrough *= rg;
-        p.irc.ki *= rf;
-        p.smc.measured_beta /= rf;
-        p.proposed.phi1 *= rf;
-        p.proposed.phi2 *= rf;
-        p.lsmc.k_linear *= rf;
+        super::smc::scale(&mut p.smc, &sc);
         (p, sc)
     }
 }

@@ -13,6 +13,7 @@ pub use design_model::{
 };
 pub use observer::{ObserverMatrices, ObserverTuning, observer, observer_matrices};
 
+use super::scaling::{BETA_BACK_OFF, OBSERVER_BACK_OFF, StageScale};
 use super::{Params, SensingMode, knob, output_limits, param_err};
 use crate::error::Result;
 use crate::stage::StageConfig;
@@ -121,6 +122,24 @@ impl SmcConfig {
         )?;
         c.non_negative("smc.observer_state_step_nm", self.observer_state_step_nm)
     }
+}
+
+/// The shared `[smc]` section scaled for another stage, once for both sliding-mode
+/// controllers: the measured-sensing surface's `β / r_f` (its bandwidth follows the first
+/// mode).
+pub fn scale(choices: &mut SmcConfig, sc: &StageScale) {
+    choices.measured_beta /= sc.first_mode_ratio;
+}
+
+/// Back-off step `step` (from 1) of a sliding-mode controller: the observer's disturbance
+/// step times [`OBSERVER_BACK_OFF`], and every third step `β` times [`BETA_BACK_OFF`];
+/// returns the rule, for the notes.
+pub(super) fn back_off(choices: &mut SmcConfig, step: usize) -> String {
+    choices.observer_disturbance_step_nm *= OBSERVER_BACK_OFF;
+    if step % 3 == 0 {
+        choices.measured_beta *= BETA_BACK_OFF;
+    }
+    format!("observer disturbance step x {OBSERVER_BACK_OFF}, beta x {BETA_BACK_OFF} every third")
 }
 
 /// Everything a sliding-mode controller needs, for one stage and sensing mode.
