@@ -61,7 +61,7 @@ if ! rustup target list --installed 2>/dev/null | grep -qx thumbv7em-none-eabihf
 fi
 
 cd "$root"
-cargo build --release --quiet -p nanoservo --bin nanoservo
+cargo build --release --quiet -p nanoservo-cli --bin nanoservo
 nanoservo="$target_dir/release/nanoservo"
 mkdir -p "$work"
 : > "$work/manifest.txt"

@@ -24,7 +24,7 @@ use nanoservo::ident::{
 };
 use nanoservo::learn::{LearnKind, LearnSpec};
 use nanoservo::model::{HysteresisFile, ModelFile};
-use nanoservo::paper::protocol::SHOWCASE_FREQ_HZ;
+use nanoservo::sim::ReferenceConfig;
 use nanoservo::sim::Shape;
 use nanoservo::stage::StageConfig;
 use nanoservo::stage::twin::{self, Datasheet};
@@ -919,7 +919,7 @@ fn table1<'py>(
             design: &d.stage,
             source: &NO_SOURCE,
         };
-        let cells = nanoservo::paper::table1::run(&d.params, setup, sensing, seed)?;
+        let cells = nanoservo_paper::table1::run(&d.params, setup, sensing, seed)?;
         Ok(serde_json::to_string(&cells).expect("cells serialise"))
     })
 }
@@ -962,7 +962,7 @@ impl EnsembleArgs {
         stage: Option<&Stage>,
         params: Option<&Params>,
     ) -> PyResult<Self> {
-        let freqs_hz = freqs_hz.unwrap_or_else(|| vec![SHOWCASE_FREQ_HZ]);
+        let freqs_hz = freqs_hz.unwrap_or_else(|| vec![ReferenceConfig::DEFAULT_FREQ_HZ]);
         if let Some(f) = freqs_hz.iter().find(|f| !(f.is_finite() && **f > 0.0)) {
             return Err(bad("freqs_hz", f, "must be finite frequencies > 0 Hz"));
         }

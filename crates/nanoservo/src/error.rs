@@ -365,3 +365,30 @@ pub fn sig(v: f64) -> String {
     let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
     format!("{v:.decimals$}")
 }
+
+/// Names what a core constructor's [`ParamError`](nanoservo_core::ParamError) is about, as
+/// [`Error::Param`]:
+///
+/// ```
+/// use nanoservo::error::{Error, ParamContext};
+/// use nanoservo_core::OutputLimits;
+///
+/// let e = OutputLimits::new(1.0, -1.0).param_context("command limits").unwrap_err();
+/// assert!(matches!(e, Error::Param { ref context, .. } if context == "command limits"));
+/// ```
+pub trait ParamContext<T> {
+    /// The error as [`Error::Param`] with `context` (the controller, element or section).
+    ///
+    /// # Errors
+    /// The core's error, named.
+    fn param_context(self, context: &str) -> Result<T>;
+}
+
+impl<T> ParamContext<T> for std::result::Result<T, nanoservo_core::ParamError> {
+    fn param_context(self, context: &str) -> Result<T> {
+        self.map_err(|source| Error::Param {
+            context: context.to_string(),
+            source,
+        })
+    }
+}

@@ -34,10 +34,10 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod analysis;
-pub mod bench;
 pub mod control;
 pub mod error;
 pub mod export;
+#[cfg(feature = "fuzz-checks")]
 pub mod fuzz_checks;
 pub mod ident;
 pub mod json;
@@ -45,12 +45,14 @@ pub mod learn;
 pub mod lti;
 pub mod model;
 pub mod optimize;
-pub mod paper;
 pub mod sim;
 pub mod stage;
 pub mod track;
 pub mod tune;
 mod util;
+
+/// Reading, writing and parsing files with errors that name the file.
+pub use util::file_io as io;
 
 pub use control::{
     ClosedLoop, ControllerKind, ControllerSpec, DesignSource, LoopBuilder, Params, SensingMode,

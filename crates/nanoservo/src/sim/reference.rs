@@ -23,6 +23,10 @@ pub struct ReferenceConfig {
 }
 
 impl ReferenceConfig {
+    /// The reference frequency of a run when none is given (Hz): 50 Hz, the middle of the
+    /// paper's Table 1 frequencies and the frequency of its Fig. 7 and of its phase plane.
+    pub const DEFAULT_FREQ_HZ: f64 = 50.0;
+
     pub(crate) fn validate(&self, c: &FieldCheck<'_>) -> Result<()> {
         c.positive("reference.amplitude_um", self.amplitude_um)?;
         if self.amplitude_um > 1e3 {

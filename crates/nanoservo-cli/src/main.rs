@@ -1,0 +1,5 @@
+//! The `nanoservo` command line.
+
+fn main() {
+    std::process::exit(nanoservo_cli::main());
+}

@@ -1,0 +1,293 @@
+//! Fig. 1B: the stage's frequency response from the paper's chirp and the identified
+//! 10th-order model, against the true plant.
+
+use super::super::plot::{Figure, Legend, Line, Marker, Panel, Series, palette};
+use super::unwrapped_deg;
+use nanoservo::error::Result;
+use nanoservo::lti::C64;
+use nanoservo::stage::StageConfig;
+
+/// Numbers behind Fig. 1B.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct FrfSummary {
+    /// Median relative error of the identified model against the true plant, 10-1500 Hz.
+    pub median_rel_error_vs_truth: f64,
+    /// Largest relative error against the true plant, 10-1500 Hz.
+    pub max_rel_error_vs_truth: f64,
+    /// First resonance of the identified model (Hz).
+    pub first_mode_hz: f64,
+    /// Measured points shown.
+    pub points_shown: usize,
+    /// Poles and zeros of the model.
+    pub poles_zeros: (usize, usize),
+    /// Median of `| |model| / |measured| - 1 |` over the points shown (%).
+    pub median_model_residual_pct: f64,
+    /// The same for the true plant: the measurement's own scatter (%).
+    pub median_truth_residual_pct: f64,
+    /// Largest phase residual of the model against the points shown (deg).
+    pub max_model_phase_residual_deg: f64,
+}
+
+/// What Fig. 1B plots.
+#[derive(Clone, Debug)]
+pub struct Fig1bData {
+    /// Frequencies of the measured points shown (Hz): bins of the estimate picked evenly
+    /// along the magnitude curve as drawn, so the resonance keeps its points.
+    pub measured_hz: Vec<f64>,
+    /// The measured FRF there.
+    pub measured: Vec<C64>,
+    /// The identified model's sampled response at the measured points.
+    pub model_at_measured: Vec<C64>,
+    /// The true plant's at the measured points.
+    pub truth_at_measured: Vec<C64>,
+    /// Frequencies of the model and truth curves (Hz).
+    pub grid_hz: Vec<f64>,
+    /// The identified model's sampled response on the grid.
+    pub model: Vec<C64>,
+    /// The true plant's on the grid.
+    pub truth: Vec<C64>,
+    /// The numbers.
+    pub summary: FrfSummary,
+}
+
+/// The "measured" FRF of the stage (the paper's chirp experiment on the virtual stage,
+/// whole-record estimate) and the identified 10th-order model (10 poles, 4 zeros), with the
+/// true plant for reference.
+///
+/// # Errors
+/// The experiment, the estimate or the fit fails.
+pub fn compute(stage: &StageConfig) -> Result<Fig1bData> {
+    use nanoservo::ident::{self, Chirp, DelaySpec, LinearSettings};
+    let (record, _) = ident::run_chirp(stage, 1, &Chirp::paper())?;
+    let settings = LinearSettings {
+        poles: Some(10),
+        zeros: Some(4),
+        fmin_hz: 10.0,
+        fmax_hz: 1500.0,
+        delay: DelaySpec::Samples(stage.timing.computational_delay_samples),
+        iterations: ident::linear_model::DEFAULT_ITERATIONS,
+        estimator: ident::frf::Estimator::Auto,
+    };
+    let est = ident::frf::estimate(
+        &record,
+        settings.estimator,
+        settings.fmin_hz,
+        settings.fmax_hz,
+        "chirp",
+    )?;
+    let model =
+        ident::linear_model::fit_estimate(&est, record.sample_rate_hz(), &settings, "chirp")?;
+    let (_, slope, _) = stage.hysteresis_slopes();
+    let truth = nanoservo::analysis::discrete_plant(stage, slope)?;
+    let picks = even_picks(&est.freq_hz, &est.h, MEASURED_POINTS);
+    let fm: Vec<f64> = picks.iter().map(|&i| est.freq_hz[i]).collect();
+    let hm: Vec<C64> = picks.iter().map(|&i| est.h[i]).collect();
+    let model_at: Vec<C64> = fm.iter().map(|&f| model.sampled_response_hz(f)).collect();
+    let truth_at: Vec<C64> = fm
+        .iter()
+        .map(|&f| truth.freq_response_hz(f))
+        .collect::<Result<_, _>>()
+        .map_err(|source| nanoservo::error::Error::Lti {
+            context: "Fig. 1B truth".into(),
+            source,
+        })?;
+    let grid: Vec<f64> = (0..600)
+        .map(|i| 10.0 * 150f64.powf(i as f64 / 599.0))
+        .collect();
+    let hmod: Vec<C64> = grid.iter().map(|&f| model.sampled_response_hz(f)).collect();
+    let htrue: Vec<C64> = grid
+        .iter()
+        .map(|&f| truth.freq_response_hz(f))
+        .collect::<Result<_, _>>()
+        .map_err(|source| nanoservo::error::Error::Lti {
+            context: "Fig. 1B truth".into(),
+            source,
+        })?;
+    let rel: Vec<f64> = grid
+        .iter()
+        .zip(&hmod)
+        .zip(&htrue)
+        .map(|((_, m), t)| (m - t).norm() / t.norm())
+        .collect();
+    let mut sorted = rel.clone();
+    sorted.sort_by(f64::total_cmp);
+    let first_mode_hz = model
+        .zpk
+        .poles()
+        .iter()
+        .filter(|p| {
+            p.im > 0.0
+                && !model
+                    .zpk
+                    .zeros()
+                    .iter()
+                    .any(|z| (z - *p).norm() < 0.15 * p.norm())
+        })
+        .map(|p| p.norm() / (2.0 * std::f64::consts::PI))
+        .fold(f64::INFINITY, f64::min);
+    let median_abs = |v: Vec<f64>| {
+        let mut a: Vec<f64> = v.iter().map(|x| x.abs()).collect();
+        a.sort_by(f64::total_cmp);
+        a.get(a.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    let (model_mag, model_phase) = residuals(&model_at, &hm);
+    let (truth_mag, _) = residuals(&truth_at, &hm);
+    let summary = FrfSummary {
+        median_rel_error_vs_truth: sorted[sorted.len() / 2],
+        max_rel_error_vs_truth: sorted[sorted.len() - 1],
+        first_mode_hz,
+        points_shown: fm.len(),
+        poles_zeros: (model.zpk.poles().len(), model.zpk.zeros().len()),
+        median_model_residual_pct: median_abs(model_mag),
+        median_truth_residual_pct: median_abs(truth_mag),
+        max_model_phase_residual_deg: model_phase.iter().fold(0f64, |m, v| m.max(v.abs())),
+    };
+    Ok(Fig1bData {
+        measured_hz: fm,
+        measured: hm,
+        model_at_measured: model_at,
+        truth_at_measured: truth_at,
+        grid_hz: grid,
+        model: hmod,
+        truth: htrue,
+        summary,
+    })
+}
+
+/// About how many measured points the figure shows.
+const MEASURED_POINTS: usize = 160;
+
+/// Indices of about `n` bins spread evenly along the magnitude curve as drawn (log frequency
+/// against dB, each normalised by its span): dense on the resonance, sparse where flat.
+fn even_picks(freq_hz: &[f64], h: &[C64], n: usize) -> Vec<usize> {
+    if freq_hz.is_empty() {
+        return vec![];
+    }
+    let lf: Vec<f64> = freq_hz.iter().map(|f| f.log10()).collect();
+    let db: Vec<f64> = h.iter().map(|z| 20.0 * z.norm().log10()).collect();
+    let span = |v: &[f64]| {
+        let (lo, hi) = v
+            .iter()
+            .filter(|x| x.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
+        (hi - lo).max(1e-12)
+    };
+    let (sx, sy) = (span(&lf), span(&db));
+    // aspect of a panel: x spans about twice the height
+    let dist = |i: usize, j: usize| (2.0 * (lf[i] - lf[j]) / sx).hypot((db[i] - db[j]) / sy);
+    let total: f64 = (1..lf.len()).map(|i| dist(i - 1, i)).sum();
+    let step = total / n.max(1) as f64;
+    let mut picks = vec![0];
+    for i in 1..lf.len() {
+        let last = *picks.last().unwrap_or(&0);
+        if dist(last, i) >= step && db[i].is_finite() {
+            picks.push(i);
+        }
+    }
+    picks
+}
+
+/// `100 (|a|/|b| - 1)` (%) and the phase of `a/b` (deg) per point.
+fn residuals(a: &[C64], b: &[C64]) -> (Vec<f64>, Vec<f64>) {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| {
+            (
+                100.0 * (x.norm() / y.norm() - 1.0),
+                (x / y).arg().to_degrees(),
+            )
+        })
+        .unzip()
+}
+
+/// The figure: magnitude and phase (measured points over the model and the true plant), and
+/// the residuals model minus measured (and true plant minus measured, the noise floor).
+pub fn figure(d: &Fig1bData) -> Figure {
+    let db = |h: &[C64]| -> Vec<f64> { h.iter().map(|z| 20.0 * z.norm().log10()).collect() };
+    let (meas, model, truth) = (palette(0), palette(4), palette(5));
+    let key = vec![
+        Series::key(
+            "measured (chirp, whole-record FRF)",
+            meas,
+            Line::None,
+            Marker::OpenCircle,
+        ),
+        Series::key(
+            "identified model, 10 poles / 4 zeros",
+            model,
+            Line::Solid,
+            Marker::None,
+        ),
+        Series::key(
+            "true plant (linearised at d − α₁)",
+            truth,
+            Line::Dashed,
+            Marker::None,
+        ),
+    ];
+    let curves = |y_model: Vec<f64>, y_truth: Vec<f64>, y_meas: Vec<f64>| {
+        vec![
+            Series::line("", d.grid_hz.clone(), y_model, model).with_width(4),
+            Series::line("", d.grid_hz.clone(), y_truth, truth).with_line(Line::Dashed),
+            Series::points("", d.measured_hz.clone(), y_meas, meas, Marker::OpenCircle),
+        ]
+    };
+    let mag = Panel {
+        title: "(A) magnitude, amplifier input (V) to sensor (V)".into(),
+        x_label: "frequency (Hz)".into(),
+        y_label: "|H| (dB)".into(),
+        x_log: true,
+        series: curves(db(&d.model), db(&d.truth), db(&d.measured)),
+        legend: Legend::None,
+        ..Panel::default()
+    };
+    let phase = Panel {
+        title: "(B) phase".into(),
+        x_label: "frequency (Hz)".into(),
+        y_label: "phase (°)".into(),
+        x_log: true,
+        series: curves(
+            unwrapped_deg(&d.model),
+            unwrapped_deg(&d.truth),
+            unwrapped_deg(&d.measured),
+        ),
+        legend: Legend::None,
+        ..Panel::default()
+    };
+    let (mm, mp) = residuals(&d.model_at_measured, &d.measured);
+    let (tm, tp) = residuals(&d.truth_at_measured, &d.measured);
+    let resid = |title: &str, unit: &str, y_model: Vec<f64>, y_truth: Vec<f64>| Panel {
+        title: title.into(),
+        x_label: "frequency (Hz)".into(),
+        y_label: unit.into(),
+        x_log: true,
+        zero_line: true,
+        series: vec![
+            Series::line("", d.measured_hz.clone(), y_truth, truth).with_line(Line::Dashed),
+            Series::line("", d.measured_hz.clone(), y_model, model)
+                .with_width(2)
+                .with_marker(Marker::Circle, 1),
+        ],
+        legend: Legend::None,
+        ..Panel::default()
+    };
+    Figure {
+        title: "Fig. 1B — frequency response of the stage and its identified model".into(),
+        key,
+        panels: vec![
+            mag,
+            phase,
+            resid(
+                "(C) magnitude residual vs measured",
+                "|H| error (%)",
+                mm,
+                tm,
+            ),
+            resid("(D) phase residual vs measured", "phase error (°)", mp, tp),
+        ],
+        columns: 2,
+        height: 1150,
+    }
+}

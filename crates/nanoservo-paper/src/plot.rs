@@ -1,0 +1,722 @@
+//! Figures as data, drawn to PNG and SVG in one shared style.
+//!
+//! A [`Figure`] is a title, an optional key shared by its panels, and a grid of [`Panel`]s,
+//! each a set of [`Series`] (a line, dashed or dotted, with or without markers) on labelled
+//! axes, linear or logarithmic, with optional vertical markers and an inside legend.
+//! [`Figure::save`] writes `STEM.png` and `STEM.svg` from the same drawing routine, so both
+//! show the same content.
+//!
+//! The style is meant for a figure shown in a README column, about 830 px wide: every figure
+//! is [`WIDTH`] = 1660 px wide (half-size on screen, sharp on high-density displays), text is
+//! at least 13 px on screen and at least [`MIN_TEXT_FRACTION`] of the figure's height, lines
+//! and markers at least 1.5 px on screen, colours from the Okabe-Ito palette (distinguishable
+//! with the common colour-vision deficiencies) and every series that may coincide with
+//! another also told apart by its dash pattern or marker. Text is DejaVu Sans, bundled: the
+//! PNG's glyphs are drawn by [`bitmap_text`] at the SVG's size and anchors.
+
+mod axes;
+mod bitmap_text;
+mod marks;
+pub mod ticks;
+
+use axes::{Axis, axis_ticks, clip_polyline, data_range, with_room};
+use bitmap_text::{SVG_EM_DIVISOR, TextBitmap};
+use marks::{Glyph, LINE_PX, Look, dashes, shape};
+use nanoservo::error::{Error, Result};
+use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use std::path::Path;
+use std::sync::Once;
+use ticks::Ticks;
+
+/// DejaVu Sans (Bitstream Vera licence, `data/fonts/DejaVu-LICENSE.txt`).
+const FONT: &[u8] = include_bytes!("../data/fonts/DejaVuSans.ttf");
+
+/// Width of every figure (px): twice the 830 px of a README column.
+pub const WIDTH: u32 = 1660;
+
+/// The smallest text, as a fraction of the figure's height.
+pub const MIN_TEXT_FRACTION: f64 = 0.022;
+
+/// Text sizes (em, px at [`WIDTH`]) before scaling for tall figures.
+const TITLE_EM: f64 = 36.0;
+const PANEL_EM: f64 = 30.0;
+const AXIS_EM: f64 = 28.0;
+/// Tick labels and legends: 13 px on a README column.
+const TICK_EM: f64 = 26.0;
+
+/// Length of a legend sample (px).
+const SAMPLE_PX: i32 = 56;
+
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // layout (label areas, legend boxes) measures text with this font in both backends;
+        // the bundled font is valid, a failure would only lose the measurements
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+/// A colour.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Rgb(pub u8, pub u8, pub u8);
+
+/// Okabe & Ito's colour-blind-safe palette without its yellow (too light on white).
+pub const PALETTE: [Rgb; 7] = [
+    Rgb(0, 0, 0),
+    Rgb(230, 159, 0),
+    Rgb(86, 180, 233),
+    Rgb(0, 158, 115),
+    Rgb(213, 94, 0),
+    Rgb(0, 114, 178),
+    Rgb(204, 121, 167),
+];
+
+/// Grey for references and guides.
+pub const GREY: Rgb = Rgb(110, 110, 110);
+
+/// Palette colour `i` (wrapping).
+pub fn palette(i: usize) -> Rgb {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// Colour `i` of `n` ordered ones (viridis from dark blue to green, stopping before its light
+/// yellow end): for series that are a sequence, such as the surfaces `s_1 .. s_9`.
+pub fn sequential(i: usize, n: usize) -> Rgb {
+    // viridis at 0, 0.1, ..., 0.8 of its range
+    const STOPS: [(f64, f64, f64); 9] = [
+        (68.0, 1.0, 84.0),
+        (72.0, 36.0, 117.0),
+        (65.0, 68.0, 135.0),
+        (53.0, 95.0, 141.0),
+        (42.0, 120.0, 142.0),
+        (33.0, 145.0, 140.0),
+        (34.0, 168.0, 132.0),
+        (68.0, 191.0, 112.0),
+        (122.0, 209.0, 81.0),
+    ];
+    let t = if n <= 1 {
+        0.0
+    } else {
+        i as f64 / (n - 1) as f64
+    };
+    let pos = t * (STOPS.len() - 1) as f64;
+    let (k, f) = (
+        (pos.floor() as usize).min(STOPS.len() - 2),
+        pos - pos.floor(),
+    );
+    let f = if k == STOPS.len() - 2 && pos >= (STOPS.len() - 1) as f64 {
+        1.0
+    } else {
+        f
+    };
+    let mix = |a: f64, b: f64| (a + (b - a) * f).round() as u8;
+    let (a, b) = (STOPS[k], STOPS[k + 1]);
+    Rgb(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// How a series' points are joined.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Line {
+    /// Solid line.
+    #[default]
+    Solid,
+    /// Long dashes.
+    Dashed,
+    /// Short dashes.
+    Dotted,
+    /// No line: markers only.
+    None,
+}
+
+/// A marker drawn at a series' points.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Marker {
+    /// None.
+    #[default]
+    None,
+    /// Filled circle.
+    Circle,
+    /// Open circle, hollow (a line through it stays visible).
+    OpenCircle,
+    /// Filled square.
+    Square,
+    /// Filled triangle.
+    Triangle,
+    /// Filled diamond.
+    Diamond,
+    /// Diagonal cross.
+    Cross,
+}
+
+/// One series.
+#[derive(Clone, Debug, Default)]
+pub struct Series {
+    /// Legend entry (empty: none).
+    pub label: String,
+    /// Abscissae.
+    pub x: Vec<f64>,
+    /// Ordinates.
+    pub y: Vec<f64>,
+    /// Colour.
+    pub color: Rgb,
+    /// Line pattern.
+    pub line: Line,
+    /// Line width (px; 0: the default).
+    pub width: u32,
+    /// Marker.
+    pub marker: Marker,
+    /// Marker on every `marker_every`-th point (0 or 1: every point).
+    pub marker_every: usize,
+}
+
+impl Series {
+    /// A solid line.
+    pub fn line(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, color: Rgb) -> Self {
+        Self {
+            label: label.into(),
+            x,
+            y,
+            color,
+            ..Self::default()
+        }
+    }
+
+    /// Markers only.
+    pub fn points(
+        label: impl Into<String>,
+        x: Vec<f64>,
+        y: Vec<f64>,
+        color: Rgb,
+        marker: Marker,
+    ) -> Self {
+        Self {
+            line: Line::None,
+            marker,
+            ..Self::line(label, x, y, color)
+        }
+    }
+
+    /// With line pattern `line`.
+    pub fn with_line(mut self, line: Line) -> Self {
+        self.line = line;
+        self
+    }
+
+    /// With line width `px`.
+    pub fn with_width(mut self, px: u32) -> Self {
+        self.width = px;
+        self
+    }
+
+    /// With `marker` on every `every`-th point.
+    pub fn with_marker(mut self, marker: Marker, every: usize) -> Self {
+        self.marker = marker;
+        self.marker_every = every;
+        self
+    }
+
+    /// Only the look (for a figure's key): label, colour, line, marker.
+    pub fn key(label: impl Into<String>, color: Rgb, line: Line, marker: Marker) -> Self {
+        Self {
+            label: label.into(),
+            color,
+            line,
+            marker,
+            ..Self::default()
+        }
+    }
+}
+
+/// A vertical marker line.
+#[derive(Clone, Debug, Default)]
+pub struct VLine {
+    /// Abscissa.
+    pub x: f64,
+    /// Legend entry.
+    pub label: String,
+    /// Colour.
+    pub color: Rgb,
+    /// Pattern.
+    pub line: Line,
+}
+
+/// Where a panel's legend goes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Legend {
+    /// No legend (the figure's key, or none).
+    None,
+    /// Inside, upper right (room is made above the data).
+    #[default]
+    UpperRight,
+    /// Inside, upper left (room is made above the data).
+    UpperLeft,
+    /// Inside, lower right (room is made below the data).
+    LowerRight,
+    /// Inside, lower left (room is made below the data).
+    LowerLeft,
+}
+
+/// One set of axes.
+#[derive(Clone, Debug, Default)]
+pub struct Panel {
+    /// Panel title.
+    pub title: String,
+    /// x-axis label (with unit).
+    pub x_label: String,
+    /// y-axis label (with unit).
+    pub y_label: String,
+    /// Logarithmic x axis.
+    pub x_log: bool,
+    /// Logarithmic y axis.
+    pub y_log: bool,
+    /// Series, drawn in order (later on top).
+    pub series: Vec<Series>,
+    /// Vertical markers.
+    pub vlines: Vec<VLine>,
+    /// A thin horizontal line at `y = 0`.
+    pub zero_line: bool,
+    /// Legend of the labelled series and markers.
+    pub legend: Legend,
+    /// Fixed x range (default: the data's).
+    pub x_range: Option<(f64, f64)>,
+    /// Fixed y range (default: the data's, with room for the legend).
+    pub y_range: Option<(f64, f64)>,
+}
+
+/// A titled grid of panels.
+#[derive(Clone, Debug, Default)]
+pub struct Figure {
+    /// Title over the grid.
+    pub title: String,
+    /// A key shared by every panel, drawn under the title (entries from [`Series::key`]).
+    pub key: Vec<Series>,
+    /// Panels, row-major.
+    pub panels: Vec<Panel>,
+    /// Grid columns.
+    pub columns: usize,
+    /// Height (px); the width is [`WIDTH`].
+    pub height: u32,
+}
+
+/// Text sizes (em px) of one figure.
+#[derive(Clone, Copy, Debug)]
+struct Style {
+    title: f64,
+    panel: f64,
+    axis: f64,
+    tick: f64,
+}
+
+impl Style {
+    fn for_height(height: u32) -> Self {
+        let k = (MIN_TEXT_FRACTION * f64::from(height) / TICK_EM).max(1.0);
+        Self {
+            title: TITLE_EM * k,
+            panel: PANEL_EM * k,
+            axis: AXIS_EM * k,
+            tick: TICK_EM * k,
+        }
+    }
+}
+
+/// plotters' font size for an em of `em` px (its SVG writes `font-size = size / 1.24`).
+fn font(em: f64) -> FontDesc<'static> {
+    ("sans-serif", em * SVG_EM_DIVISOR).into_font()
+}
+
+impl Figure {
+    /// Size in pixels.
+    pub fn size(&self) -> (u32, u32) {
+        (WIDTH, self.height)
+    }
+
+    /// The smallest text of this figure (em px) over its height.
+    pub fn smallest_text_fraction(&self) -> f64 {
+        Style::for_height(self.height).tick / f64::from(self.height)
+    }
+
+    /// Write `stem.png` and `stem.svg`.
+    ///
+    /// # Errors
+    /// A file cannot be written.
+    pub fn save(&self, stem: &Path) -> Result<()> {
+        register_font();
+        let png = stem.with_extension("png");
+        let svg = stem.with_extension("svg");
+        let err = |path: &Path, e: String| Error::Io {
+            action: "write",
+            path: path.to_path_buf(),
+            source: std::io::Error::other(e),
+        };
+        {
+            let inner = BitMapBackend::new(&png, self.size());
+            let root = TextBitmap::new(inner, FONT)
+                .map_err(|e| err(&png, e))?
+                .into_drawing_area();
+            self.draw(&root).map_err(|e| err(&png, e))?;
+            root.present().map_err(|e| err(&png, e.to_string()))?;
+        }
+        {
+            let root = SVGBackend::new(&svg, self.size()).into_drawing_area();
+            self.draw(&root).map_err(|e| err(&svg, e))?;
+            root.present().map_err(|e| err(&svg, e.to_string()))?;
+        }
+        Ok(())
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> std::result::Result<(), String> {
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        let style = Style::for_height(self.height);
+        root.fill(&WHITE).map_err(e)?;
+        let mut top = (0.35 * style.title) as i32;
+        if !self.title.is_empty() {
+            root.draw_text(
+                &self.title,
+                &font(style.title)
+                    .color(&BLACK)
+                    .pos(Pos::new(HPos::Center, VPos::Top)),
+                (WIDTH as i32 / 2, top),
+            )
+            .map_err(e)?;
+            top += (1.35 * style.title) as i32;
+        }
+        if !self.key.is_empty() {
+            top = draw_key(root, &self.key, style, top)?;
+        }
+        let (_, body) = root.split_vertically(top);
+        let cols = self.columns.max(1);
+        let rows = self.panels.len().div_ceil(cols).max(1);
+        let areas = body.split_evenly((rows, cols));
+        for (panel, area) in self.panels.iter().zip(areas.iter()) {
+            draw_panel(panel, area, style)?;
+        }
+        Ok(())
+    }
+}
+
+/// The figure's key: entries in rows under the title, centred; returns the new top.
+fn draw_key<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    key: &[Series],
+    style: Style,
+    top: i32,
+) -> std::result::Result<i32, String> {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let em = style.tick;
+    let sample_len = SAMPLE_PX;
+    let gap = (0.4 * em) as i32;
+    let spacing = (1.3 * em) as i32;
+    let widths: Vec<i32> = key
+        .iter()
+        .map(|s| {
+            root.estimate_text_size(&s.label, &TextStyle::from(font(em)))
+                .map(|(w, _)| sample_len + gap + w as i32)
+        })
+        .collect::<std::result::Result<_, _>>()
+        .map_err(e)?;
+    // greedy rows
+    let usable = WIDTH as i32 - 2 * spacing;
+    let mut rows: Vec<Vec<usize>> = vec![vec![]];
+    let mut used = 0;
+    for (i, &w) in widths.iter().enumerate() {
+        let row = rows.last_mut().expect("a row");
+        if !row.is_empty() && used + spacing + w > usable {
+            rows.push(vec![i]);
+            used = w;
+        } else {
+            used += if row.is_empty() { w } else { spacing + w };
+            row.push(i);
+        }
+    }
+    let line_h = (1.5 * em) as i32;
+    let mut y = top + line_h / 2;
+    for row in &rows {
+        let total: i32 =
+            row.iter().map(|&i| widths[i]).sum::<i32>() + spacing * (row.len() as i32 - 1).max(0);
+        let mut x = (WIDTH as i32 - total) / 2;
+        for &i in row {
+            root.draw(&Glyph {
+                at: (x, y),
+                look: Look::of(&key[i], sample_len),
+            })
+            .map_err(e)?;
+            root.draw_text(
+                &key[i].label,
+                &font(em)
+                    .color(&BLACK)
+                    .pos(Pos::new(HPos::Left, VPos::Center)),
+                (x + sample_len + gap, y),
+            )
+            .map_err(e)?;
+            x += widths[i] + spacing;
+        }
+        y += line_h;
+    }
+    Ok(top + line_h * rows.len() as i32 + (0.3 * em) as i32)
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    p: &Panel,
+    area: &DrawingArea<DB, Shift>,
+    style: Style,
+) -> std::result::Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let (aw, ah) = area.dim_in_pixel();
+    let entries = p.vlines.iter().filter(|v| !v.label.is_empty()).count()
+        + p.series.iter().filter(|s| !s.label.is_empty()).count();
+    let caption_h = if p.title.is_empty() {
+        0.0
+    } else {
+        1.5 * style.panel
+    };
+    let margin = 0.5 * style.tick;
+    let x_area = 1.45 * style.tick + 1.7 * style.axis;
+    let plot_h = (f64::from(ah) - caption_h - x_area - 2.0 * margin).max(50.0);
+    let xs = p
+        .x_range
+        .unwrap_or_else(|| data_range(p.series.iter().flat_map(|s| s.x.iter().copied()), p.x_log));
+    let mut ys = p
+        .y_range
+        .unwrap_or_else(|| data_range(p.series.iter().flat_map(|s| s.y.iter().copied()), p.y_log));
+    if p.y_range.is_none() && entries > 0 && p.legend != Legend::None {
+        let legend_h = entries as f64 * 1.45 * style.tick + 1.2 * style.tick;
+        let top = matches!(p.legend, Legend::UpperRight | Legend::UpperLeft);
+        ys = with_room(ys, p.y_log, legend_h / plot_h, top);
+    }
+    let y_ticks = axis_ticks(
+        ys,
+        p.y_log,
+        ((plot_h / (2.6 * style.tick)) as usize).clamp(3, 9),
+    );
+    // the y label area holds the widest tick label
+    let widest = y_ticks
+        .major
+        .iter()
+        .map(|&v| {
+            area.estimate_text_size(
+                &ticks::label(v, y_ticks.format),
+                &TextStyle::from(font(style.tick)),
+            )
+            .map(|(w, _)| w)
+        })
+        .collect::<std::result::Result<Vec<u32>, _>>()
+        .map_err(e)?
+        .into_iter()
+        .max()
+        .unwrap_or(0);
+    let y_area = f64::from(widest) + 0.9 * style.tick + 1.7 * style.axis;
+    let plot_w = (f64::from(aw) - y_area - 3.0 * margin).max(50.0);
+    let x_ticks = axis_ticks(
+        xs,
+        p.x_log,
+        ((plot_w / (5.2 * style.tick)) as usize).clamp(3, 10),
+    );
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .margin_top(margin as u32)
+        .margin_bottom(margin as u32)
+        .margin_left(margin as u32)
+        .margin_right((2.0 * margin) as u32)
+        .x_label_area_size(x_area as u32)
+        .y_label_area_size(y_area as u32);
+    if !p.title.is_empty() {
+        builder.caption(&p.title, font(style.panel));
+    }
+    macro_rules! body {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            let tick_px = (0.35 * style.tick) as i32;
+            chart
+                .configure_mesh()
+                .x_desc(&p.x_label)
+                .y_desc(&p.y_label)
+                .label_style(font(style.tick))
+                .axis_desc_style(font(style.axis))
+                .axis_style(ShapeStyle::from(&BLACK).stroke_width(2))
+                .bold_line_style(RGBColor(205, 205, 205).stroke_width(1))
+                .light_line_style(RGBColor(238, 238, 238).stroke_width(1))
+                .set_all_tick_mark_size(tick_px)
+                .draw()
+                .map_err(e)?;
+            if p.zero_line && ys.0 < 0.0 && ys.1 > 0.0 && !p.y_log {
+                chart
+                    .draw_series(LineSeries::new(
+                        vec![(xs.0, 0.0), (xs.1, 0.0)],
+                        ShapeStyle::from(&RGBColor(120, 120, 120)).stroke_width(2),
+                    ))
+                    .map_err(e)?;
+            }
+            for v in &p.vlines {
+                let st = shape(v.color, LINE_PX);
+                let pts = vec![(v.x, ys.0), (v.x, ys.1)];
+                let anno = if v.line == Line::Solid {
+                    chart.draw_series(LineSeries::new(pts, st)).map_err(e)?
+                } else {
+                    let (d, g) = dashes(v.line);
+                    chart
+                        .draw_series(std::iter::once(DashedPathElement::new(
+                            pts.into_iter(),
+                            d,
+                            g,
+                            st,
+                        )))
+                        .map_err(e)?
+                };
+                if !v.label.is_empty() {
+                    let look = Look::of(
+                        &Series::key(v.label.clone(), v.color, v.line, Marker::None),
+                        SAMPLE_PX,
+                    );
+                    anno.label(v.label.clone())
+                        .legend(move |at| Glyph { at, look });
+                }
+            }
+            for s in &p.series {
+                let pts: Vec<(f64, f64)> =
+                    s.x.iter()
+                        .zip(&s.y)
+                        .filter(|(x, y)| {
+                            x.is_finite()
+                                && y.is_finite()
+                                && (!p.x_log || **x > 0.0)
+                                && (!p.y_log || **y > 0.0)
+                        })
+                        .map(|(x, y)| (*x, *y))
+                        .collect();
+                let st = shape(s.color, if s.width == 0 { LINE_PX } else { s.width });
+                let look = Look::of(s, SAMPLE_PX);
+                let labelled = !s.label.is_empty();
+                if s.line != Line::None {
+                    let runs = clip_polyline(&pts, (xs, ys), (p.x_log, p.y_log));
+                    let mut first = true;
+                    for run in runs {
+                        let anno = if s.line == Line::Solid {
+                            chart.draw_series(LineSeries::new(run, st)).map_err(e)?
+                        } else {
+                            let (d, g) = dashes(s.line);
+                            chart
+                                .draw_series(std::iter::once(DashedPathElement::new(
+                                    run.into_iter(),
+                                    d,
+                                    g,
+                                    st,
+                                )))
+                                .map_err(e)?
+                        };
+                        if labelled && first {
+                            anno.label(s.label.clone())
+                                .legend(move |at| Glyph { at, look });
+                        }
+                        first = false;
+                    }
+                }
+                if s.marker != Marker::None {
+                    let every = s.marker_every.max(1);
+                    let mark = Look { len: 0, ..look };
+                    let inside = |&(x, y): &(f64, f64)| {
+                        x >= xs.0.min(xs.1)
+                            && x <= xs.1.max(xs.0)
+                            && y >= ys.0.min(ys.1)
+                            && y <= ys.1.max(ys.0)
+                    };
+                    let anno = chart
+                        .draw_series(
+                            pts.iter()
+                                .step_by(every)
+                                .filter(|q| inside(q))
+                                .map(|&q| Glyph { at: q, look: mark }),
+                        )
+                        .map_err(e)?;
+                    if labelled && s.line == Line::None {
+                        anno.label(s.label.clone())
+                            .legend(move |at| Glyph { at, look });
+                    }
+                }
+            }
+            if entries > 0 && p.legend != Legend::None {
+                let pos = match p.legend {
+                    Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
+                    Legend::LowerRight => SeriesLabelPosition::LowerRight,
+                    Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
+                    _ => SeriesLabelPosition::UpperRight,
+                };
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.9))
+                    .border_style(RGBColor(150, 150, 150))
+                    .label_font(font(style.tick))
+                    .legend_area_size(SAMPLE_PX + (0.4 * style.tick) as i32)
+                    .margin((0.4 * style.tick) as i32)
+                    .position(pos)
+                    .draw()
+                    .map_err(e)?;
+            }
+        }};
+    }
+    let lin = |r: (f64, f64), t: &Ticks| Axis {
+        inner: RangedCoordf64::from(r.0..r.1),
+        ticks: t.clone(),
+    };
+    let log = |r: (f64, f64), t: &Ticks| Axis {
+        inner: LogCoord::from((r.0..r.1).log_scale()),
+        ticks: t.clone(),
+    };
+    match (p.x_log, p.y_log) {
+        (false, false) => body!(
+            builder
+                .build_cartesian_2d(lin(xs, &x_ticks), lin(ys, &y_ticks))
+                .map_err(e)?
+        ),
+        (true, false) => body!(
+            builder
+                .build_cartesian_2d(log(xs, &x_ticks), lin(ys, &y_ticks))
+                .map_err(e)?
+        ),
+        (false, true) => body!(
+            builder
+                .build_cartesian_2d(lin(xs, &x_ticks), log(ys, &y_ticks))
+                .map_err(e)?
+        ),
+        (true, true) => body!(
+            builder
+                .build_cartesian_2d(log(xs, &x_ticks), log(ys, &y_ticks))
+                .map_err(e)?
+        ),
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn text_is_at_least_the_minimum_fraction_of_any_height() {
+        for h in [400, 800, 1181, 1500, 3000] {
+            let f = Figure {
+                height: h,
+                ..Figure::default()
+            };
+            assert!(
+                f.smallest_text_fraction() >= MIN_TEXT_FRACTION - 1e-12,
+                "{h}"
+            );
+        }
+        // and 13 px or more on a README column
+        assert!(TICK_EM * 830.0 / f64::from(WIDTH) >= 13.0);
+    }
+
+    #[test]
+    fn sequential_colours_run_from_the_first_to_the_last_stop() {
+        assert_eq!(sequential(0, 9), Rgb(68, 1, 84));
+        assert_eq!(sequential(8, 9), Rgb(122, 209, 81));
+        assert_eq!(sequential(4, 9), Rgb(42, 120, 142));
+    }
+}
