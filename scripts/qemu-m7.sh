@@ -63,9 +63,19 @@ fi
 cd "$root"
 cargo build --release --quiet -p nanoservo-cli --bin nanoservo
 nanoservo="$target_dir/release/nanoservo"
+# the controllers are the program's (`nanoservo controllers`); one without a budget above fails
+controllers=$("$nanoservo" controllers)
+for c in $controllers; do
+    for s in measured ideal; do
+        if ! grep -qE "(^| )$c:$s:[0-9]+( |$)" <<< "$BUDGETS"; then
+            echo "FAIL $c $s: no instruction budget in scripts/qemu-m7.sh BUDGETS" >&2
+            exit 1
+        fi
+    done
+done
 mkdir -p "$work"
 : > "$work/manifest.txt"
-for c in pid ppfi lsmc fotsmc notch-pid irc; do
+for c in $controllers; do
     for s in measured ideal; do
         "$nanoservo" export --controller "$c" --sensing "$s" --steps "$steps" \
             --out "$work/$c-$s.nsv" --vectors "$work/$c-$s.csv" > /dev/null

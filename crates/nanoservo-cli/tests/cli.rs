@@ -14,7 +14,15 @@ fn track_json_has_the_documented_fields() {
             let x = v[k].as_f64().unwrap();
             assert!(x.is_finite() && x > 0.0, "{k} = {x}");
         }
-        assert!(v["loop"][1]["spectral_radius"].as_f64().unwrap() < 1.0);
+        assert!(
+            v["loop"]["slope_at_rest"]["spectral_radius"]
+                .as_f64()
+                .unwrap()
+                < 1.0
+        );
+        assert_eq!(v["command"], "track");
+        assert_eq!(v["status"], "ok");
+        assert!(v["warnings"].is_array(), "{v}");
     }
 }
 
@@ -155,7 +163,12 @@ fn table1_json_has_a_cell_per_controller_and_frequency() {
     let (code, out, err) = run_cli(&["table1", "--json"]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
-    let cells = v.as_array().unwrap();
+    assert_eq!(v["command"], "table1");
+    assert_eq!(v["status"], "ok");
+    assert_eq!(v["sensing"], "measured");
+    // the paper's gains hold everywhere on the reference stage: nothing to warn of
+    assert_eq!(v["warnings"], serde_json::json!([]), "{v}");
+    let cells = v["cells"].as_array().unwrap();
     assert_eq!(cells.len(), 3 * ControllerKind::ALL.len());
     for c in cells {
         let kind = ControllerKind::from_name(c["controller"].as_str().unwrap()).unwrap();
@@ -800,4 +813,116 @@ fn linear_benchmarks_run_where_the_sliding_mode_design_is_refused() {
     ]);
     assert_eq!(code, 1);
     assert!(err.contains("inverse_hysteresis = false"), "{err}");
+}
+
+/// Every command that takes `--json` prints one object of one shape: its `command`, its
+/// `status` ("ok") and its `warnings` (an array of text), beside its own fields.
+#[test]
+fn every_json_document_has_its_command_status_and_warnings() {
+    let dir = crate::scratch_dir();
+    let chirp = dir.join("shape_chirp.csv");
+    let cycle = dir.join("shape_cycle.csv");
+    let image = dir.join("shape_export.nsv");
+    let (chirp_s, cycle_s, image_s) = (
+        chirp.to_str().unwrap(),
+        cycle.to_str().unwrap(),
+        image.to_str().unwrap(),
+    );
+    for (args, _) in [
+        (&["experiment", "chirp", "--out", chirp_s][..], ()),
+        (&["experiment", "hysteresis", "--out", cycle_s][..], ()),
+    ] {
+        let (code, _, err) = run_cli(args);
+        assert_eq!(code, 0, "{err}");
+    }
+    let commands: [&[&str]; 10] = [
+        &["track", "--controller", "fotsmc", "--freq", "50"],
+        &["table1", "--sensing", "ideal"],
+        &["analyze"],
+        &["bench", "--steps", "100000"],
+        &["ensemble", "--samples", "2", "--controllers", "pid"],
+        &["tune", "--controller", "pid", "--budget", "16"],
+        &["identify", "--data", chirp_s],
+        &["identify-hysteresis", "--data", cycle_s],
+        &["export", "--controller", "pid", "--out", image_s],
+        &["controllers"],
+    ];
+    for args in commands {
+        let mut with_json = args.to_vec();
+        with_json.push("--json");
+        let (code, out, err) = run_cli(&with_json);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        let v: serde_json::Value = serde_json::from_str(out.trim())
+            .unwrap_or_else(|e| panic!("{args:?}: not one JSON object ({e}): {out}"));
+        assert_eq!(v["command"], args[0], "{args:?}");
+        assert_eq!(v["status"], "ok", "{args:?}");
+        let warnings = v["warnings"]
+            .as_array()
+            .unwrap_or_else(|| panic!("{args:?}: {v}"));
+        assert!(warnings.iter().all(|w| w.is_string()), "{args:?}: {v}");
+    }
+}
+
+/// A run that gives no usable result (exit 3) under `--json` still prints its document: the
+/// status says why and `error` is the message; without `--json` nothing goes to stdout.
+#[test]
+fn a_run_without_a_usable_result_prints_its_document_under_json() {
+    let hot = crate::scratch_file("hot_pid.toml", "[pid]\nkp = 30.0\n");
+    let args = ["track", "--controller", "pid", "--freq", "50", "--params"];
+    let mut json_args = args.to_vec();
+    json_args.extend([hot.to_str().unwrap(), "--json"]);
+    let (code, out, err) = run_cli(&json_args);
+    assert_eq!(code, 3, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("one JSON object");
+    assert_eq!(v["status"], "diverged", "{v}");
+    assert_eq!(v["command"], "track");
+    assert!(
+        v["error"].as_str().unwrap().contains("tracking lost"),
+        "{v}"
+    );
+    assert!(err.contains("tracking lost"), "{err}");
+    let mut plain = args.to_vec();
+    plain.push(hot.to_str().unwrap());
+    let (code, out, _) = run_cli(&plain);
+    assert_eq!(code, 3);
+    assert!(out.trim().is_empty(), "{out}");
+    // a refused input (exit 1) is not a result: no document
+    let (code, out, _) = run_cli(&["track", "--controller", "pid", "--freq", "0", "--json"]);
+    assert_eq!(code, 1);
+    assert!(out.trim().is_empty(), "{out}");
+}
+
+/// `controllers` lists the registry, one name per line, in its order; `generate` writes the
+/// man page and completions that name every subcommand.
+#[test]
+fn controllers_list_the_registry_and_generate_knows_every_command() {
+    use nanoservo::control::ControllerKind;
+    let (code, out, _) = run_cli(&["controllers"]);
+    assert_eq!(code, 0);
+    let names: Vec<&str> = out.lines().collect();
+    let registry: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+    assert_eq!(names, registry);
+    let (code, man, _) = run_cli(&["generate", "man"]);
+    assert_eq!(code, 0);
+    assert!(
+        man.starts_with(".ie") && man.contains(".TH nanoservo 1"),
+        "{man:.200}"
+    );
+    let (code, bash, _) = run_cli(&["generate", "bash"]);
+    assert_eq!(code, 0);
+    for sub in [
+        "track",
+        "table1",
+        "tune",
+        "ensemble",
+        "identify",
+        "controllers",
+        "generate",
+    ] {
+        assert!(man.contains(sub) && bash.contains(sub), "{sub}");
+    }
+    assert!(
+        bash.contains("--design-model"),
+        "flags come from the definitions"
+    );
 }

@@ -69,8 +69,8 @@ const TABLE1_IDEAL: [(&str, f64, f64, f64); 18] = [
 ];
 
 fn check_table1(args: &[&str], pinned: &[(&str, f64, f64, f64)]) {
-    let cells = json(args);
-    let cells = cells.as_array().unwrap();
+    let doc = json(args);
+    let cells = doc["cells"].as_array().unwrap();
     assert_eq!(cells.len(), pinned.len(), "cells of `{}`", args.join(" "));
     let mut bad = Vec::new();
     for &(controller, hz, max, rms) in pinned {
@@ -147,9 +147,9 @@ fn loop_margins_are_pinned() {
             "50",
             "--json",
         ]);
-        let loops = v["loop"].as_array().unwrap();
+        let loops = v["loop"].as_object().unwrap();
         assert_eq!(loops.len(), 3, "{controller}: lowest, h = 0, highest slope");
-        for (at, want) in [(1, nominal), (2, highest)] {
+        for (at, want) in [("slope_at_rest", nominal), ("highest_slope", highest)] {
             if want[0].is_nan() {
                 continue;
             }

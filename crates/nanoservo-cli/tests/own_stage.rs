@@ -535,8 +535,8 @@ fn table1_reports_loops_that_do_not_hold_as_such() {
         "--json",
     ]);
     assert_eq!(code, 0, "{err}");
-    let cells: serde_json::Value = json(&out);
-    let bad: Vec<&serde_json::Value> = cells
+    let doc: serde_json::Value = json(&out);
+    let bad: Vec<&serde_json::Value> = doc["cells"]
         .as_array()
         .unwrap()
         .iter()
@@ -545,6 +545,18 @@ fn table1_reports_loops_that_do_not_hold_as_such() {
     assert!(!bad.is_empty(), "{out}");
     for c in &bad {
         assert!(c["max_pct"].is_null() && c["rms_pct"].is_null(), "{c}");
+        // each such cell is a warning of the document, naming the controller and frequency
+        let named = format!(
+            "{} at {} Hz does not hold",
+            c["controller"].as_str().unwrap(),
+            c["freq_hz"].as_f64().unwrap()
+        );
+        let warned = doc["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|w| w.as_str().unwrap().starts_with(&named));
+        assert!(warned, "{named}: {}", doc["warnings"]);
     }
     assert!(!out.contains("NaN"));
     let (code, out, _) = run_cli(&[

@@ -78,6 +78,51 @@ pub fn run(
         .collect()
 }
 
+/// What a reader of `cells` must not miss: every cell whose loop did not hold, and each
+/// controller's warnings about its parameters on the design stage.
+pub fn warnings(cells: &[Cell], design: &nanoservo::front::Design) -> Vec<String> {
+    let mut w: Vec<String> = cells
+        .iter()
+        .filter_map(|c| {
+            let why = c.diverged.as_ref()?;
+            Some(format!(
+                "{} at {} Hz does not hold ({} sensing): {why}",
+                c.controller.name(),
+                c.freq_hz,
+                c.sensing.name()
+            ))
+        })
+        .collect();
+    for k in ControllerKind::ALL {
+        if cells.iter().any(|c| c.controller == k) {
+            w.extend(k.spec().warnings(&design.params, &design.stage));
+        }
+    }
+    w
+}
+
+/// The `table1 --json` document: `cells` on the stage named `stage_name`, designed from
+/// `design`.
+pub fn document(
+    cells: &[Cell],
+    stage_name: &str,
+    design: &nanoservo::front::Design,
+) -> serde_json::Value {
+    let sensing = cells.first().map(|c| c.sensing.name());
+    nanoservo::front::json::document(
+        "table1",
+        serde_json::json!({
+            "sensing": sensing,
+            "frequencies_hz": FREQUENCIES_HZ,
+            "stage": stage_name,
+            "design_from": design.name,
+            "start": nanoservo::front::json::start(design.start.as_ref()),
+            "cells": cells,
+        }),
+        &warnings(cells, design),
+    )
+}
+
 /// Markdown Table 1 of `cells`: one row per controller, ours (paper) per metric and frequency.
 /// Controllers beyond the paper are marked † (a note says so). `title` heads it.
 pub fn markdown(cells: &[Cell], title: &str) -> String {

@@ -6,17 +6,18 @@
 //! the library's message, a refused setting named by the keyword that sets it.
 //!
 //! Results that the CLI prints with `--json` come back as that JSON text (the library's
-//! builders in `nanoservo::json`), which the Python side parses: the same fields and figures.
+//! builders in `nanoservo::front::json`), which the Python side parses: the same fields and figures.
 //!
 //! Built only with the `python` feature (maturin turns it on), so that the workspace builds
 //! and tests on machines without Python.
 #![cfg(feature = "python")]
 
+use nanoservo::analysis::EnsemblePlan as Plan;
 use nanoservo::analysis::ensemble::SampleOutcome;
-use nanoservo::analysis::{EnsemblePlan as Plan, EnsembleSpec};
 use nanoservo::control::{
     ControllerKind, DesignSource, NO_SOURCE, Params as LibParams, SensingMode, Setup,
 };
+use nanoservo::front::{Design, DesignRequest, EnsembleRequest, TrackSetup, json};
 use nanoservo::ident::frf::Estimator;
 use nanoservo::ident::linear_model::{self, DEFAULT_ITERATIONS};
 use nanoservo::ident::{
@@ -24,12 +25,9 @@ use nanoservo::ident::{
 };
 use nanoservo::learn::{LearnKind, LearnSpec};
 use nanoservo::model::{HysteresisFile, ModelFile};
-use nanoservo::sim::ReferenceConfig;
 use nanoservo::sim::Shape;
 use nanoservo::stage::StageConfig;
 use nanoservo::stage::twin::{self, Datasheet};
-use nanoservo::track::TrackSetup;
-use nanoservo::tune::StartingPoint;
 use nanoservo::{Error, Setting};
 use numpy::ndarray::Array2;
 use numpy::{Complex64, IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
@@ -51,6 +49,7 @@ fn keyword(s: Setting) -> Option<&'static str> {
     Some(match s {
         Setting::Controller => "controller",
         Setting::ReferenceFrequency => "freq_hz",
+        Setting::EnsembleFrequencies => "freqs_hz",
         Setting::ReferenceAmplitude => "amplitude_um",
         Setting::Mode1Shift => "mode1_shift_pct",
         Setting::Sensing => "sensing",
@@ -448,61 +447,22 @@ fn design_source(
     ))
 }
 
-/// Identified models are refused under ideal sensing (its plant is the design model), as the
-/// CLI refuses them.
-fn check_sensing(sensing: SensingMode, source: &DesignSource) -> nanoservo::Result<()> {
-    if sensing == SensingMode::Ideal && !source.is_empty() {
-        return Err(Error::Argument {
-            setting: if source.model.is_some() {
-                Setting::DesignModel
-            } else {
-                Setting::Hysteresis
-            },
-            value: "under ideal sensing".into(),
-            reason: "ideal sensing simulates the design model itself as the plant; design \
-                     from identified models under measured sensing"
-                .into(),
-        });
-    }
-    Ok(())
-}
-
-/// What `track` designs from, as the CLI's `--design-model`/`--hysteresis` resolve it.
-struct Design {
-    stage: StageConfig,
-    params: LibParams,
-    start: Option<StartingPoint>,
-}
-
-/// The design stage for `stage` (the twin of the identified models in `source`, if any) and
-/// the parameters: `params`, or the library's default for the design stage; checked against
-/// the stage that runs.
+/// What `stage` is designed from: the twin of the identified models in `source` (named
+/// `names`), if any, and `params` or the library's default for the design stage; resolved by
+/// the library's request layer, as the CLI resolves it.
 fn design(
     stage: &Stage,
     source: &DesignSource,
+    names: &[String],
     params: Option<&Params>,
 ) -> nanoservo::Result<Design> {
-    let design = if source.is_empty() {
-        stage.config.clone()
-    } else {
-        source.design_stage(&stage.config)?
-    };
-    let given = params.is_some();
-    let (params, start) = match params {
-        Some(p) => (p.params.clone(), None),
-        None => nanoservo::tune::default_params(&design),
-    };
-    let origin = match (given, &start) {
-        (true, _) => "the parameters given".to_string(),
-        (false, None) => "the default parameters".to_string(),
-        (false, Some(_)) => "the paper's parameters scaled for the design stage".to_string(),
-    };
-    params.check_against(&stage.config, &origin)?;
-    Ok(Design {
-        stage: design,
-        params,
-        start,
-    })
+    DesignRequest {
+        source,
+        source_names: names,
+        params: params.map(|p| (&p.params, "the parameters given")),
+        ..DesignRequest::new(&stage.config, &stage.name)
+    }
+    .resolve()
 }
 
 type Series<'py> = Bound<'py, PyArray1<f64>>;
@@ -581,20 +541,10 @@ fn track<'py>(
     let params: Option<Params> = params.as_deref().cloned();
     let (source, files) = design_source(py, design_model, hysteresis)?;
     let (doc, trace) = detached(py, || {
-        let d = design(&stage, &source, params.as_ref())?;
-        check_sensing(setup.sensing, &source)?;
-        let t = nanoservo::track::run(&setup, &d.params, &stage.config, &d.stage)?;
-        // named as `--design-model`/`--hysteresis` name it
-        let design_from = if source.is_empty() {
-            stage.name.clone()
-        } else {
-            format!(
-                "{} (with the datasheet of {})",
-                files.join(" and "),
-                stage.name
-            )
-        };
-        let doc = nanoservo::json::track(&t, &stage.name, &design_from, d.start.as_ref());
+        let d = design(&stage, &source, &files, params.as_ref())?;
+        d.check_sensing(setup.sensing)?;
+        let t = nanoservo::front::track::run(&setup, &d.params, &stage.config, &d.stage)?;
+        let doc = json::track(&t, &stage.name, &d);
         Ok((doc.to_string(), t.outcome.trace))
     })?;
     let tr = trace.ok_or_else(|| PyRuntimeError::new_err("the run kept no time series"))?;
@@ -616,7 +566,7 @@ impl IdentifiedModel {
     /// The `identify --json` document.
     fn report_json(&self) -> String {
         // arrays have no file format: `record_format` is null
-        nanoservo::json::identify(&self.model, &self.origin, None).to_string()
+        json::identify(&self.model, &self.origin, None).to_string()
     }
 
     /// Zeros (rad/s).
@@ -782,7 +732,7 @@ struct HysteresisModel {
 impl HysteresisModel {
     /// The `identify-hysteresis --json` document.
     fn report_json(&self) -> String {
-        nanoservo::json::hysteresis(&self.model, &self.origin, None).to_string()
+        json::hysteresis(&self.model, &self.origin, None).to_string()
     }
 
     /// The element's output (sensor V) for the command `u` (V), from its identified state.
@@ -910,41 +860,32 @@ fn table1<'py>(
     let sensing = by_name("sensing", sensing, &SensingMode::ALL, SensingMode::name)?;
     let stage = stage_or_reference(stage.as_deref());
     let params: Option<Params> = params.as_deref().cloned();
-    let (source, _) = design_source(py, design_model, hysteresis)?;
+    let (source, files) = design_source(py, design_model, hysteresis)?;
     detached(py, || {
-        let d = design(&stage, &source, params.as_ref())?;
-        check_sensing(sensing, &source)?;
+        let d = design(&stage, &source, &files, params.as_ref())?;
+        d.check_sensing(sensing)?;
         let setup = Setup {
             plant: &stage.config,
             design: &d.stage,
             source: &NO_SOURCE,
         };
         let cells = nanoservo_paper::table1::run(&d.params, setup, sensing, seed)?;
-        Ok(serde_json::to_string(&cells).expect("cells serialise"))
+        Ok(nanoservo_paper::table1::document(&cells, &stage.name, &d).to_string())
     })
 }
 
-/// Controllers by name (default: all), the first of repeated names kept, as the CLI does.
+/// Controllers by name (`None`: all; the request keeps the first of repeated names).
 fn controllers(names: Option<Vec<String>>) -> PyResult<Vec<ControllerKind>> {
-    let Some(names) = names else {
-        return Ok(ControllerKind::ALL.to_vec());
-    };
-    let mut kinds: Vec<ControllerKind> = Vec::new();
-    for n in &names {
-        let k = by_name("controllers", n, &ControllerKind::ALL, ControllerKind::name)?;
-        if !kinds.contains(&k) {
-            kinds.push(k);
-        }
-    }
-    Ok(kinds)
+    names
+        .unwrap_or_default()
+        .iter()
+        .map(|n| by_name("controllers", n, &ControllerKind::ALL, ControllerKind::name))
+        .collect()
 }
 
-/// An ensemble's settings as the Python API takes them.
+/// An ensemble as the Python API takes it: the library's request, the stage and the design.
 struct EnsembleArgs {
-    spec: EnsembleSpec,
-    extra_delay_pct: f64,
-    kinds: Vec<ControllerKind>,
-    freqs_hz: Vec<f64>,
+    request: EnsembleRequest,
     stage: Stage,
     /// The design stage, parameters and how they were made (`design` as `track` resolves it).
     design: Design,
@@ -962,52 +903,28 @@ impl EnsembleArgs {
         stage: Option<&Stage>,
         params: Option<&Params>,
     ) -> PyResult<Self> {
-        let freqs_hz = freqs_hz.unwrap_or_else(|| vec![ReferenceConfig::DEFAULT_FREQ_HZ]);
-        if let Some(f) = freqs_hz.iter().find(|f| !(f.is_finite() && **f > 0.0)) {
-            return Err(bad("freqs_hz", f, "must be finite frequencies > 0 Hz"));
+        let mut request = EnsembleRequest::new(count("samples", samples)?, spread, seed);
+        request.extra_delay_pct = extra_delay_pct;
+        request.controllers = controllers(controllers_)?;
+        if let Some(f) = freqs_hz {
+            request.freqs_hz = f;
         }
-        let spec = EnsembleSpec {
-            extra_delay_probability: extra_delay_pct / 100.0,
-            ..EnsembleSpec::new(count("samples", samples)?, spread, seed)
-        };
-        spec.check().map_err(lib_err)?;
+        request.check().map_err(lib_err)?;
         let stage = stage_or_reference(stage);
-        let design = design(&stage, &DesignSource::default(), params).map_err(lib_err)?;
+        let design = design(&stage, &DesignSource::default(), &[], params).map_err(lib_err)?;
         Ok(Self {
-            spec,
-            extra_delay_pct,
-            kinds: controllers(controllers_)?,
-            freqs_hz,
+            request,
             stage,
             design,
         })
     }
 
     fn plan(&self) -> nanoservo::Result<Plan> {
-        let designs: Vec<(ControllerKind, &LibParams)> = self
-            .kinds
-            .iter()
-            .map(|&k| (k, &self.design.params))
-            .collect();
-        let setup = Setup {
-            plant: &self.stage.config,
-            design: &self.design.stage,
-            source: &NO_SOURCE,
-        };
-        Plan::new(&designs, setup, &self.spec, &self.freqs_hz)
+        self.request.plan(&self.stage.config, &self.design)
     }
 
     fn document(&self, e: &nanoservo::analysis::Ensemble) -> String {
-        nanoservo::json::ensemble(
-            &self.stage.name,
-            &self.stage.name,
-            self.design.start.as_ref(),
-            &self.spec,
-            self.extra_delay_pct,
-            &self.freqs_hz,
-            e,
-        )
-        .to_string()
+        json::ensemble(&self.request, &self.stage.name, &self.design, e).to_string()
     }
 }
 
@@ -1054,7 +971,7 @@ impl EnsemblePlan {
     /// Stages drawn.
     #[getter]
     fn samples(&self) -> usize {
-        self.args.spec.samples
+        self.args.request.samples
     }
 
     /// The `ensemble --json` document of every sample, in this process (all cores).

@@ -13,8 +13,10 @@ import nanoservo
 
 def test_table1_equals_cli_json(cli):
     for sensing in ("measured", "ideal"):
-        cells = nanoservo.table1(sensing=sensing)
-        assert cells == cli("table1", "--sensing", sensing, "--json")
+        doc = nanoservo.table1(sensing=sensing)
+        assert doc == cli("table1", "--sensing", sensing, "--json")
+        assert doc["status"] == "ok" and doc["command"] == "table1"
+        cells = doc["cells"]
         assert len(cells) == 18 and {c["sensing"] for c in cells} == {sensing}
     with pytest.raises(nanoservo.NanoservoError, match="invalid sensing"):
         nanoservo.table1(sensing="wrong")

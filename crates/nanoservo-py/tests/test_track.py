@@ -136,3 +136,13 @@ def test_design_from_identified_models_and_own_stage_equals_cli(cli, records, tm
     r = nanoservo.track("fotsmc", 50.0, stage=sp)
     close(r.report, doc)
     assert doc["start"]["scaled_from_reference"] and doc["stage"] == str(sp)
+
+
+def test_the_docstrings_name_every_controller_of_the_program(cli):
+    """The controller list is the program's (`nanoservo controllers`): a controller added to
+    the registry but not to the docstrings fails here."""
+    names = cli("controllers").split()
+    assert "fotsmc" in names and len(names) >= 6
+    for fn in (nanoservo.track,):
+        missing = [n for n in names if n not in fn.__doc__]
+        assert not missing, f"{fn.__name__}'s docstring misses {missing}"

@@ -146,6 +146,8 @@ pub enum Setting {
     DesignOrder,
     /// Frequencies a tuning run scores on.
     TuneFrequencies,
+    /// Frequencies an ensemble runs at.
+    EnsembleFrequencies,
     /// Cost evaluations of a tuning run.
     TuneBudget,
     /// Cost evaluations of each tuning inside the reproduction.
@@ -230,7 +232,7 @@ pub enum Setting {
 
 impl Setting {
     /// Every setting.
-    pub const ALL: [Setting; 51] = [
+    pub const ALL: [Setting; 52] = [
         Setting::ReferenceFrequency,
         Setting::ReferenceAmplitude,
         Setting::Reference,
@@ -241,6 +243,7 @@ impl Setting {
         Setting::Hysteresis,
         Setting::DesignOrder,
         Setting::TuneFrequencies,
+        Setting::EnsembleFrequencies,
         Setting::TuneBudget,
         Setting::ReproduceTuneBudget,
         Setting::Retune,
@@ -299,6 +302,7 @@ impl std::fmt::Display for Setting {
             Setting::Hysteresis => "identified hysteresis element",
             Setting::DesignOrder => "design order, smc.measured_order",
             Setting::TuneFrequencies => "tuning frequencies",
+            Setting::EnsembleFrequencies => "ensemble frequencies",
             Setting::TuneBudget => "tuning budget",
             Setting::ReproduceTuneBudget => "tuning budget of the reproduction",
             Setting::Retune => "the reproduction's retuning",

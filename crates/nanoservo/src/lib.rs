@@ -37,17 +37,16 @@ pub mod analysis;
 pub mod control;
 pub mod error;
 pub mod export;
+pub mod front;
 #[cfg(feature = "fuzz-checks")]
 pub mod fuzz_checks;
 pub mod ident;
-pub mod json;
 pub mod learn;
 pub mod lti;
 pub mod model;
 pub mod optimize;
 pub mod sim;
 pub mod stage;
-pub mod track;
 pub mod tune;
 mod util;
 

@@ -4,6 +4,7 @@
 use super::{CliError, CliResult};
 use clap::Args;
 use nanoservo::analysis::{self, LawPlant, LawSensing, SampledLawReport, StabilityReport};
+use nanoservo::control::{SensingMode, smc};
 use nanoservo::stage::IDEAL_SENSING_RATE_HZ;
 use nanoservo_paper::protocol::{INCREMENTS_SIGNED_PCT, SHOWCASE_FREQ_HZ};
 
@@ -18,7 +19,7 @@ pub struct AnalyzeArgs {
     setup: super::SetupArgs,
     /// Print one JSON object.
     #[arg(long)]
-    json: bool,
+    pub json: bool,
 }
 
 #[derive(serde::Serialize)]
@@ -72,7 +73,7 @@ pub fn run(a: &AnalyzeArgs) -> CliResult {
     };
     // the chain-of-integrators stand-in, labelled for what it is
     let pr = &params.proposed;
-    let n10 = pr.p.len() + 1;
+    let n10 = smc::design_order(&params, SensingMode::Ideal);
     let delay = stage.timing.computational_delay_samples as usize;
     let mut stand_in = Vec::new();
     for (rate_hz, delay_samples) in [
@@ -103,6 +104,24 @@ pub fn run(a: &AnalyzeArgs) -> CliResult {
                 v
             })
             .collect();
+        // what the numbers say that a user must not miss: the printed law, as printed, does
+        // not hold on its own design model
+        let warnings: Vec<String> = [
+            (true, "with its delay compensated"),
+            (false, "with one sample of delay"),
+        ]
+        .into_iter()
+        .filter_map(|(comp, how)| {
+            let (_, r) = pick(comp)?;
+            (!r.stable).then(|| {
+                format!(
+                    "the printed order-{n10} law on its design model, sampled at {} Hz {how}, \
+                         is linearly unstable (spectral radius {:.4})",
+                    stage.timing.sample_rate_hz, r.spectral_radius
+                )
+            })
+        })
+        .collect();
         let obj = serde_json::json!({
             "stability": report,
             "printed_law_on_design_model": {
@@ -119,7 +138,10 @@ pub fn run(a: &AnalyzeArgs) -> CliResult {
                 "cases": stand_in,
             },
         });
-        out!("{obj}");
+        out!(
+            "{}",
+            nanoservo::front::json::document("analyze", obj, &warnings)
+        );
     } else {
         print_human(&report, &sampled, &stand_in)?;
     }

@@ -24,7 +24,7 @@ pub struct BenchArgs {
     setup: super::SetupArgs,
     /// Print one JSON object.
     #[arg(long)]
-    json: bool,
+    pub json: bool,
 }
 
 pub fn run(a: &BenchArgs) -> CliResult {
@@ -93,16 +93,29 @@ pub fn run(a: &BenchArgs) -> CliResult {
         SensingMode::Measured,
         ReferenceConfig::DEFAULT_FREQ_HZ,
     )?;
+    // what makes the figures something other than this machine's cost of the optimised loop
+    let mut warnings: Vec<String> = skipped
+        .iter()
+        .map(|s| format!("not measured: {s}"))
+        .collect();
+    if cfg!(debug_assertions) {
+        warnings.push(
+            "an unoptimised (debug) build: the costs are not those of the loop as deployed; \
+             build with --release"
+                .into(),
+        );
+    }
     if a.json {
+        let doc = serde_json::json!({
+            "step_ns": step_ns,
+            "sim_samples_per_s": rate,
+            "detail": detail,
+            "steps_per_controller": steps,
+            "skipped": skipped,
+        });
         out!(
             "{}",
-            serde_json::json!({
-                "step_ns": step_ns,
-                "sim_samples_per_s": rate,
-                "detail": detail,
-                "steps_per_controller": steps,
-                "skipped": skipped,
-            })
+            nanoservo::front::json::document("bench", doc, &warnings)
         );
     } else {
         out!(
@@ -128,6 +141,10 @@ pub fn run(a: &BenchArgs) -> CliResult {
             a.setup.stage_name(),
             rate
         );
+        // the skipped rows are printed above
+        for w in &warnings[skipped.len()..] {
+            out!("  warning: {w}");
+        }
     }
     Ok(())
 }

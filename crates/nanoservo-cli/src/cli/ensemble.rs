@@ -1,13 +1,11 @@
 //! `nanoservo ensemble`: every controller, designed for the nominal stage, over plausible
 //! stages drawn around it.
 
-use super::{CliError, CliResult, choice};
+use super::{CliResult, choice};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
-use nanoservo::analysis::{EnsembleSpec, run_ensemble};
-use nanoservo::control::{ControllerKind, NO_SOURCE, Params, Setup};
+use nanoservo::control::ControllerKind;
+use nanoservo::front::{EnsembleRequest, json};
 use nanoservo::sim::ReferenceConfig;
-use std::io::IsTerminal;
 
 /// Arguments of `ensemble`.
 #[derive(Args, Debug)]
@@ -40,70 +38,32 @@ pub struct EnsembleArgs {
     design: super::DesignArgs,
     /// Print one JSON object.
     #[arg(long)]
-    json: bool,
+    pub json: bool,
 }
 
 pub fn run(a: &EnsembleArgs) -> CliResult {
-    if let Some(f) = a.freqs.iter().find(|f| !(f.is_finite() && **f > 0.0)) {
-        return Err(CliError::Flag {
-            flag: "--freq",
-            value: nanoservo::error::show(*f),
-            reason: "must be a finite frequency > 0 Hz".into(),
-        });
-    }
+    let request = EnsembleRequest {
+        samples: a.samples,
+        spread_pct: a.spread,
+        seed: a.seed,
+        extra_delay_pct: a.extra_delay,
+        controllers: a.controllers.clone(),
+        freqs_hz: a.freqs.clone(),
+    };
+    request.check()?;
     let stage = a.setup.stage()?;
     let d = a.design.resolve(&a.setup, &stage, &a.setup.stage_name())?;
-    let params: Params = d.params.clone();
-    let kinds: Vec<ControllerKind> = if a.controllers.is_empty() {
-        ControllerKind::ALL.to_vec()
-    } else {
-        let mut k: Vec<ControllerKind> = Vec::new();
-        for c in &a.controllers {
-            if !k.contains(c) {
-                k.push(*c);
-            }
-        }
-        k
-    };
-    let spec = EnsembleSpec {
-        extra_delay_probability: a.extra_delay / 100.0,
-        ..EnsembleSpec::new(a.samples, a.spread, a.seed)
-    };
-    spec.check()?;
-    let total = a.samples * kinds.len() * a.freqs.len();
-    let bar = if std::io::stderr().is_terminal() && !a.json {
-        let b = ProgressBar::new(total as u64);
-        b.set_style(
-            ProgressStyle::with_template("ensemble {bar:40} {pos}/{len} runs")
-                .expect("valid template"),
-        );
-        b
-    } else {
-        ProgressBar::hidden()
-    };
-    let designs: Vec<(ControllerKind, &Params)> = kinds.iter().map(|&k| (k, &params)).collect();
-    let setup = Setup {
-        plant: &stage,
-        design: &d.stage,
-        source: &NO_SOURCE,
-    };
-    let e = run_ensemble(&designs, setup, &spec, &a.freqs, &|done, _| {
-        bar.set_position(done as u64)
-    })?;
+    let bar = super::progress::bar("ensemble", "runs", request.runs() as u64, !a.json);
+    let e = request.run(&stage, &d, &|done, _| bar.set_position(done as u64))?;
     bar.finish_and_clear();
     if a.json {
-        let obj = nanoservo::json::ensemble(
-            &a.setup.stage_name(),
-            &d.name,
-            d.start.as_ref(),
-            &spec,
-            a.extra_delay,
-            &a.freqs,
-            &e,
+        out!(
+            "{}",
+            json::ensemble(&request, &a.setup.stage_name(), &d, &e)
         );
-        out!("{obj}");
         return Ok(());
     }
+    let spec = request.spec();
     out!(
         "nanoservo ensemble: {} stages around {}, spread {} %, seed {} (measured sensing; every \
          controller designed for the nominal stage)",

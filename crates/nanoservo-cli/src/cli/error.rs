@@ -62,6 +62,7 @@ pub fn flag(s: Setting) -> Option<&'static str> {
         Setting::Hysteresis => "--hysteresis",
         Setting::DesignOrder => "--params",
         Setting::TuneFrequencies => "--freq",
+        Setting::EnsembleFrequencies => "--freq",
         Setting::TuneBudget => "--budget",
         Setting::ReproduceTuneBudget => "--tune-budget",
         Setting::Retune => "`cargo run --release -- reproduce --retune`",

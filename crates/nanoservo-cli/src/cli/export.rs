@@ -50,7 +50,7 @@ pub struct ExportArgs {
     steps: Option<usize>,
     /// Print one JSON object instead of the human summary.
     #[arg(long)]
-    json: bool,
+    pub json: bool,
     /// A learned feedforward carried to the target (designed as `track --learn` designs it;
     /// measured sensing, and `--freq` must divide the loop rate).
     #[command(flatten)]
@@ -120,7 +120,7 @@ pub fn run(a: &ExportArgs) -> CliResult {
     }
     let stage = a.setup.stage()?;
     let design = a.design.resolve(&a.setup, &stage, &a.setup.stage_name())?;
-    a.design.check_sensing(a.sensing)?;
+    design.check_sensing(a.sensing)?;
     let params = &design.params;
     let (spec, amplitude_um) =
         super::reference_run(a.freq, a.amplitude, a.reference, params, a.seed, false)?;
@@ -227,27 +227,30 @@ fn report(a: &ExportArgs, amplitude_um: f64, design: &super::Design, w: &Written
     if a.json {
         out!(
             "{}",
-            serde_json::json!({
-                "controller": a.controller.name(),
-                "sensing": a.sensing,
-                "stage": a.setup.stage_name(),
-                "design_from": design.name,
-                "start": super::start_json(design),
-                "out": a.out.display().to_string(),
-                "bytes": w.image.len(),
-                "format_version": version,
-                "sample_rate_hz": 1.0 / spec_loop.sample_period_s,
-                "operating_point": {"y_m": spec_loop.operating_point.y, "u_v": spec_loop.operating_point.u},
-                "reference": a.reference.name(),
-                "freq_hz": a.freq,
-                "amplitude_um": amplitude_um,
-                "derivatives_per_step": w.order.map(|n| n + 1),
-                "vectors": a.vectors.as_ref().map(|p| p.display().to_string()),
-                "steps": w.replay.map(|r| r.steps),
-                "host_replay_max_abs_diff_v": w.replay.map(|r| r.max_abs_diff_v),
-                "learning": learning,
-                "warnings": w.warnings,
-            })
+            nanoservo::front::json::document(
+                "export",
+                serde_json::json!({
+                    "controller": a.controller.name(),
+                    "sensing": a.sensing,
+                    "stage": a.setup.stage_name(),
+                    "design_from": design.name,
+                    "start": super::start_json(design),
+                    "out": a.out.display().to_string(),
+                    "bytes": w.image.len(),
+                    "format_version": version,
+                    "sample_rate_hz": 1.0 / spec_loop.sample_period_s,
+                    "operating_point": {"y_m": spec_loop.operating_point.y, "u_v": spec_loop.operating_point.u},
+                    "reference": a.reference.name(),
+                    "freq_hz": a.freq,
+                    "amplitude_um": amplitude_um,
+                    "derivatives_per_step": w.order.map(|n| n + 1),
+                    "vectors": a.vectors.as_ref().map(|p| p.display().to_string()),
+                    "steps": w.replay.map(|r| r.steps),
+                    "host_replay_max_abs_diff_v": w.replay.map(|r| r.max_abs_diff_v),
+                    "learning": learning,
+                }),
+                &w.warnings
+            )
         );
         return Ok(());
     }

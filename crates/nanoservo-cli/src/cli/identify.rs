@@ -37,7 +37,7 @@ pub struct IdentifyArgs {
     estimator: Estimator,
     /// Print one JSON object instead of the human report.
     #[arg(long)]
-    json: bool,
+    pub json: bool,
     /// Write the model (TOML, loadable by `nanoservo::model::ModelFile`).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -117,7 +117,7 @@ pub fn run(a: &IdentifyArgs) -> CliResult {
     }
     let dc = m.zpk.eval(C64::new(0.0, 0.0)).re;
     if a.json {
-        let obj = nanoservo::json::identify(&m, &origin, Some(&read.source));
+        let obj = nanoservo::front::json::identify(&m, &origin, Some(&read.source));
         out!("{obj}");
         return Ok(());
     }

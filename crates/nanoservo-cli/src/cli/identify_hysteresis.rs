@@ -15,7 +15,7 @@ pub struct IdentifyHysteresisArgs {
     record: super::RecordArgs,
     /// Print one JSON object instead of the human report.
     #[arg(long)]
-    json: bool,
+    pub json: bool,
     /// Write the element (TOML, loadable by `nanoservo::model::HysteresisFile`).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -77,7 +77,7 @@ pub fn run(a: &IdentifyHysteresisArgs) -> CliResult {
         m.to_file(&origin).write(out)?;
     }
     if a.json {
-        let obj = nanoservo::json::hysteresis(&m, &origin, Some(&read.source));
+        let obj = nanoservo::front::json::hysteresis(&m, &origin, Some(&read.source));
         out!("{obj}");
         return Ok(());
     }

@@ -31,13 +31,16 @@ macro_rules! err {
 
 mod analyze;
 mod bench;
+mod controllers;
 mod ensemble;
 mod error;
 mod experiment;
 mod export;
+mod generate;
 mod identify;
 mod identify_hysteresis;
 pub mod output;
+mod progress;
 mod reproduce;
 mod stage;
 mod table1;
@@ -47,7 +50,8 @@ mod tune;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand};
 pub use error::{CliError, CliResult};
-use nanoservo::control::{DesignSource, Params, SensingMode};
+use nanoservo::control::{DesignSource, Params};
+use nanoservo::front::DesignRequest;
 use nanoservo::learn::{LearnKind, LearnSpec};
 use nanoservo::model::{HysteresisFile, ModelFile};
 use nanoservo::stage::StageConfig;
@@ -236,8 +240,8 @@ pub fn reference_run(
     record: bool,
 ) -> CliResult<(nanoservo::sim::RunSpec, f64)> {
     use nanoservo::{Error, Setting};
-    nanoservo::track::reference_run(freq_hz, amplitude_um, shape, params, seed, record).map_err(
-        |e| match e {
+    nanoservo::front::track::reference_run(freq_hz, amplitude_um, shape, params, seed, record)
+        .map_err(|e| match e {
             Error::Argument {
                 setting: setting @ (Setting::ReferenceFrequency | Setting::ReferenceAmplitude),
                 value,
@@ -252,8 +256,7 @@ pub fn reference_run(
                 reason,
             },
             e => CliError::Lib(e),
-        },
-    )
+        })
 }
 
 /// `--design-from`, `--design-model` and `--hysteresis`: what the controllers are designed from.
@@ -274,18 +277,7 @@ pub struct DesignArgs {
     hysteresis: Option<std::path::PathBuf>,
 }
 
-/// What a loop is designed from, resolved.
-pub struct Design {
-    /// The design stage (identified models already turned into their twin).
-    pub stage: StageConfig,
-    /// Its name in reports.
-    pub name: String,
-    /// The parameters: the file given, or the paper's scaled for the design stage.
-    pub params: Params,
-    /// What the scaling did (`None`: a parameter file was given, or the design stage is the
-    /// reference).
-    pub start: Option<nanoservo::tune::StartingPoint>,
-}
+pub use nanoservo::front::Design;
 
 impl DesignArgs {
     /// Load the identified models given.
@@ -304,66 +296,36 @@ impl DesignArgs {
         })
     }
 
-    /// The design stage for `plant` (named `plant_name`) and the parameters to design with.
+    /// The design stage for `plant` (named `plant_name`) and the parameters to design with,
+    /// the files read and handed to the library's [`nanoservo::front::DesignRequest`].
     pub fn resolve(
         &self,
         setup: &SetupArgs,
         plant: &StageConfig,
         plant_name: &str,
     ) -> nanoservo::Result<Design> {
-        let (mut stage, mut name) = match &self.design_from {
-            Some(p) => (StageConfig::from_file(p)?, p.display().to_string()),
-            None => (plant.clone(), plant_name.to_string()),
+        let design_from = match &self.design_from {
+            Some(p) => Some((StageConfig::from_file(p)?, p.display().to_string())),
+            None => None,
+        };
+        let params = match &setup.params {
+            Some(p) => Some((Params::from_file(p)?, p.display().to_string())),
+            None => None,
         };
         let source = self.source()?;
-        if !source.is_empty() {
-            stage = source.design_stage(&stage)?;
-            let files: Vec<String> = [&self.design_model, &self.hysteresis]
-                .iter()
-                .filter_map(|p| p.as_ref().map(|p| p.display().to_string()))
-                .collect();
-            name = format!("{} (with the datasheet of {name})", files.join(" and "));
+        let source_names: Vec<String> = [&self.design_model, &self.hysteresis]
+            .iter()
+            .filter_map(|p| p.as_ref().map(|p| p.display().to_string()))
+            .collect();
+        DesignRequest {
+            plant,
+            plant_name,
+            design_from: design_from.as_ref().map(|(s, n)| (s, n.as_str())),
+            source: &source,
+            source_names: &source_names,
+            params: params.as_ref().map(|(p, n)| (p, n.as_str())),
         }
-        let (params, start) = match &setup.params {
-            Some(p) => (Params::from_file(p)?, None),
-            None => nanoservo::tune::default_params(&stage),
-        };
-        // every section checked against the stage that runs, whichever controller runs
-        let origin = match (&setup.params, &start) {
-            (Some(p), _) => p.display().to_string(),
-            (None, None) => "the default parameters".to_string(),
-            (None, Some(_)) => format!("the paper's parameters scaled for {name}"),
-        };
-        params.check_against(plant, &origin)?;
-        Ok(Design {
-            stage,
-            name,
-            params,
-            start,
-        })
-    }
-
-    /// Identified models were given (refused under ideal sensing).
-    pub fn has_models(&self) -> bool {
-        self.design_model.is_some() || self.hysteresis.is_some()
-    }
-
-    /// Identified models are refused under ideal sensing (its plant is the design model).
-    pub fn check_sensing(&self, sensing: SensingMode) -> nanoservo::Result<()> {
-        if sensing == SensingMode::Ideal && self.has_models() {
-            return Err(nanoservo::Error::Argument {
-                setting: if self.design_model.is_some() {
-                    nanoservo::Setting::DesignModel
-                } else {
-                    nanoservo::Setting::Hysteresis
-                },
-                value: "under ideal sensing".into(),
-                reason: "ideal sensing simulates the design model itself as the plant; design \
-                         from identified models under measured sensing"
-                    .into(),
-            });
-        }
-        Ok(())
+        .resolve()
     }
 }
 
@@ -385,13 +347,13 @@ pub fn print_start(d: &Design) -> CliResult {
 
 /// The same for JSON.
 pub fn start_json(d: &Design) -> serde_json::Value {
-    nanoservo::json::start(d.start.as_ref())
+    nanoservo::front::json::start(d.start.as_ref())
 }
 
 /// High-performance nanopositioning control: virtual piezo stage, controllers, experiments.
 #[derive(Parser, Debug)]
 #[command(name = "nanoservo", version, about, long_about = None)]
-struct Cli {
+pub(crate) struct Cli {
     #[command(subcommand)]
     command: Command,
 }
@@ -426,6 +388,34 @@ enum Command {
     /// Export a designed controller with its loop (sample period, limits, operating point,
     /// reference) for a firmware or a C host, and the host's closed-loop vectors.
     Export(export::ExportArgs),
+    /// The controllers, one name per line (or `--json`): the list scripts iterate.
+    Controllers(controllers::ControllersArgs),
+    /// The man page or a shell's completions, generated from these command definitions.
+    Generate(generate::GenerateArgs),
+}
+
+impl Command {
+    /// The command's name when it was asked for `--json` (its failure is then a document
+    /// too).
+    fn json_name(&self) -> Option<&'static str> {
+        let (name, json) = match self {
+            Command::Track(a) => ("track", a.json),
+            Command::Table1(a) => ("table1", a.json),
+            Command::Analyze(a) => ("analyze", a.json),
+            Command::Bench(a) => ("bench", a.json),
+            Command::Ensemble(a) => ("ensemble", a.json),
+            Command::Tune(a) => ("tune", a.json),
+            Command::Identify(a) => ("identify", a.json),
+            Command::IdentifyHysteresis(a) => ("identify-hysteresis", a.json),
+            Command::Export(a) => ("export", a.json),
+            Command::Controllers(a) => ("controllers", a.json),
+            Command::Reproduce(_)
+            | Command::Experiment(_)
+            | Command::Stage(_)
+            | Command::Generate(_) => return None,
+        };
+        json.then_some(name)
+    }
 }
 
 /// Parse, run, report; returns the exit status (the README's "Guarantees"): 0 success,
@@ -458,6 +448,7 @@ pub fn main() -> i32 {
             return e.exit_code();
         }
     };
+    let json_name = cli.command.json_name();
     let result = match cli.command {
         Command::Track(args) => track::run(&args),
         Command::Table1(args) => table1::run(&args),
@@ -471,13 +462,28 @@ pub fn main() -> i32 {
         Command::IdentifyHysteresis(args) => identify_hysteresis::run(&args),
         Command::Stage(args) => stage::run(&args),
         Command::Export(args) => export::run(&args),
+        Command::Controllers(args) => controllers::run(&args),
+        Command::Generate(args) => generate::run(&args),
     };
     match result.and_then(|()| output::flush()) {
         Ok(()) => 0,
         Err(CliError::BrokenPipe) => 141,
         Err(e) => {
             err!("error: {e}");
-            e.exit_status()
+            failure_document(json_name, &e)
         }
     }
+}
+
+/// Under `--json`, a run that gave no usable result (status 3) still prints its document
+/// (`status` says why, `error` the message); the exit status is the error's.
+fn failure_document(json_name: Option<&str>, e: &CliError) -> i32 {
+    if let (Some(name), CliError::Lib(lib)) = (json_name, e) {
+        if let Some(doc) = nanoservo::front::json::failure(name, lib, &e.to_string()) {
+            if let Err(out) = output::line(format_args!("{doc}")).and_then(|()| output::flush()) {
+                return out.exit_status();
+            }
+        }
+    }
+    e.exit_status()
 }

@@ -22,13 +22,13 @@ pub struct Table1Args {
     seed: u64,
     /// Print a JSON array of cells instead of the table.
     #[arg(long)]
-    json: bool,
+    pub json: bool,
 }
 
 pub fn run(a: &Table1Args) -> CliResult {
     let stage = a.setup.stage()?;
     let d = a.design.resolve(&a.setup, &stage, &a.setup.stage_name())?;
-    a.design.check_sensing(a.sensing)?;
+    d.check_sensing(a.sensing)?;
     let setup = Setup {
         plant: &stage,
         design: &d.stage,
@@ -36,10 +36,7 @@ pub fn run(a: &Table1Args) -> CliResult {
     };
     let cells = table1::run(&d.params, setup, a.sensing, a.seed)?;
     if a.json {
-        out!(
-            "{}",
-            serde_json::to_string(&cells).expect("cells serialise")
-        );
+        out!("{}", table1::document(&cells, &a.setup.stage_name(), &d));
         return Ok(());
     }
     if d.name != a.setup.stage_name() || d.start.is_some() {

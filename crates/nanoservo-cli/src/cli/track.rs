@@ -5,9 +5,9 @@ use clap::Args;
 use nanoservo::analysis::LoopReport;
 use nanoservo::control::{ControllerKind, SensingMode};
 use nanoservo::error::Result;
+use nanoservo::front::track::{self, TrackSetup, Tracked};
 use nanoservo::learn::{self, LearnOutcome};
 use nanoservo::sim::{RunOutcome, RunSpec, Shape};
-use nanoservo::track::{self, TrackSetup, Tracked};
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -44,7 +44,7 @@ pub struct TrackArgs {
     seed: u64,
     /// Print one JSON object instead of the human report.
     #[arg(long)]
-    json: bool,
+    pub json: bool,
     /// Write the time series (t, y_ref, y, e, u; SI units: s, m, m, m, V) to this CSV file.
     #[arg(long)]
     csv: Option<PathBuf>,
@@ -66,7 +66,7 @@ pub fn run(a: &TrackArgs) -> CliResult {
         a.seed,
         a.csv.is_some(),
     )?;
-    a.design.check_sensing(a.sensing)?;
+    d.check_sensing(a.sensing)?;
     let learn = a.learning.spec();
     if a.csv.is_some() {
         check_csv_size(&spec, &base, learn.as_ref().map_or(0, |l| l.iterations))?;
@@ -86,7 +86,7 @@ pub fn run(a: &TrackArgs) -> CliResult {
         write_csv(path, &t.outcome)?;
     }
     if a.json {
-        let obj = nanoservo::json::track(&t, &a.setup.stage_name(), &d.name, d.start.as_ref());
+        let obj = nanoservo::front::json::track(&t, &a.setup.stage_name(), &d);
         out!("{obj}");
     } else {
         print_human(a, &t, &d)?;

@@ -2,12 +2,10 @@
 
 use super::{CliResult, choice};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
-use nanoservo::analysis::EnsembleSpec;
 use nanoservo::control::ControllerKind;
-use nanoservo::optimize::DifferentialEvolution;
+use nanoservo::front::{Design, TuneReport, TuneRequest, Variants};
 use nanoservo::sim::ReferenceConfig;
-use nanoservo::tune::{self, Objective, RobustSpec, RobustStatistic, Scored, TuneSpec};
+use nanoservo::tune::{self, Objective, RobustStatistic, Scored};
 use nanoservo_paper::protocol::{ROBUST_SEED, ROBUST_SPREAD_PCT};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -58,11 +56,11 @@ pub struct TuneArgs {
     /// a probe mode at each of 2-5.66 times the band's top): `auto` (default) demands it of any stage but the
     /// embedded reference (a stage file, a twin above all, is a model of hardware, and the
     /// tuned loop must survive the model's error), `on` or `off` always.
-    #[arg(long, value_parser = ["auto", "on", "off"], default_value = "auto")]
-    variants: String,
+    #[arg(long, value_parser = choice(&Variants::ALL, Variants::name), default_value = "auto")]
+    variants: Variants,
     /// Print one JSON object.
     #[arg(long)]
-    json: bool,
+    pub json: bool,
 }
 
 fn fmt_cells(s: &Scored) -> String {
@@ -107,8 +105,8 @@ fn command_line(a: &TuneArgs, out: &std::path::Path) -> String {
             a.robust_statistic.name()
         ));
     }
-    if a.variants != "auto" {
-        words.push(format!("--variants {}", a.variants));
+    if a.variants != Variants::Auto {
+        words.push(format!("--variants {}", a.variants.name()));
     }
     for (flag, path) in [
         ("--stage", &a.setup.stage),
@@ -125,116 +123,81 @@ fn command_line(a: &TuneArgs, out: &std::path::Path) -> String {
     words.join(" ")
 }
 
+impl TuneArgs {
+    /// The library's request.
+    fn request(&self) -> TuneRequest {
+        let request = TuneRequest {
+            objective: self.objective,
+            freqs_hz: self.freqs.clone(),
+            budget: self.budget,
+            seed: self.seed,
+            variants: self.variants,
+            ..TuneRequest::new(self.controller)
+        };
+        match self.robust {
+            Some(n) => request.robust(n, self.spread, self.robust_seed, self.robust_statistic),
+            None => request,
+        }
+    }
+}
+
 pub fn run(a: &TuneArgs) -> CliResult {
     let stage = a.setup.stage()?;
     let d = a.design.resolve(&a.setup, &stage, &a.setup.stage_name())?;
-    let base = d.params.clone();
-    let spec = TuneSpec {
-        robust: a.robust.map(|n| RobustSpec {
-            ensemble: EnsembleSpec::new(n, a.spread, a.robust_seed),
-            statistic: a.robust_statistic,
-        }),
-        hold_on_variants: match a.variants.as_str() {
-            "on" => true,
-            "off" => false,
-            _ => d.stage != nanoservo::stage::StageConfig::reference(),
-        },
-        ..TuneSpec::new(a.controller, a.objective, a.freqs.clone(), a.budget)
-    };
-    let bar = if std::io::stderr().is_terminal() && !a.json {
-        let b = ProgressBar::new(a.budget as u64);
-        b.set_style(
-            ProgressStyle::with_template("tuning {bar:40} {pos}/{len} evaluations")
-                .expect("valid template"),
-        );
-        b
-    } else {
-        ProgressBar::hidden()
-    };
+    let request = a.request();
+    let bar = super::progress::bar("tuning", "evaluations", a.budget as u64, !a.json);
     // without a terminal (a log), a line every tenth of the way
     let log = !std::io::stderr().is_terminal();
     let last_tenth = std::sync::atomic::AtomicUsize::new(0);
-    let t = tune::tune(
-        &spec,
-        &base,
-        nanoservo::control::Setup {
-            plant: &stage,
-            design: &d.stage,
-            source: &nanoservo::control::NO_SOURCE,
-        },
-        &DifferentialEvolution { seed: a.seed },
-        &|done, total| {
-            bar.set_length(total as u64);
-            bar.set_position(done as u64);
-            let tenth = 10 * done / total.max(1);
-            if log && last_tenth.fetch_max(tenth, std::sync::atomic::Ordering::Relaxed) < tenth {
-                err!("[tune] {done}/{total} evaluations");
-            }
-        },
-    )?;
-    bar.finish_and_clear();
-    // the tuned loop's margins (linear controllers), on the stage it was tuned on
-    let margins =
-        nanoservo::analysis::controller_margins_on(a.controller, &t.params, &d.stage, &stage)?;
-    let mut warnings = a.controller.spec().warnings(&t.params, &d.stage);
-    warnings.extend(tune::model_band_warnings(&stage, spec.hold_on_variants));
-    if let Some(cost) = t.tuned.cost {
-        warnings.extend(tune::sensitivity_warnings(cost, &t.variants, a.objective));
-    }
-    let probes_hz = if spec.hold_on_variants {
-        tune::probe_mode_frequencies_hz(&stage)
-    } else {
-        vec![]
-    };
-    let robust = t.robust.is_some();
-    let (c0, c1) = (t.start.objective(robust), t.tuned.objective(robust));
-    let improvement = match (c0, c1) {
-        (Some(a), Some(b)) => Some(100.0 * (a - b) / a),
-        _ => None,
-    };
-    if let Some(out) = &a.out {
-        let mut text = format!(
-            "# {}\n# {}: {} evaluations\n",
-            command_line(a, out),
-            t.method,
-            t.evaluations
-        );
-        for (name, v0, v1) in &t.knobs {
-            text.push_str(&format!("# {name}: {v0:.6e} -> {v1:.6e}\n"));
+    let report = request.run(&stage, &d, &|done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+        let tenth = 10 * done / total.max(1);
+        if log && last_tenth.fetch_max(tenth, std::sync::atomic::Ordering::Relaxed) < tenth {
+            err!("[tune] {done}/{total} evaluations");
         }
-        text.push_str(&t.params.to_toml());
-        std::fs::write(out, &text).map_err(|source| nanoservo::Error::Io {
-            action: "write",
-            path: out.clone(),
-            source,
-        })?;
+    })?;
+    bar.finish_and_clear();
+    if let Some(out) = &a.out {
+        write_params(a, out, &report)?;
     }
     if a.json {
-        out!(
-            "{}",
-            serde_json::json!({
-                "controller": a.controller.name(),
-                "objective": a.objective.name(),
-                "freqs_hz": a.freqs,
-                "method": t.method,
-                "evaluations": t.evaluations,
-                "start": t.start,
-                "tuned": t.tuned,
-                "improvement_pct": improvement,
-                "robust": t.robust,
-                "loop": margins,
-                "hold_on_variants": spec.hold_on_variants,
-                "probe_modes_hz": probes_hz,
-                "variants": t.variants,
-                "stage": a.setup.stage_name(),
-                "design_from": d.name,
-                "start_scaling": super::start_json(&d),
-                "warnings": warnings,
-                "parameters": t.knobs.iter().map(|(n, v0, v1)| serde_json::json!({"name": n, "start": v0, "tuned": v1})).collect::<Vec<_>>(),
-            })
-        );
+        out!("{}", report.document(&request, &a.setup.stage_name(), &d));
         return Ok(());
     }
+    print_human(a, &report, &d, &stage)
+}
+
+/// The tuned set as a `--params` file, headed by the command that writes it again and the
+/// knobs' moves.
+fn write_params(a: &TuneArgs, out: &std::path::Path, report: &TuneReport) -> CliResult {
+    let t = &report.tuned;
+    let mut text = format!(
+        "# {}\n# {}: {} evaluations\n",
+        command_line(a, out),
+        t.method,
+        t.evaluations
+    );
+    for (name, v0, v1) in &t.knobs {
+        text.push_str(&format!("# {name}: {v0:.6e} -> {v1:.6e}\n"));
+    }
+    text.push_str(&t.params.to_toml());
+    std::fs::write(out, &text).map_err(|source| nanoservo::Error::Io {
+        action: "write",
+        path: out.to_path_buf(),
+        source,
+    })?;
+    Ok(())
+}
+
+/// The human report.
+fn print_human(
+    a: &TuneArgs,
+    report: &TuneReport,
+    d: &Design,
+    stage: &nanoservo::stage::StageConfig,
+) -> CliResult {
+    let t = &report.tuned;
     let freqs: Vec<String> = a.freqs.iter().map(|f| f.to_string()).collect();
     out!(
         "nanoservo tune: {} ({}, {} evaluations), objective {} over {} Hz",
@@ -247,19 +210,36 @@ pub fn run(a: &TuneArgs) -> CliResult {
     if d.name != a.setup.stage_name() {
         out!("  design from {}", d.name);
     }
-    super::print_start(&d)?;
+    super::print_start(d)?;
     for (name, v0, v1) in &t.knobs {
         out!("  {name:<36} {v0:>12.5e} -> {v1:>12.5e}");
     }
-    if !probes_hz.is_empty() {
+    if !report.probes_hz.is_empty() {
         out!(
             "  probes      the loop must hold with a mode at {} Hz (the stage is known to {} Hz)",
-            tune::hz_list(&probes_hz),
+            tune::hz_list(&report.probes_hz),
             stage.mechanics.known_to_hz.unwrap_or(f64::NAN)
         );
     }
     out!("  start  {}", fmt_cells(&t.start));
     out!("  tuned  {}", fmt_cells(&t.tuned));
+    print_objective(a, report)?;
+    print_variants(a, report)?;
+    for w in &report.warnings {
+        out!("  warning: {w}");
+    }
+    if let Some(m) = &report.margins {
+        super::track::print_margins(m)?;
+    }
+    if let Some(o) = &a.out {
+        out!("  wrote {}", o.display());
+    }
+    Ok(())
+}
+
+/// The objective before and after, and on how many stages a robust tuning holds.
+fn print_objective(a: &TuneArgs, report: &TuneReport) -> CliResult {
+    let t = &report.tuned;
     let what = match &t.robust {
         Some(r) => format!(
             "{} of the {} error over {} stages (spread {} %, seed {})",
@@ -274,7 +254,8 @@ pub fn run(a: &TuneArgs) -> CliResult {
         ),
         None => format!("{} error", a.objective.label()),
     };
-    match improvement {
+    let (c0, c1) = report.objectives();
+    match report.improvement_pct() {
         Some(p) => out!(
             "  {what} {:.3} % -> {:.3} % ({p:.1} % lower)",
             c0.unwrap_or(0.0),
@@ -289,29 +270,27 @@ pub fn run(a: &TuneArgs) -> CliResult {
             tune::FAILED_STAGE_COST_PCT
         );
     }
-    if !t.variants.is_empty() {
-        let v: Vec<String> = t
-            .variants
-            .iter()
-            .map(|v| match v.cost {
-                Some(c) => format!("{} {c:.3} %", v.variant),
-                None => format!("{} does not hold", v.variant),
-            })
-            .collect();
-        out!(
-            "  variants    tuned {} {}",
-            a.objective.label(),
-            v.join(", ")
-        );
+    Ok(())
+}
+
+/// The tuned loop's figure on each variant of the stage.
+fn print_variants(a: &TuneArgs, report: &TuneReport) -> CliResult {
+    if report.tuned.variants.is_empty() {
+        return Ok(());
     }
-    for w in &warnings {
-        out!("  warning: {w}");
-    }
-    if let Some(m) = &margins {
-        super::track::print_margins(m)?;
-    }
-    if let Some(o) = &a.out {
-        out!("  wrote {}", o.display());
-    }
+    let v: Vec<String> = report
+        .tuned
+        .variants
+        .iter()
+        .map(|v| match v.cost {
+            Some(c) => format!("{} {c:.3} %", v.variant),
+            None => format!("{} does not hold", v.variant),
+        })
+        .collect();
+    out!(
+        "  variants    tuned {} {}",
+        a.objective.label(),
+        v.join(", ")
+    );
     Ok(())
 }

@@ -296,9 +296,12 @@ def table1(
     seed: int = 1,
     design_model: Any = None,
     hysteresis: Any = None,
-) -> list:
+) -> dict:
     """Table 1 (``nanoservo table1 --json``): every controller at 25, 50 and 100 Hz beside the
-    paper's figures, a list of cells (dicts)."""
+    paper's figures. The document: ``cells`` (a list of dicts: ``controller``, ``freq_hz``,
+    ``rms_pct``, ``max_pct``, ``paper_rms_pct``, ``paper_max_pct``, ``diverged``, ...),
+    ``status``, ``warnings`` (every cell whose loop did not hold, and the controllers'
+    warnings about their parameters), ``stage``, ``design_from``."""
     doc = _native.table1(sensing, _stage(stage), _params(params), seed, _native_of(design_model), _native_of(hysteresis))
     return json.loads(doc)
 

@@ -1,14 +1,86 @@
 //! The documents of `--json`: one builder per result, shared by the CLI and the Python
 //! package so that both give the same fields and figures. Pure data to [`serde_json::Value`];
 //! nothing here runs anything or knows a flag.
+//!
+//! Every document has one shape ([`document`]): an object with the `command` that made it,
+//! its `status` (`"ok"`: the result was computed; a run that could not give a usable result
+//! has the status of [`failure`] instead) and its `warnings` (what could make the result
+//! wrong), then the command's own fields.
+//!
+//! ```
+//! use nanoservo::front::json;
+//!
+//! let doc = json::document("bench", serde_json::json!({"steps": 100000}), &[]);
+//! assert_eq!(doc["status"], "ok");
+//! assert_eq!(doc["command"], "bench");
+//! assert!(doc["warnings"].as_array().unwrap().is_empty());
+//! assert_eq!(doc["steps"], 100000);
+//! ```
 
-use crate::analysis::ensemble::{Ensemble, EnsembleSpec};
+use super::design::Design;
+use super::ensemble::EnsembleRequest;
+use super::track::Tracked;
+use crate::analysis::LoopReport;
+use crate::analysis::ensemble::Ensemble;
+use crate::error::Error;
 use crate::ident::{HysteresisModel, IdentifiedModel, RecordSource};
 use crate::learn::{self, LearnOutcome};
 use crate::lti::C64;
-use crate::track::Tracked;
 use crate::tune::StartingPoint;
-use serde_json::{Value, json};
+use serde_json::{Map, Value, json};
+
+/// The document of `command`: `{"command", "status": "ok", "warnings", ...body}` (`body` an
+/// object whose fields follow; its own `warnings`, if any, are replaced by `warnings`).
+pub fn document(command: &str, body: Value, warnings: &[String]) -> Value {
+    let mut obj = Map::new();
+    obj.insert("command".into(), json!(command));
+    obj.insert("status".into(), json!("ok"));
+    obj.insert("warnings".into(), json!(warnings));
+    if let Value::Object(fields) = body {
+        for (k, v) in fields {
+            if k != "warnings" {
+                obj.insert(k, v);
+            }
+        }
+    }
+    Value::Object(obj)
+}
+
+/// The status of an error that means "valid input, unusable result" (the CLI's exit status
+/// 3): `"diverged"` (the loop does not hold), `"no-solution"` (no feasible tuning, no fit),
+/// `"unusable"` (a record or model that cannot be used); `None` for any other error (bad
+/// input: no result was attempted).
+pub fn failure_status(e: &Error) -> Option<&'static str> {
+    match e {
+        Error::Diverged { .. } => Some("diverged"),
+        Error::NoSolution(_) => Some("no-solution"),
+        Error::Unusable { .. } => Some("unusable"),
+        _ => None,
+    }
+}
+
+/// The document of a `command` whose run gave no usable result (see [`failure_status`]):
+/// `{"command", "status", "error": the message, "warnings": []}`; `message` is the error as
+/// the front end words it (the CLI names its flags).
+pub fn failure(command: &str, e: &Error, message: &str) -> Option<Value> {
+    let status = failure_status(e)?;
+    let mut doc = document(command, json!({"error": message}), &[]);
+    doc["status"] = json!(status);
+    Some(doc)
+}
+
+/// A linearised loop's reports at the three hysteresis slopes, labelled: `lowest_slope`
+/// (the least the element reaches), `slope_at_rest` (`d - α1`, at `h = 0`, what small
+/// reversals about the operating point see) and `highest_slope` (`d`). For the symmetric
+/// element the reference stage has, the lowest reachable slope is the slope at rest, so the
+/// first two coincide.
+pub fn labelled_margins(m: &[LoopReport; 3]) -> Value {
+    json!({
+        "lowest_slope": m[0],
+        "slope_at_rest": m[1],
+        "highest_slope": m[2],
+    })
+}
 
 /// The `start` object: how the starting parameters were made (`None`: a parameter file was
 /// given, or the design stage is the reference).
@@ -24,14 +96,8 @@ pub fn start(s: Option<&StartingPoint>) -> Value {
     }
 }
 
-/// `nanoservo track --json` of `t` on the stage named `stage`, designed from the stage named
-/// `design_from` with parameters started as `start` says.
-pub fn track(
-    t: &Tracked,
-    stage: &str,
-    design_from: &str,
-    start_point: Option<&StartingPoint>,
-) -> Value {
+/// `nanoservo track --json` of `t` on the stage named `stage`, designed from `design`.
+pub fn track(t: &Tracked, stage: &str, design: &Design) -> Value {
     let (s, out) = (&t.setup, &t.outcome);
     let mut obj = json!({
         "controller": s.controller.name(),
@@ -52,17 +118,20 @@ pub fn track(
         "faults": out.faults,
         "sensing": s.sensing,
         "order": t.order,
-        "loop": t.margins,
+        "loop": t.margins.as_ref().map(labelled_margins),
         "stage": stage,
-        "design_from": design_from,
+        "design_from": design.name,
         "design_model": t.design_model,
-        "start": start(start_point),
-        "warnings": t.warnings,
+        "start": start(design.start.as_ref()),
     });
     if let (Some(l), Some(ls)) = (&t.learned, &s.learn) {
         obj["learning"] = learning(ls.kind, l);
     }
-    obj
+    let mut warnings = t.warnings.clone();
+    if let Some(l) = &t.learned {
+        warnings.extend(l.warnings());
+    }
+    document("track", obj, &warnings)
 }
 
 /// The `learning` object of `track --json`.
@@ -106,7 +175,7 @@ fn roots(v: &[C64]) -> Vec<[f64; 2]> {
 /// `nanoservo identify --json` of a model identified from `origin`, read as `source` says
 /// (`None`: arrays, no file; `m.warnings` holding the reader's warnings first).
 pub fn identify(m: &IdentifiedModel, origin: &str, source: Option<&RecordSource>) -> Value {
-    json!({
+    let doc = json!({
         "poles": roots(m.zpk.poles()),
         "zeros": roots(m.zpk.zeros()),
         "gain": m.zpk.gain(),
@@ -130,15 +199,15 @@ pub fn identify(m: &IdentifiedModel, origin: &str, source: Option<&RecordSource>
         "cancelling_pairs": m.fit.cancelling_pairs,
         "record": origin,
         "record_format": source,
-        "warnings": m.warnings,
-    })
+    });
+    document("identify", doc, &m.warnings)
 }
 
 /// `nanoservo identify-hysteresis --json` of an element identified from `origin`, read as
 /// `source` says (`None`: arrays, no file; `m.warnings` holding the reader's warnings first).
 pub fn hysteresis(m: &HysteresisModel, origin: &str, source: Option<&RecordSource>) -> Value {
     let p = m.params;
-    json!({
+    let doc = json!({
         "d": p.d(),
         "alpha1": p.alpha1(),
         "alpha2": p.alpha2(),
@@ -157,35 +226,35 @@ pub fn hysteresis(m: &HysteresisModel, origin: &str, source: Option<&RecordSourc
         "seed": m.fit.seed,
         "record": origin,
         "record_format": source,
-        "warnings": m.warnings,
-    })
+    });
+    document("identify-hysteresis", doc, &m.warnings)
 }
 
-/// `nanoservo ensemble --json` of `e` around the stage named `stage_name`, designed from the
-/// stage named `design_from` with parameters started as `start_point` says, at `freqs_hz`;
-/// `extra_delay_pct` as given (the spec holds it as a probability).
+/// `nanoservo ensemble --json` of `e`, run as `request` says around the stage named
+/// `stage_name`, designed from `design`.
 pub fn ensemble(
+    request: &EnsembleRequest,
     stage_name: &str,
-    design_from: &str,
-    start_point: Option<&StartingPoint>,
-    spec: &EnsembleSpec,
-    extra_delay_pct: f64,
-    freqs_hz: &[f64],
+    design: &Design,
     e: &Ensemble,
 ) -> Value {
-    json!({
-        "stage": stage_name,
-        "design_from": design_from,
-        "start": start(start_point),
-        "samples": spec.samples,
-        "spread_pct": spec.spread_pct,
-        "seed": spec.seed,
-        "extra_delay_pct": extra_delay_pct,
-        "freqs_hz": freqs_hz,
-        "sensing": "measured",
-        "distributions": spec.distributions(),
-        "statistics_over": "the stages on which the loop holds",
-        "controllers": e.stats,
-        "warnings": e.warnings,
-    })
+    let spec = request.spec();
+    document(
+        "ensemble",
+        json!({
+            "stage": stage_name,
+            "design_from": design.name,
+            "start": start(design.start.as_ref()),
+            "samples": spec.samples,
+            "spread_pct": spec.spread_pct,
+            "seed": spec.seed,
+            "extra_delay_pct": request.extra_delay_pct,
+            "freqs_hz": request.freqs_hz,
+            "sensing": "measured",
+            "distributions": spec.distributions(),
+            "statistics_over": "the stages on which the loop holds",
+            "controllers": e.stats,
+        }),
+        &e.warnings,
+    )
 }

@@ -6,7 +6,7 @@
 //! ```
 //! use nanoservo::control::{ControllerKind, Params};
 //! use nanoservo::stage::StageConfig;
-//! use nanoservo::track::{self, TrackSetup};
+//! use nanoservo::front::track::{self, TrackSetup};
 //!
 //! let setup = TrackSetup::new(ControllerKind::Pid, 50.0);
 //! let stage = StageConfig::reference();
