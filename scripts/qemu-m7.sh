@@ -16,7 +16,7 @@
 # replayed by the firmware's LearnedDeployment (learner capacity 1024 samples per period).
 #
 # It fails (exit 1) on a case that does not load, replays fewer than 2000 steps, differs from
-# the host by more than 1e-12 V, or exceeds its instruction budget (BUDGETS below: the mean
+# the host by more than 1e-12 V, or exceeds its instruction budget (BUDGETS, from the registry: the mean
 # step; LEARNED_BUDGETS: the costliest single step, the learner's update included).
 # Needs qemu-system-arm (Debian: apt-get install qemu-system-arm) and the rustup target
 # thumbv7em-none-eabihf (added here if missing).
@@ -41,12 +41,6 @@ target_dir="${CARGO_TARGET_DIR:-$root/target}"
 work="${NANOSERVO_QEMU_DIR:-$target_dir/qemu-m7}"
 steps="${NANOSERVO_QEMU_STEPS:-4000}"
 
-# instruction budgets per step (the control law: sensor reading in, command out); the first
-# four are issue 10's acceptance, the others keep the rest from regressing unnoticed
-BUDGETS="pid:measured:150 pid:ideal:150 ppfi:measured:150 ppfi:ideal:150
-notch-pid:measured:250 notch-pid:ideal:250 irc:measured:250 irc:ideal:250
-lsmc:measured:1500 lsmc:ideal:2000
-fotsmc:measured:3000 fotsmc:ideal:3500"
 # worst-case step of the learned cases (the control law plus the learner: len(Q) + len(QL)
 # multiply-adds while learning; 37 + 400 for ILC, 37 + 436 for RC at 50 Hz here)
 LEARNED_BUDGETS="pid+ilc:measured:2400 pid+rc:measured:2500
@@ -63,16 +57,12 @@ fi
 cd "$root"
 cargo build --release --quiet -p nanoservo-cli --bin nanoservo
 nanoservo="$target_dir/release/nanoservo"
-# the controllers are the program's (`nanoservo controllers`); one without a budget above fails
+# the controllers and their instruction budgets per step (the control law: sensor reading in,
+# command out) are the program's registry's (`nanoservo controllers`, each controller's
+# `m7_instructions_per_step`): the PID's and PPF+I's are issue 10's acceptance, the others keep
+# the rest from regressing unnoticed
 controllers=$("$nanoservo" controllers)
-for c in $controllers; do
-    for s in measured ideal; do
-        if ! grep -qE "(^| )$c:$s:[0-9]+( |$)" <<< "$BUDGETS"; then
-            echo "FAIL $c $s: no instruction budget in scripts/qemu-m7.sh BUDGETS" >&2
-            exit 1
-        fi
-    done
-done
+BUDGETS=$("$nanoservo" controllers --budgets | tr '\n' ' ')
 mkdir -p "$work"
 : > "$work/manifest.txt"
 for c in $controllers; do

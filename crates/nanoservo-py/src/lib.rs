@@ -1023,6 +1023,12 @@ impl EnsemblePlan {
 /// One run of a drawn stage: its index, MAX and RMS (%), `None` if the loop did not hold.
 type Outcome = (usize, Option<f64>, Option<f64>);
 
+/// The controllers of the registry, by name, in its order (`nanoservo controllers`).
+#[pyfunction(name = "controllers")]
+fn controller_names() -> Vec<&'static str> {
+    ControllerKind::ALL.iter().map(|k| k.name()).collect()
+}
+
 /// The extension module.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -1037,5 +1043,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(identify_hysteresis, m)?)?;
     m.add_function(wrap_pyfunction!(experiment, m)?)?;
     m.add_function(wrap_pyfunction!(table1, m)?)?;
+    m.add_function(wrap_pyfunction!(controller_names, m)?)?;
     Ok(())
 }

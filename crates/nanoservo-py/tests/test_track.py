@@ -143,6 +143,7 @@ def test_the_docstrings_name_every_controller_of_the_program(cli):
     the registry but not to the docstrings fails here."""
     names = cli("controllers").split()
     assert "fotsmc" in names and len(names) >= 6
+    assert nanoservo.controllers() == names
     for fn in (nanoservo.track,):
         missing = [n for n in names if n not in fn.__doc__]
         assert not missing, f"{fn.__name__}'s docstring misses {missing}"

@@ -9,9 +9,14 @@ use serde_json::json;
 /// Arguments of `controllers`.
 #[derive(Args, Debug)]
 pub struct ControllersArgs {
-    /// Print one JSON object (name, label, summary, the paper's Table 1 column, family).
+    /// Print one JSON object (name, label, summary, the paper's Table 1 column, family, the
+    /// Cortex-M7 instruction budgets).
     #[arg(long)]
     pub json: bool,
+    /// Print each controller's Cortex-M7 instruction budget per step, `name:sensing:budget`
+    /// (what `scripts/qemu-m7.sh` enforces).
+    #[arg(long, conflicts_with = "json")]
+    pub budgets: bool,
 }
 
 /// One name per line (for `for c in $(nanoservo controllers)`), or the document.
@@ -27,6 +32,10 @@ pub fn run(a: &ControllersArgs) -> CliResult {
                     "summary": i.summary,
                     "paper_column": i.paper_column,
                     "sliding_mode": i.sliding_mode,
+                    "m7_instructions_per_step": {
+                        "measured": i.m7_instructions_per_step[0],
+                        "ideal": i.m7_instructions_per_step[1],
+                    },
                 })
             })
             .collect();
@@ -38,7 +47,13 @@ pub fn run(a: &ControllersArgs) -> CliResult {
         return Ok(());
     }
     for k in ControllerKind::ALL {
-        out!("{}", k.name());
+        if a.budgets {
+            let [m, i] = k.spec().info().m7_instructions_per_step;
+            out!("{}:measured:{m}", k.name());
+            out!("{}:ideal:{i}", k.name());
+        } else {
+            out!("{}", k.name());
+        }
     }
     Ok(())
 }

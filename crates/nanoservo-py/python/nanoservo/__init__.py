@@ -24,6 +24,7 @@ from ._native import NanoservoError, Params, Stage
 
 __all__ = [
     "NanoservoError",
+    "controllers",
     "Stage",
     "Params",
     "Record",
@@ -121,7 +122,7 @@ def track(
 ) -> TrackResult:
     """Track a reference in closed loop on the virtual stage (``nanoservo track``).
 
-    ``controller``: pid, ppfi, notch-pid, irc, lsmc, fotsmc. ``stage``: a :class:`Stage` or a
+    ``controller``: one of {controllers}. ``stage``: a :class:`Stage` or a
     stage file (default: the reference stage); ``params``: :class:`Params` or a parameter file
     (default: the paper's). ``design_model`` / ``hysteresis``: identified models (objects of
     :func:`identify` / :func:`identify_hysteresis`, or their files) for the sliding-mode
@@ -163,6 +164,15 @@ class Record:
     def __repr__(self) -> str:
         return f"Record({len(self.t)} samples at {self.sample_rate_hz:.6g} Hz)"
 
+
+
+def controllers() -> list:
+    """The controllers of the registry, by name, in its order (``nanoservo controllers``)."""
+    return list(_native.controllers())
+
+
+# the controller list is the program's registry's
+track.__doc__ = track.__doc__.format(controllers=", ".join(_native.controllers()))
 
 def experiment(kind: str = "chirp", stage: Union[None, Stage, PathLike] = None, seed: int = 1, **options) -> Record:
     """An open-loop experiment on a virtual stage (``nanoservo experiment``): ``kind`` "chirp"

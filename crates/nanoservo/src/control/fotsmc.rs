@@ -175,6 +175,7 @@ impl ControllerSpec for FotsmcSpec {
             summary: "the paper's fractional-order fast terminal sliding-mode controller with TDE",
             paper_column: Some("proposed"),
             sliding_mode: true,
+            m7_instructions_per_step: [3000, 3500],
         }
     }
     fn build(&self, ctx: &DesignContext<'_>) -> Result<Built> {

@@ -86,6 +86,7 @@ impl ControllerSpec for IrcSpec {
             summary: "beyond the paper: integral resonant control with integral tracking (Aphale, Fleming & Moheimani)",
             paper_column: None,
             sliding_mode: false,
+            m7_instructions_per_step: [250, 250],
         }
     }
     fn build(&self, ctx: &DesignContext<'_>) -> Result<Built> {

@@ -46,6 +46,7 @@ impl ControllerSpec for LsmcSpec {
             summary: "linear sliding-mode control with equivalent and switching action, section 5.3",
             paper_column: Some("lsmc"),
             sliding_mode: true,
+            m7_instructions_per_step: [1500, 2000],
         }
     }
     fn build(&self, ctx: &DesignContext<'_>) -> Result<Built> {

@@ -157,6 +157,11 @@ pub struct ControllerInfo {
     pub paper_column: Option<&'static str>,
     /// Sliding-mode controllers have a design order and use the `[smc]` choices.
     pub sliding_mode: bool,
+    /// Most instructions of one mean control step on the Cortex-M7 (QEMU's count, the
+    /// control law from sensor reading to command), under measured and ideal sensing: the
+    /// budget `scripts/qemu-m7.sh` enforces, so that a change that makes the law costlier on
+    /// the target is noticed.
+    pub m7_instructions_per_step: [u32; 2],
 }
 
 /// What every controller provides, implemented once per controller file.

@@ -132,6 +132,7 @@ impl ControllerSpec for NotchPidSpec {
             summary: "beyond the paper: the PID followed by notches on the stage's modes (as in the PI E-727)",
             paper_column: None,
             sliding_mode: false,
+            m7_instructions_per_step: [250, 250],
         }
     }
     fn build(&self, ctx: &DesignContext<'_>) -> Result<Built> {

@@ -113,6 +113,7 @@ impl ControllerSpec for PidSpec {
             summary: "PID, section 5.3: 1.5 + 6500/s + 0.0005 s with a 5 kHz derivative filter",
             paper_column: Some("pid"),
             sliding_mode: false,
+            m7_instructions_per_step: [150, 150],
         }
     }
     fn build(&self, ctx: &DesignContext<'_>) -> Result<Built> {

@@ -102,6 +102,7 @@ impl ControllerSpec for PpfISpec {
             summary: "PPF damping + integral tracking, section 5.3",
             paper_column: Some("ppfi"),
             sliding_mode: false,
+            m7_instructions_per_step: [150, 150],
         }
     }
     fn build(&self, ctx: &DesignContext<'_>) -> Result<Built> {
