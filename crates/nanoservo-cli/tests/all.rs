@@ -20,6 +20,7 @@ mod sampled_law;
 mod sim;
 mod smc;
 mod stage;
+mod structure;
 
 /// The integration tests' scratch directory: one per process under the system temp dir (each
 /// test uses its own file names in it).
