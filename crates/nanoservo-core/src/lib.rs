@@ -24,7 +24,8 @@
 //! | [`learn`] | beyond the paper: learned feedforward (ILC, repetitive control) on any controller |
 //!
 //! Modules depend one way: `error` → `controller`, `filter`, `bouc_wen`, `reference`,
-//! `chirp` → `linear`, `smc`, `learn` → `any_controller` → `deploy` → `recorder`.
+//! `chirp` → `codec` (the export image's byte reader and writer, private) → `linear`, `smc`,
+//! `learn` → `any_controller` → `deploy` → `recorder`.
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -37,6 +38,7 @@ extern crate std;
 pub mod any_controller;
 pub mod bouc_wen;
 pub mod chirp;
+mod codec;
 pub mod controller;
 pub mod deploy;
 pub mod error;

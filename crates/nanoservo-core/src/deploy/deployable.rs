@@ -1,7 +1,7 @@
 //! [`Deployable`]: what a [`super::DeployedLoop`] steps and an export image holds: a feedback
 //! controller alone, or with a learned feedforward on top of it.
 
-use super::codec::{EncodeError, LoadError};
+use crate::codec::{EncodeError, LoadError};
 use super::image;
 use super::learner_section;
 use super::loop_spec::LoopSpec;

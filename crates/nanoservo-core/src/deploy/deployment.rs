@@ -4,7 +4,7 @@
 //! export` writes, what the firmware and the C ABI load and step with one sensor reading per
 //! sample.
 
-use super::codec::{EncodeError, LoadError};
+use crate::codec::{EncodeError, LoadError};
 use super::deployable::Deployable;
 use super::loop_spec::LoopSpec;
 use crate::any_controller::AnyController;

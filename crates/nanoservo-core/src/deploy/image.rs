@@ -43,7 +43,7 @@
 //! constructors (with the loop's sample period, sensitivity and limits), so an image passes
 //! the same validation as a controller designed on the host and loads bit-identical to it.
 
-use super::codec::{EncodeError, LoadError, Reader, Writer};
+use crate::codec::{EncodeError, LoadError, Reader, Writer};
 use super::crc32::crc32;
 use super::learner_section;
 use super::loop_spec::LoopSpec;

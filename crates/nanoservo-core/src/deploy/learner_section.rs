@@ -13,7 +13,7 @@
 //! `CAP` is the capacity of the build that loads it (a const generic: the host's 4096, a
 //! firmware's own); a period or filter beyond it is [`LoadError::Capacity`], not a panic.
 
-use super::codec::{LoadError, Reader, Writer};
+use crate::codec::{LoadError, Reader, Writer};
 use crate::learn::{Fir, LearnForm, LearnerParams, MAX_Q_TAPS};
 
 const FORM_ILC: u8 = 0;

@@ -10,7 +10,6 @@
 //! learned feedforward ([`crate::learn::Learned`]) on top of the controller; its image
 //! (format version 2) carries the learner as a section ([`learner_section`]).
 
-mod codec;
 mod crc32;
 mod deployable;
 mod deployment;
@@ -18,7 +17,7 @@ pub mod image;
 pub mod learner_section;
 mod loop_spec;
 
-pub use codec::{EncodeError, LoadError};
+pub use crate::codec::{EncodeError, LoadError};
 pub use crc32::crc32;
 pub use deployable::Deployable;
 pub use deployment::{DeployedLoop, Deployment, LearnedDeployment, Signal, StepOutcome};

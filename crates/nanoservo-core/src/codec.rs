@@ -1,4 +1,8 @@
 //! Little-endian primitives of the export format and its errors.
+//!
+//! Below the controllers in the crate's layering, so that each controller reads and writes its
+//! own image body next to its parameters ([`crate::deploy::image`] frames them). The errors are
+//! public at [`crate::deploy::LoadError`] and [`crate::deploy::EncodeError`].
 
 use crate::controller::Fault;
 use crate::error::ParamError;
