@@ -4,7 +4,7 @@
 //! own image body next to its parameters ([`crate::deploy::image`] frames them). The errors are
 //! public at [`crate::deploy::LoadError`] and [`crate::deploy::EncodeError`].
 
-use crate::controller::Fault;
+use crate::controller::{Fault, OutputLimits};
 use crate::error::ParamError;
 use core::fmt;
 
@@ -170,6 +170,18 @@ impl fmt::Display for EncodeError {
 
 #[cfg(feature = "std")]
 impl std::error::Error for EncodeError {}
+
+/// The loop's values a controller's image body is read against: stored once, in the image's
+/// loop section, not in each body, and handed to the controller's constructors on loading.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LoopContext {
+    /// Sample period (s).
+    pub(crate) sample_period_s: f64,
+    /// Sensor sensitivity (V/m).
+    pub(crate) sensor_v_per_m: f64,
+    /// Command limits (V).
+    pub(crate) limits: OutputLimits,
+}
 
 /// Writes little-endian values into a buffer, counting past its end (so an empty buffer
 /// measures the length).

@@ -1,11 +1,11 @@
 //! [`Deployable`]: what a [`super::DeployedLoop`] steps and an export image holds: a feedback
 //! controller alone, or with a learned feedforward on top of it.
 
-use crate::codec::{EncodeError, LoadError};
 use super::image;
 use super::learner_section;
 use super::loop_spec::LoopSpec;
 use crate::any_controller::AnyController;
+use crate::codec::{EncodeError, LoadError};
 use crate::controller::{Controller, OutputLimits};
 use crate::learn::{Learned, LearnerParams};
 

@@ -4,10 +4,10 @@
 //! export` writes, what the firmware and the C ABI load and step with one sensor reading per
 //! sample.
 
-use crate::codec::{EncodeError, LoadError};
 use super::deployable::Deployable;
 use super::loop_spec::LoopSpec;
 use crate::any_controller::AnyController;
+use crate::codec::{EncodeError, LoadError};
 use crate::controller::{Fault, StepInput};
 use crate::learn::{Learned, MAX_PERIOD};
 use crate::reference::{REFERENCE_DERIVATIVES, ReferenceClock};

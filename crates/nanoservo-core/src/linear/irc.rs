@@ -28,6 +28,7 @@
 //! integral by the trapezoidal rule. Anti-windup by conditional integration at the
 //! [`OutputLimits`] (the integral holds while a step would drive the command further out).
 
+use crate::codec::{LoadError, LoopContext, Reader, Writer};
 use crate::controller::{
     Controller, Fault, FaultLatch, OperatingPoint, OutputLimits, StepInput, finite_op,
     position_input,
@@ -130,6 +131,28 @@ impl IrcParams {
     /// Command limits.
     pub fn limits(&self) -> OutputLimits {
         self.limits
+    }
+}
+
+/// The export image's IRC body (layout on [`Kind`](crate::any_controller::Kind)).
+impl IrcParams {
+    /// Writes `damping_gain | feedthrough | kp | ki`.
+    pub(crate) fn write_image(&self, w: &mut Writer<'_>) {
+        w.f64s(&[
+            self.damping_gain(),
+            self.feedthrough(),
+            self.kp(),
+            self.ki(),
+        ]);
+    }
+
+    /// Reads what [`IrcParams::write_image`] writes, through [`IrcParams::new`] in the loop
+    /// `cx`.
+    pub(crate) fn read_image(r: &mut Reader<'_>, cx: &LoopContext) -> Result<Self, LoadError> {
+        let mut v = [0.0; 4];
+        r.f64s("irc", &mut v)?;
+        let (t, s) = (cx.sample_period_s, cx.sensor_v_per_m);
+        Ok(Self::new(v[0], v[1], v[2], v[3], t, s, cx.limits)?)
     }
 }
 

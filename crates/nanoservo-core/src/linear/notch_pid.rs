@@ -11,6 +11,7 @@
 //! steady state is the PID's).
 
 use super::pid::{PidParams, PidState};
+use crate::codec::{LoadError, LoopContext, Reader, Writer};
 use crate::controller::{
     Controller, Fault, FaultLatch, OperatingPoint, StepInput, finite_op, position_input,
 };
@@ -123,6 +124,36 @@ impl NotchPidParams {
     /// The notch sections, in signal order (for analysis).
     pub fn notch_sections(&self) -> &[Biquad] {
         &self.notches[..self.count]
+    }
+}
+
+/// The export image's notch-PID body (layout on [`Kind`](crate::any_controller::Kind)).
+impl NotchPidParams {
+    /// Writes the PID's body, then `count | count x (freq_hz, zeta_zero, zeta_pole)`.
+    pub(crate) fn write_image(&self, w: &mut Writer<'_>) {
+        self.pid().write_image(w);
+        w.count(self.notches().len());
+        for n in self.notches() {
+            w.f64s(&[n.freq_hz, n.zeta_zero, n.zeta_pole]);
+        }
+    }
+
+    /// Reads what [`NotchPidParams::write_image`] writes, through [`PidParams::new`] and
+    /// [`NotchPidParams::new`] in the loop `cx`.
+    pub(crate) fn read_image(r: &mut Reader<'_>, cx: &LoopContext) -> Result<Self, LoadError> {
+        let pid = PidParams::read_image(r, cx)?;
+        let count = r.count("notch_pid.notches", 0, MAX_NOTCHES)?;
+        let mut notches = [Notch {
+            freq_hz: 0.0,
+            zeta_zero: 0.0,
+            zeta_pole: 0.0,
+        }; MAX_NOTCHES];
+        for n in notches.iter_mut().take(count) {
+            n.freq_hz = r.f64("notch.freq_hz")?;
+            n.zeta_zero = r.f64("notch.zeta_zero")?;
+            n.zeta_pole = r.f64("notch.zeta_pole")?;
+        }
+        Ok(Self::new(pid, &notches[..count], cx.sample_period_s)?)
     }
 }
 

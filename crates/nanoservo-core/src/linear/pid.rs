@@ -21,6 +21,7 @@
 //! is finite: a measurement so far out that the error or the derivative overflows latches
 //! [`Fault::NonFiniteLaw`] with the state untouched.
 
+use crate::codec::{LoadError, LoopContext, Reader, Writer};
 use crate::controller::{
     Controller, Fault, FaultLatch, OperatingPoint, OutputLimits, StepInput, finite_op,
     position_input,
@@ -125,6 +126,25 @@ impl PidParams {
     /// Command limits.
     pub fn limits(&self) -> OutputLimits {
         self.limits
+    }
+}
+
+/// The export image's PID body (layout on [`Kind`](crate::any_controller::Kind)).
+impl PidParams {
+    /// Writes `kp | ki | kd | derivative_cutoff_hz`.
+    pub(crate) fn write_image(&self, w: &mut Writer<'_>) {
+        w.f64s(&[self.kp(), self.ki(), self.kd(), self.derivative_cutoff_hz()]);
+    }
+
+    /// Reads what [`PidParams::write_image`] writes, through [`PidParams::new`] in the loop
+    /// `cx`.
+    pub(crate) fn read_image(r: &mut Reader<'_>, cx: &LoopContext) -> Result<Self, LoadError> {
+        let kp = r.f64("pid.kp")?;
+        let ki = r.f64("pid.ki")?;
+        let kd = r.f64("pid.kd")?;
+        let fc = r.f64("pid.derivative_cutoff_hz")?;
+        let (t, s) = (cx.sample_period_s, cx.sensor_v_per_m);
+        Ok(Self::new(kp, ki, kd, fc, t, s, cx.limits)?)
     }
 }
 

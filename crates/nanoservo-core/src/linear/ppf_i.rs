@@ -18,6 +18,7 @@
 //!
 //! A step is computed aside and committed only when everything it produced is finite.
 
+use crate::codec::{LoadError, LoopContext, Reader, Writer};
 use crate::controller::{
     Controller, Fault, FaultLatch, OperatingPoint, OutputLimits, StepInput, all_finite, clamp,
     finite_op, position_input,
@@ -128,6 +129,28 @@ impl PpfIParams {
     /// Command limits.
     pub fn limits(&self) -> OutputLimits {
         self.limits
+    }
+}
+
+/// The export image's PPF+I body (layout on [`Kind`](crate::any_controller::Kind)).
+impl PpfIParams {
+    /// Writes `ppf_num [3] | ppf_den [3] | ki`.
+    pub(crate) fn write_image(&self, w: &mut Writer<'_>) {
+        w.f64s(&self.ppf_num());
+        w.f64s(&self.ppf_den());
+        w.f64(self.ki());
+    }
+
+    /// Reads what [`PpfIParams::write_image`] writes, through [`PpfIParams::new`] in the loop
+    /// `cx`.
+    pub(crate) fn read_image(r: &mut Reader<'_>, cx: &LoopContext) -> Result<Self, LoadError> {
+        let mut num = [0.0; 3];
+        let mut den = [0.0; 3];
+        r.f64s("ppfi.ppf_num", &mut num)?;
+        r.f64s("ppfi.ppf_den", &mut den)?;
+        let ki = r.f64("ppfi.ki")?;
+        let (t, s) = (cx.sample_period_s, cx.sensor_v_per_m);
+        Ok(Self::new(num, den, ki, t, s, cx.limits)?)
     }
 }
 

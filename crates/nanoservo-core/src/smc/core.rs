@@ -20,6 +20,7 @@ use super::MAX_ORDER;
 use super::design_model::{DesignModel, InverseBState};
 use super::observer::{MAX_OBSERVER_DIM, Observer, ObserverParams, ObserverVector};
 use crate::bouc_wen::{BoucWen, BoucWenParams, InverseBoucWen};
+use crate::codec::{LoadError, LoopContext, Reader, Writer};
 use crate::controller::{
     Fault, FaultLatch, OperatingPoint, OutputLimits, StepInput, all_finite, finite_op,
     position_input,
@@ -197,6 +198,126 @@ impl SmcCoreParams {
     /// The inverse-hysteresis feedforward, if any.
     pub fn inverse(&self) -> Option<&InverseHysteresis> {
         self.inverse.as_ref()
+    }
+}
+
+/// The export image's SMC core, the first part of the LSMC's and the proposed controller's
+/// bodies (layout on [`Kind`](crate::any_controller::Kind)).
+impl SmcCoreParams {
+    /// Writes the design model, `delay | position_unit_m`, the inverse hysteresis, the sensing
+    /// and the disturbance estimate.
+    pub(crate) fn write_image(&self, w: &mut Writer<'_>) {
+        self.design().write_image(w);
+        w.count(self.delay());
+        w.f64(self.position_unit());
+        write_inverse(w, self.inverse());
+        self.sensing().write_image(w);
+        w.u8(self.disturbance_estimate().image_tag());
+    }
+
+    /// Reads what [`SmcCoreParams::write_image`] writes, through [`DesignModel::new`],
+    /// [`BoucWenParams::new`], [`ObserverParams::new`] and [`SmcCoreParams::new`] and its
+    /// builders, in the loop `cx`.
+    pub(crate) fn read_image(r: &mut Reader<'_>, cx: &LoopContext) -> Result<Self, LoadError> {
+        let design = DesignModel::read_image(r, cx.sample_period_s)?;
+        let delay = r.count("delay", 0, MAX_DELAY)?;
+        let unit = r.f64("position_unit_m")?;
+        let inverse = read_inverse(r)?;
+        let sensing = Sensing::read_image(r, design.order())?;
+        let disturbance = DisturbanceEstimate::read_image(r)?;
+        Ok(Self::new(design, cx.limits, sensing, delay, inverse)?
+            .with_position_unit(unit)?
+            .with_disturbance_estimate(disturbance)?)
+    }
+}
+
+/// `inverse u8 (0, 1) | [1: d | alpha1 | alpha2 | alpha3 | amp_gain]`.
+fn write_inverse(w: &mut Writer<'_>, inverse: Option<&InverseHysteresis>) {
+    match inverse {
+        None => w.u8(0),
+        Some(inv) => {
+            w.u8(1);
+            let e = &inv.element;
+            w.f64s(&[e.d(), e.alpha1(), e.alpha2(), e.alpha3(), inv.amp_gain]);
+        }
+    }
+}
+
+fn read_inverse(r: &mut Reader<'_>) -> Result<Option<InverseHysteresis>, LoadError> {
+    match r.u8("inverse")? {
+        0 => Ok(None),
+        1 => {
+            let mut v = [0.0; 5];
+            r.f64s("inverse", &mut v)?;
+            Ok(Some(InverseHysteresis {
+                element: BoucWenParams::new(v[0], v[1], v[2], v[3])?,
+                amp_gain: v[4],
+            }))
+        }
+        other => Err(LoadError::BadValue {
+            field: "inverse",
+            value: other as u32,
+        }),
+    }
+}
+
+impl Sensing {
+    /// `sensing u8 (0 ideal, 1 measured) | [measured: predict_steps | the observer]`.
+    fn write_image(&self, w: &mut Writer<'_>) {
+        match self {
+            Sensing::Ideal => w.u8(0),
+            Sensing::Measured {
+                observer,
+                predict_steps,
+            } => {
+                w.u8(1);
+                w.count(*predict_steps);
+                observer.write_image(w);
+            }
+        }
+    }
+
+    /// Reads what [`Sensing::write_image`] writes for a design of order `n`.
+    fn read_image(r: &mut Reader<'_>, n: usize) -> Result<Self, LoadError> {
+        match r.u8("sensing")? {
+            0 => Ok(Sensing::Ideal),
+            1 => {
+                let predict_steps = r.count("observer.predict_steps", 0, MAX_DELAY)?;
+                let observer = ObserverParams::read_image(r, n)?;
+                Ok(Sensing::Measured {
+                    observer,
+                    predict_steps,
+                })
+            }
+            other => Err(LoadError::BadValue {
+                field: "sensing",
+                value: other as u32,
+            }),
+        }
+    }
+}
+
+impl DisturbanceEstimate {
+    /// Its byte in the image: 0 TDE, 1 observer, 2 none.
+    fn image_tag(self) -> u8 {
+        match self {
+            DisturbanceEstimate::Tde => 0,
+            DisturbanceEstimate::Observer => 1,
+            DisturbanceEstimate::Off => 2,
+        }
+    }
+
+    /// Reads the byte [`DisturbanceEstimate::image_tag`] gives.
+    fn read_image(r: &mut Reader<'_>) -> Result<Self, LoadError> {
+        match r.u8("disturbance_estimate")? {
+            0 => Ok(DisturbanceEstimate::Tde),
+            1 => Ok(DisturbanceEstimate::Observer),
+            2 => Ok(DisturbanceEstimate::Off),
+            other => Err(LoadError::BadValue {
+                field: "disturbance_estimate",
+                value: other as u32,
+            }),
+        }
     }
 }
 

@@ -14,6 +14,7 @@
 //! half-plane is a typed error here, not a divergence later.
 
 use super::MAX_ORDER;
+use crate::codec::{LoadError, Reader, Writer};
 use crate::error::{ParamError, finite, positive};
 use crate::filter::biquad::{Biquad, BiquadState};
 
@@ -200,6 +201,38 @@ impl DesignModel {
     #[inline]
     pub fn sum_a(&self, y_bar: &[f64]) -> f64 {
         self.a[..self.n].iter().zip(y_bar).map(|(a, y)| a * y).sum()
+    }
+}
+
+/// The design model's part of the export image's SMC core (layout on
+/// [`Kind`](crate::any_controller::Kind)).
+impl DesignModel {
+    /// Writes `n | time_scale | a_bar [n] | b0_bar | zeros | zeros x (re, im)`.
+    pub(crate) fn write_image(&self, w: &mut Writer<'_>) {
+        w.count(self.order());
+        w.f64(self.time_scale());
+        w.f64s(self.a_bar());
+        w.f64(self.b0_bar());
+        w.count(self.zeros_bar().len());
+        for &(re, im) in self.zeros_bar() {
+            w.f64s(&[re, im]);
+        }
+    }
+
+    /// Reads what [`DesignModel::write_image`] writes, through [`DesignModel::new`] at the
+    /// loop's period `t` (s).
+    pub(crate) fn read_image(r: &mut Reader<'_>, t: f64) -> Result<Self, LoadError> {
+        let n = r.count("design.n", 2, MAX_ORDER)?;
+        let ws = r.f64("design.time_scale")?;
+        let mut a = [0.0; MAX_ORDER];
+        r.f64s("design.a_bar", &mut a[..n])?;
+        let b0 = r.f64("design.b0_bar")?;
+        let m = r.count("design.zeros", 0, MAX_B_ZEROS)?;
+        let mut zeros = [(0.0, 0.0); MAX_B_ZEROS];
+        for z in zeros.iter_mut().take(m) {
+            *z = (r.f64("design.zeros")?, r.f64("design.zeros")?);
+        }
+        Ok(Self::new(n, ws, &a[..n], b0, &zeros[..m], t)?)
     }
 }
 

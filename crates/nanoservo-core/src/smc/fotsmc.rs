@@ -5,6 +5,7 @@
 use super::core::{SmcCore, SmcCoreParams, usable_gain};
 use super::manifold::{ManifoldParams, ManifoldWork};
 use super::reaching::ReachingLaw;
+use crate::codec::{LoadError, LoopContext, Reader, Writer};
 use crate::controller::{Controller, Fault, OperatingPoint, StepInput};
 use crate::error::ParamError;
 
@@ -99,6 +100,30 @@ impl Fotsmc {
     /// The observer's current disturbance estimate (measured sensing).
     pub fn observer_disturbance(&self) -> Option<f64> {
         self.core.observer_disturbance()
+    }
+}
+
+/// The export image's body of the proposed controller (layout on
+/// [`Kind`](crate::any_controller::Kind)). The controller keeps its parts, not its
+/// [`FotsmcParams`], so it writes them itself.
+impl Fotsmc {
+    /// Writes the SMC core, the manifold and the reaching law.
+    pub(crate) fn write_image(&self, w: &mut Writer<'_>) {
+        self.core.params().write_image(w);
+        self.manifold().write_image(w);
+        self.reaching().write_image(w);
+    }
+}
+
+impl FotsmcParams {
+    /// Reads what [`Fotsmc::write_image`] writes, through [`SmcCoreParams::read_image`],
+    /// [`ManifoldParams::read_image`], [`ReachingLaw::read_image`] and [`FotsmcParams::new`]
+    /// in the loop `cx`.
+    pub(crate) fn read_image(r: &mut Reader<'_>, cx: &LoopContext) -> Result<Self, LoadError> {
+        let core = SmcCoreParams::read_image(r, cx)?;
+        let manifold = ManifoldParams::read_image(r, core.design().order())?;
+        let law = ReachingLaw::read_image(r, cx.sample_period_s)?;
+        Ok(Self::new(core, manifold, law)?)
     }
 }
 

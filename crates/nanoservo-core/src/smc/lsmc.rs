@@ -4,6 +4,7 @@
 
 use super::MAX_ORDER;
 use super::core::{SmcCore, SmcCoreParams, usable_gain};
+use crate::codec::{LoadError, LoopContext, Reader, Writer};
 use crate::controller::{Controller, Fault, OperatingPoint, StepInput};
 use crate::error::{ParamError, non_negative, positive};
 
@@ -121,6 +122,29 @@ impl Lsmc {
     /// The observer's current disturbance estimate (measured sensing).
     pub fn observer_disturbance(&self) -> Option<f64> {
         self.core.observer_disturbance()
+    }
+}
+
+/// The export image's LSMC body (layout on [`Kind`](crate::any_controller::Kind)). The
+/// controller keeps its parts, not its [`LsmcParams`], so it writes them itself.
+impl Lsmc {
+    /// Writes the SMC core, then `beta | k_linear | k_switch`.
+    pub(crate) fn write_image(&self, w: &mut Writer<'_>) {
+        self.core.params().write_image(w);
+        let law = self.law();
+        w.f64s(&[law.beta(), law.k_linear(), law.k_switch()]);
+    }
+}
+
+impl LsmcParams {
+    /// Reads what [`Lsmc::write_image`] writes, through [`SmcCoreParams::read_image`] and
+    /// [`LsmcParams::new`] in the loop `cx`.
+    pub(crate) fn read_image(r: &mut Reader<'_>, cx: &LoopContext) -> Result<Self, LoadError> {
+        let core = SmcCoreParams::read_image(r, cx)?;
+        let beta = r.f64("lsmc.beta")?;
+        let k_linear = r.f64("lsmc.k_linear")?;
+        let k_switch = r.f64("lsmc.k_switch")?;
+        Ok(Self::new(core, beta, k_linear, k_switch)?)
     }
 }
 

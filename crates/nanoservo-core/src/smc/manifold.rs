@@ -14,6 +14,7 @@
 
 use super::MAX_ORDER;
 use super::jet::sig_pow_into;
+use crate::codec::{LoadError, Reader, Writer};
 use crate::error::{ParamError, positive};
 
 /// Validated manifold parameters (with the exponents' integers, for export).
@@ -187,6 +188,40 @@ impl ManifoldParams {
             s[j + 1] = f[0];
         }
         (f[1], (0..n - 1).fold(1.0, |g, _| g * beta))
+    }
+}
+
+/// The manifold's part of the export image's body of the proposed controller (layout on
+/// [`Kind`](crate::any_controller::Kind)).
+impl ManifoldParams {
+    /// Writes `alpha | beta | count (n - 1) | p [count] | q [count]`.
+    pub(crate) fn write_image(&self, w: &mut Writer<'_>) {
+        w.f64(self.alpha());
+        w.f64(self.beta());
+        w.count(self.exponent_ratios().len());
+        for pq in self.exponent_ratios() {
+            w.u32(pq[0]);
+        }
+        for pq in self.exponent_ratios() {
+            w.u32(pq[1]);
+        }
+    }
+
+    /// Reads what [`ManifoldParams::write_image`] writes, through [`ManifoldParams::new`] for
+    /// a design of order `n`.
+    pub(crate) fn read_image(r: &mut Reader<'_>, n: usize) -> Result<Self, LoadError> {
+        let alpha = r.f64("manifold.alpha")?;
+        let beta = r.f64("manifold.beta")?;
+        let count = r.count("manifold.exponents", 1, MAX_ORDER - 1)?;
+        let mut p = [0u32; MAX_ORDER - 1];
+        let mut q = [0u32; MAX_ORDER - 1];
+        for v in p.iter_mut().take(count) {
+            *v = r.u32("manifold.p")?;
+        }
+        for v in q.iter_mut().take(count) {
+            *v = r.u32("manifold.q")?;
+        }
+        Ok(Self::new(n, alpha, beta, &p[..count], &q[..count])?)
     }
 }
 

@@ -8,6 +8,7 @@
 //! command. Fixed-size arrays, no allocation.
 
 use super::MAX_ORDER;
+use crate::codec::{LoadError, Reader, Writer};
 use crate::error::{ParamError, finite};
 
 /// Largest observer dimension (design order 10, disturbance, three delay samples).
@@ -127,6 +128,71 @@ impl ObserverParams {
     /// Number of states.
     pub fn dim(&self) -> usize {
         self.dim
+    }
+}
+
+/// The observer's part of the export image's SMC core under measured sensing (layout on
+/// [`Kind`](crate::any_controller::Kind)).
+impl ObserverParams {
+    /// Writes `dim | phi [dim^2] (row-major) | gamma | c | gain [dim each]
+    /// | deriv [(n+1) dim] | rest_per_input | rest_per_disturbance | disturbance [dim each]`.
+    pub(crate) fn write_image(&self, w: &mut Writer<'_>) {
+        w.count(self.dim);
+        for row in &self.phi[..self.dim] {
+            w.f64s(&row[..self.dim]);
+        }
+        for v in [&self.gamma, &self.c, &self.gain] {
+            w.f64s(&v[..self.dim]);
+        }
+        for row in &self.deriv[..=self.n] {
+            w.f64s(&row[..self.dim]);
+        }
+        for v in [
+            &self.rest_per_input,
+            &self.rest_per_disturbance,
+            &self.disturbance,
+        ] {
+            w.f64s(&v[..self.dim]);
+        }
+    }
+
+    /// Reads what [`ObserverParams::write_image`] writes for a design of order `n`, through
+    /// [`ObserverParams::new`].
+    pub(crate) fn read_image(r: &mut Reader<'_>, n: usize) -> Result<Self, LoadError> {
+        let dim = r.count("observer.dim", 1, MAX_OBSERVER_DIM)?;
+        let mut phi = [0.0; MAX_OBSERVER_DIM * MAX_OBSERVER_DIM];
+        r.f64s("observer.phi", &mut phi[..dim * dim])?;
+        let mut vectors = [[0.0; MAX_OBSERVER_DIM]; 3];
+        for v in &mut vectors {
+            r.f64s("observer.gamma_c_gain", &mut v[..dim])?;
+        }
+        let mut deriv = [0.0; (MAX_ORDER + 1) * MAX_OBSERVER_DIM];
+        r.f64s("observer.deriv", &mut deriv[..(n + 1) * dim])?;
+        let mut rest = [[0.0; MAX_OBSERVER_DIM]; 3];
+        for v in &mut rest {
+            r.f64s("observer.rest", &mut v[..dim])?;
+        }
+        let [gamma, c, gain] = &vectors;
+        let [rest_in, rest_d, disturbance] = &rest;
+        Ok(Self::new(
+            n,
+            Matrix {
+                rows: dim,
+                cols: dim,
+                data: &phi[..dim * dim],
+            },
+            &gamma[..dim],
+            &c[..dim],
+            &gain[..dim],
+            Matrix {
+                rows: n + 1,
+                cols: dim,
+                data: &deriv[..(n + 1) * dim],
+            },
+            &rest_in[..dim],
+            &rest_d[..dim],
+            &disturbance[..dim],
+        )?)
     }
 }
 

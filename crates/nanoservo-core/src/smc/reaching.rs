@@ -18,8 +18,9 @@
 //! `φ3` is not printed in the paper; it only enters eq. (26).
 
 use super::jet::pow_pos;
+use crate::codec::{LoadError, Reader, Writer};
 use crate::error::{ParamError, finite, non_negative, positive};
-use crate::filter::fractional::{Oustaloup, OustaloupParams};
+use crate::filter::fractional::{MAX_OUSTALOUP_N, Oustaloup, OustaloupParams};
 
 /// Which law.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -308,4 +309,75 @@ impl ReachingLaw {
             self.d2.commit();
         }
     }
+}
+
+/// The reaching kinds in the order of their byte in the export image.
+const IMAGE_KINDS: [ReachingKind; 5] = [
+    ReachingKind::FractionalFastFixedTime,
+    ReachingKind::FiniteTime,
+    ReachingKind::FixedTime,
+    ReachingKind::FastFixedTime,
+    ReachingKind::FractionalAsProved,
+];
+
+/// The reaching law's part of the export image's body of the proposed controller (layout on
+/// [`Kind`](crate::any_controller::Kind)).
+impl ReachingLaw {
+    /// Writes `kind | phi1 | phi2 | phi3 | mu1 [2] | mu2 [2] | lambda [4]`, then each
+    /// operator's `order | band_lo_hz | band_hi_hz | N`.
+    pub(crate) fn write_image(&self, w: &mut Writer<'_>) {
+        let tag = IMAGE_KINDS
+            .iter()
+            .position(|k| *k == self.kind())
+            .unwrap_or(0);
+        w.count(tag);
+        let p = self.params();
+        w.f64s(&[p.phi1(), p.phi2(), p.phi3()]);
+        for mu in p.mu_ratios() {
+            w.u32(mu[0]);
+            w.u32(mu[1]);
+        }
+        for l in p.lambda() {
+            w.u32(l);
+        }
+        for op in self.operators() {
+            let o = op.params();
+            let [lo, hi] = o.band_hz();
+            w.f64s(&[o.order(), lo, hi]);
+            w.count(o.n());
+        }
+    }
+
+    /// Reads what [`ReachingLaw::write_image`] writes, through [`ReachingParams::new`],
+    /// [`OustaloupParams::new`] at the loop's period `t` (s) and [`ReachingLaw::new`].
+    pub(crate) fn read_image(r: &mut Reader<'_>, t: f64) -> Result<Self, LoadError> {
+        let kind = IMAGE_KINDS[r.count("reaching.kind", 0, IMAGE_KINDS.len() - 1)?];
+        let phi1 = r.f64("reaching.phi1")?;
+        let phi2 = r.f64("reaching.phi2")?;
+        let phi3 = r.f64("reaching.phi3")?;
+        let mut ints = [0u32; 8];
+        for v in &mut ints {
+            *v = r.u32("reaching.mu_lambda")?;
+        }
+        let p = ReachingParams::new(
+            phi1,
+            phi2,
+            phi3,
+            [ints[0], ints[1]],
+            [ints[2], ints[3]],
+            [ints[4], ints[5], ints[6], ints[7]],
+        )?;
+        let d1 = read_operator(r, t)?;
+        let d2 = read_operator(r, t)?;
+        Ok(Self::new(kind, p, d1, d2)?)
+    }
+}
+
+/// One fractional operator of the reaching law, at the loop's period `t` (s).
+fn read_operator(r: &mut Reader<'_>, t: f64) -> Result<OustaloupParams, LoadError> {
+    let order = r.f64("oustaloup.order")?;
+    let lo = r.f64("oustaloup.band_lo_hz")?;
+    let hi = r.f64("oustaloup.band_hi_hz")?;
+    let n = r.count("oustaloup.n", 1, MAX_OUSTALOUP_N)?;
+    Ok(OustaloupParams::new(order, lo, hi, n, t)?)
 }
