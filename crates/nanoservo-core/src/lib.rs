@@ -16,14 +16,15 @@
 //! | [`bouc_wen`] | eq. (2), Fig. 3 (inverse compensation) |
 //! | [`reference`](mod@reference) | section 5.3 (triangle), plus sine and rounded triangle |
 //! | [`filter`] | biquads; Oustaloup / Grünwald-Letnikov `D^-μ` (eq. 23-25) |
-//! | [`linear`] | section 5.3 benchmarks (PID, PPF+I) and the notch-PID |
+//! | [`linear`] | section 5.3 benchmarks (PID, PPF+I); beyond the paper, the notch-PID and IRC (integral resonant control) with integral tracking |
 //! | [`smc`] | eq. (12), (19)-(33), (49)-(56): the proposed controller and the LSMC |
 //! | [`metrics`] | eq. (57), (58) |
 //! | [`any_controller`], [`deploy`] | any controller by value; the export image and the loop around a deployed controller |
 //! | [`recorder`], [`chirp`] | on-target tools: a ring-buffer data recorder, a swept-sine generator |
 //! | [`learn`] | beyond the paper: learned feedforward (ILC, repetitive control) on any controller |
+//! | [`limits`] | every capacity (`MAX_ORDER`, `MAX_OBSERVER_DIM`, ...): what it bounds, why, what it costs |
 //!
-//! Modules depend one way: `error` → `controller`, `filter`, `bouc_wen`, `reference`,
+//! Modules depend one way: `error`, `limits` → `controller`, `filter`, `bouc_wen`, `reference`,
 //! `chirp` → `codec` (the export image's byte reader and writer, private) → `linear`, `smc`,
 //! `learn` → `any_controller` → `deploy` → `recorder`.
 #![no_std]
@@ -44,6 +45,7 @@ pub mod deploy;
 pub mod error;
 pub mod filter;
 pub mod learn;
+pub mod limits;
 pub mod linear;
 pub mod metrics;
 pub mod recorder;

@@ -15,9 +15,7 @@ pub trait Reference {
     fn period(&self) -> f64;
 }
 
-/// Reference derivatives a loop hands to controllers: the position and derivatives 1..=10
-/// (the highest design order is 10).
-pub const REFERENCE_DERIVATIVES: usize = 11;
+pub use crate::limits::REFERENCE_DERIVATIVES;
 
 /// Shape parameters shared by the periodic references.
 #[derive(Clone, Copy, Debug, PartialEq)]

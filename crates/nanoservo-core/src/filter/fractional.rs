@@ -20,9 +20,8 @@ use super::biquad::{Biquad, BiquadState};
 use crate::error::{ParamError, finite, positive};
 use core::f64::consts::PI;
 
-/// Largest `N` (so at most 21 sections).
-pub const MAX_OUSTALOUP_N: usize = 10;
-const MAX_SECTIONS: usize = 2 * MAX_OUSTALOUP_N + 1;
+pub use crate::limits::MAX_OUSTALOUP_N;
+use crate::limits::MAX_OUSTALOUP_SECTIONS;
 
 /// Validated Oustaloup approximation of `s^r` and its discretisation.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -33,7 +32,7 @@ pub struct OustaloupParams {
     wh: f64,
     n: usize,
     sample_period_s: f64,
-    sections: [Biquad; MAX_SECTIONS],
+    sections: [Biquad; MAX_OUSTALOUP_SECTIONS],
 }
 
 impl OustaloupParams {
@@ -81,7 +80,7 @@ impl OustaloupParams {
         }
         let wb = 2.0 * PI * band_lo_hz;
         let wh = 2.0 * PI * band_hi_hz;
-        let mut sections = [Biquad::IDENTITY; MAX_SECTIONS];
+        let mut sections = [Biquad::IDENTITY; MAX_OUSTALOUP_SECTIONS];
         let m = 2 * n + 1;
         for (i, sec) in sections.iter_mut().enumerate().take(m) {
             let (wz, wp) = Self::corners(wb, wh, n, order, i);
@@ -161,7 +160,7 @@ impl OustaloupParams {
 #[derive(Clone, Copy)]
 pub struct Oustaloup {
     p: OustaloupParams,
-    st: [[BiquadState; MAX_SECTIONS]; 2],
+    st: [[BiquadState; MAX_OUSTALOUP_SECTIONS]; 2],
     cur: usize,
 }
 
@@ -179,13 +178,13 @@ impl Oustaloup {
     pub fn new(p: OustaloupParams) -> Self {
         Self {
             p,
-            st: [[BiquadState::default(); MAX_SECTIONS]; 2],
+            st: [[BiquadState::default(); MAX_OUSTALOUP_SECTIONS]; 2],
             cur: 0,
         }
     }
     /// Back to rest.
     pub fn reset(&mut self) {
-        self.st = [[BiquadState::default(); MAX_SECTIONS]; 2];
+        self.st = [[BiquadState::default(); MAX_OUSTALOUP_SECTIONS]; 2];
         self.cur = 0;
     }
     /// Parameters.

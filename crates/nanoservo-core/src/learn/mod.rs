@@ -56,12 +56,7 @@ pub use fir::{Fir, convolve, convolve_circular};
 pub use learned::Learned;
 pub use learner::{LearnForm, Learner, LearnerParams, TrialStats};
 
-/// Default capacity: most samples per period (4096: 0.2 s at 20 kHz, so references of 5 Hz and
-/// faster).
-pub const MAX_PERIOD: usize = 4096;
-
-/// Most taps of a Q-filter.
-pub const MAX_Q_TAPS: usize = 255;
+pub use crate::limits::{MAX_PERIOD, MAX_Q_TAPS};
 
 #[cfg(test)]
 mod tests;

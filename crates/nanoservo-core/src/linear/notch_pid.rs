@@ -18,8 +18,7 @@ use crate::controller::{
 use crate::error::{ParamError, positive};
 use crate::filter::biquad::{Biquad, BiquadState};
 
-/// Most notches.
-pub const MAX_NOTCHES: usize = 2;
+pub use crate::limits::MAX_NOTCHES;
 
 /// One notch: centre frequency and the dampings of its zeros (depth) and poles (width).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -27,8 +27,7 @@ use crate::controller::{
 };
 use crate::error::{ParamError, positive};
 
-/// Longest computational delay the TDE bookkeeping supports (samples).
-pub const MAX_DELAY: usize = 3;
+pub use crate::limits::MAX_DELAY;
 
 /// How the controller learns the derivatives `y^(k)`.
 // By value on purpose: no allocation in the core, and the parameters are built once.

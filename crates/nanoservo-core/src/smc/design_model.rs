@@ -18,11 +18,7 @@ use crate::codec::{LoadError, Reader, Writer};
 use crate::error::{ParamError, finite, positive};
 use crate::filter::biquad::{Biquad, BiquadState};
 
-/// Largest number of `1/B` sections (so `m <= 8` zeros).
-pub const MAX_B_SECTIONS: usize = 4;
-
-/// Largest number of zero entries (one per real zero or conjugate pair) of `B`.
-pub const MAX_B_ZEROS: usize = 2 * MAX_B_SECTIONS;
+pub use crate::limits::{MAX_B_SECTIONS, MAX_B_ZEROS};
 
 /// Validated design model (with the zeros it was built from, for export).
 #[derive(Clone, Copy, Debug, PartialEq)]

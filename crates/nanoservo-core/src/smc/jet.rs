@@ -5,8 +5,7 @@
 //! high derivatives of the nested surfaces of eq. (19)-(22) are computed: no symbolic
 //! expansion, no numerical differencing.
 
-/// Largest number of coefficients (value and 10 derivatives: design order `n <= 10`).
-pub const JET_CAPACITY: usize = 11;
+pub use crate::limits::JET_CAPACITY;
 
 /// `1/k!` for `k < JET_CAPACITY`.
 const INV_FACT: [f64; JET_CAPACITY] = {

@@ -26,8 +26,6 @@ pub mod stability;
 pub use self::core::{
     DisturbanceEstimate, InverseHysteresis, MAX_DELAY, Sensing, SmcCore, SmcCoreParams,
 };
+pub use crate::limits::MAX_ORDER;
 pub use fotsmc::{Fotsmc, FotsmcParams};
 pub use lsmc::{Lsmc, LsmcLaw, LsmcParams};
-
-/// Largest design order `n` (the paper's: 10).
-pub const MAX_ORDER: usize = 10;

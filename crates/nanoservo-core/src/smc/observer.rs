@@ -11,8 +11,7 @@ use super::MAX_ORDER;
 use crate::codec::{LoadError, Reader, Writer};
 use crate::error::{ParamError, finite};
 
-/// Largest observer dimension (design order 10, disturbance, three delay samples).
-pub const MAX_OBSERVER_DIM: usize = 14;
+pub use crate::limits::MAX_OBSERVER_DIM;
 
 /// Observer matrices (all in scaled time, see [`crate::smc::design_model`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
