@@ -48,110 +48,13 @@ impl DesignModel {
         zeros_bar: &[(f64, f64)],
         sample_period_s: f64,
     ) -> Result<Self, ParamError> {
-        if !(2..=MAX_ORDER).contains(&n) {
-            return Err(ParamError::OutOfRange {
-                name: "n",
-                value: n as f64,
-                min: 2.0,
-                max: MAX_ORDER as f64,
-            });
-        }
+        check_order(n)?;
         let ws = positive("time_scale", time_scale)?;
         let t = positive("sample_period_s", sample_period_s)?;
-        if a_bar.len() != n {
-            return Err(ParamError::Constraint {
-                name: "a_bar",
-                requirement: "needs exactly n coefficients a_0..a_{n-1}",
-            });
-        }
-        let mut a = [0.0; MAX_ORDER];
-        for (k, &v) in a_bar.iter().enumerate() {
-            a[k] = finite("a_bar", v)?;
-        }
-        finite("b0_bar", b0_bar)?;
-        if b0_bar == 0.0 {
-            return Err(ParamError::Constraint {
-                name: "b0_bar",
-                requirement: "the static input gain must not be zero",
-            });
-        }
-        // m zeros, m < n
-        let m: usize = zeros_bar
-            .iter()
-            .map(|&(_, im)| if im != 0.0 { 2 } else { 1 })
-            .sum();
-        if m >= n {
-            return Err(ParamError::Constraint {
-                name: "b_zeros",
-                requirement: "B(s) needs fewer zeros than the design order (m < n)",
-            });
-        }
-        if zeros_bar.len() > MAX_B_ZEROS {
-            return Err(ParamError::Constraint {
-                name: "b_zeros",
-                requirement: "at most 8 zeros (4 sections) in B(s)",
-            });
-        }
-        let mut zeros = [(0.0, 0.0); MAX_B_ZEROS];
-        zeros[..zeros_bar.len()].copy_from_slice(zeros_bar);
-        // group real zeros in pairs, pairs alone
-        let mut inv_b = [Biquad::IDENTITY; MAX_B_SECTIONS];
-        let mut len = 0;
-        let mut pending_real: Option<f64> = None;
-        let mut push = |sec: Biquad, len: &mut usize| -> Result<(), ParamError> {
-            if *len == MAX_B_SECTIONS {
-                return Err(ParamError::Constraint {
-                    name: "b_zeros",
-                    requirement: "at most 8 zeros (4 sections) in B(s)",
-                });
-            }
-            inv_b[*len] = sec;
-            *len += 1;
-            Ok(())
-        };
-        for &(re, im) in zeros_bar {
-            finite("b_zeros", re)?;
-            finite("b_zeros", im)?;
-            if re >= 0.0 {
-                return Err(ParamError::Constraint {
-                    name: "b_zeros",
-                    requirement: "B(s) must be minimum phase (every zero in the open left half-plane)",
-                });
-            }
-            if im < 0.0 {
-                return Err(ParamError::Constraint {
-                    name: "b_zeros",
-                    requirement: "give each conjugate pair once, with im > 0",
-                });
-            }
-            if im > 0.0 {
-                // 1/B section: w² / (s² - 2 re s + |z|²) in physical rad/s (unit DC gain)
-                let w2 = (re * re + im * im) * ws * ws;
-                let sec = Biquad::tustin(
-                    [0.0, 0.0, w2],
-                    [1.0, -2.0 * re * ws, w2],
-                    t,
-                    prewarp(libm::sqrt(w2), t),
-                )?;
-                push(sec, &mut len)?;
-            } else if let Some(r0) = pending_real.take() {
-                let (p1, p2) = (-r0 * ws, -re * ws);
-                let sec = Biquad::tustin(
-                    [0.0, 0.0, p1 * p2],
-                    [1.0, p1 + p2, p1 * p2],
-                    t,
-                    prewarp(libm::sqrt(p1 * p2), t),
-                )?;
-                push(sec, &mut len)?;
-            } else {
-                pending_real = Some(re);
-            }
-        }
-        if let Some(r0) = pending_real {
-            let p = -r0 * ws;
-            let sec = Biquad::tustin([0.0, 0.0, p], [0.0, 1.0, p], t, prewarp(p, t))?;
-            push(sec, &mut len)?;
-        }
+        let a = denominator(n, a_bar)?;
+        check_input_gain(b0_bar)?;
+        let zeros = zero_entries(n, zeros_bar)?;
+        let (inv_b, len) = inverse_b(zeros_bar, ws, t)?;
         Ok(Self {
             n,
             time_scale: ws,
@@ -230,6 +133,149 @@ impl DesignModel {
         }
         Ok(Self::new(n, ws, &a[..n], b0, &zeros[..m], t)?)
     }
+}
+
+/// `n` in `2..=MAX_ORDER`.
+fn check_order(n: usize) -> Result<(), ParamError> {
+    if !(2..=MAX_ORDER).contains(&n) {
+        return Err(ParamError::OutOfRange {
+            name: "n",
+            value: n as f64,
+            min: 2.0,
+            max: MAX_ORDER as f64,
+        });
+    }
+    Ok(())
+}
+
+/// `ā_0 .. ā_{n-1}`, exactly `n` finite coefficients, in an array of the capacity.
+fn denominator(n: usize, a_bar: &[f64]) -> Result<[f64; MAX_ORDER], ParamError> {
+    if a_bar.len() != n {
+        return Err(ParamError::Constraint {
+            name: "a_bar",
+            requirement: "needs exactly n coefficients a_0..a_{n-1}",
+        });
+    }
+    let mut a = [0.0; MAX_ORDER];
+    for (k, &v) in a_bar.iter().enumerate() {
+        a[k] = finite("a_bar", v)?;
+    }
+    Ok(a)
+}
+
+/// `b̄_0` finite and not zero.
+fn check_input_gain(b0_bar: f64) -> Result<(), ParamError> {
+    finite("b0_bar", b0_bar)?;
+    if b0_bar == 0.0 {
+        return Err(ParamError::Constraint {
+            name: "b0_bar",
+            requirement: "the static input gain must not be zero",
+        });
+    }
+    Ok(())
+}
+
+/// The zero entries as given, fewer zeros than the order (`m < n`, a pair counting two) and
+/// at most [`MAX_B_ZEROS`] entries, in an array of the capacity.
+fn zero_entries(
+    n: usize,
+    zeros_bar: &[(f64, f64)],
+) -> Result<[(f64, f64); MAX_B_ZEROS], ParamError> {
+    // m zeros, m < n
+    let m: usize = zeros_bar
+        .iter()
+        .map(|&(_, im)| if im != 0.0 { 2 } else { 1 })
+        .sum();
+    if m >= n {
+        return Err(ParamError::Constraint {
+            name: "b_zeros",
+            requirement: "B(s) needs fewer zeros than the design order (m < n)",
+        });
+    }
+    if zeros_bar.len() > MAX_B_ZEROS {
+        return Err(ParamError::Constraint {
+            name: "b_zeros",
+            requirement: "at most 8 zeros (4 sections) in B(s)",
+        });
+    }
+    let mut zeros = [(0.0, 0.0); MAX_B_ZEROS];
+    zeros[..zeros_bar.len()].copy_from_slice(zeros_bar);
+    Ok(zeros)
+}
+
+/// The `1/B` cascade (eq. 33) of the scaled zeros `zeros_bar` in physical rad/s (`ws`), each
+/// section with unit DC gain, discretised at `t` by Tustin prewarped at its natural
+/// frequency: real zeros grouped in pairs, conjugate pairs alone, a last odd real zero in a
+/// first-order section. The sections and how many.
+fn inverse_b(
+    zeros_bar: &[(f64, f64)],
+    ws: f64,
+    t: f64,
+) -> Result<([Biquad; MAX_B_SECTIONS], usize), ParamError> {
+    let mut inv_b = [Biquad::IDENTITY; MAX_B_SECTIONS];
+    let mut len = 0;
+    let mut pending_real: Option<f64> = None;
+    let mut push = |sec: Biquad, len: &mut usize| -> Result<(), ParamError> {
+        if *len == MAX_B_SECTIONS {
+            return Err(ParamError::Constraint {
+                name: "b_zeros",
+                requirement: "at most 8 zeros (4 sections) in B(s)",
+            });
+        }
+        inv_b[*len] = sec;
+        *len += 1;
+        Ok(())
+    };
+    for &(re, im) in zeros_bar {
+        check_zero(re, im)?;
+        if im > 0.0 {
+            // 1/B section: w² / (s² - 2 re s + |z|²) in physical rad/s (unit DC gain)
+            let w2 = (re * re + im * im) * ws * ws;
+            let sec = Biquad::tustin(
+                [0.0, 0.0, w2],
+                [1.0, -2.0 * re * ws, w2],
+                t,
+                prewarp(libm::sqrt(w2), t),
+            )?;
+            push(sec, &mut len)?;
+        } else if let Some(r0) = pending_real.take() {
+            let (p1, p2) = (-r0 * ws, -re * ws);
+            let sec = Biquad::tustin(
+                [0.0, 0.0, p1 * p2],
+                [1.0, p1 + p2, p1 * p2],
+                t,
+                prewarp(libm::sqrt(p1 * p2), t),
+            )?;
+            push(sec, &mut len)?;
+        } else {
+            pending_real = Some(re);
+        }
+    }
+    if let Some(r0) = pending_real {
+        let p = -r0 * ws;
+        let sec = Biquad::tustin([0.0, 0.0, p], [0.0, 1.0, p], t, prewarp(p, t))?;
+        push(sec, &mut len)?;
+    }
+    Ok((inv_b, len))
+}
+
+/// A zero entry `(re, im)`: finite, in the open left half-plane, a pair given once (`im > 0`).
+fn check_zero(re: f64, im: f64) -> Result<(), ParamError> {
+    finite("b_zeros", re)?;
+    finite("b_zeros", im)?;
+    if re >= 0.0 {
+        return Err(ParamError::Constraint {
+            name: "b_zeros",
+            requirement: "B(s) must be minimum phase (every zero in the open left half-plane)",
+        });
+    }
+    if im < 0.0 {
+        return Err(ParamError::Constraint {
+            name: "b_zeros",
+            requirement: "give each conjugate pair once, with im > 0",
+        });
+    }
+    Ok(())
 }
 
 /// Prewarp at `w` if it is safely below Nyquist.
