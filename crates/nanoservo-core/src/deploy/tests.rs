@@ -208,9 +208,31 @@ fn plain_images_stay_version_1_and_the_kinds_are_not_confused() {
 #[test]
 fn every_corruption_of_a_learned_image_is_refused() {
     let good = bytes(learned(LearnForm::Ilc { iterations: 5 }).as_ref());
+    every_bit_flip_is_refused(&good);
+    every_truncation_is_refused(&good);
+    // undefined or invalid values behind a valid checksum, each named
+    bad_section_frames_are_refused(&good);
+    bad_learner_fields_are_refused_by_name(&good);
+    bad_section_lengths_are_refused(&good);
+    random_section_bytes_keep_the_contract(&good);
+}
+
+/// `good` with `v` written at `at`, re-framed: the error loading it.
+fn edited(good: &[u8], at: usize, v: &[u8]) -> LoadError {
+    let mut b = good.to_vec();
+    b[at..at + v.len()].copy_from_slice(v);
+    refit(&mut b);
+    LearnedDeployment::<CAP>::from_bytes(&b).unwrap_err()
+}
+
+fn bad(field: &'static str, value: u32) -> LoadError {
+    LoadError::BadValue { field, value }
+}
+
+fn every_bit_flip_is_refused(good: &[u8]) {
     for i in 0..good.len() {
         for bit in 0..8 {
-            let mut b = good.clone();
+            let mut b = good.to_vec();
             b[i] ^= 1 << bit;
             assert!(
                 LearnedDeployment::<CAP>::from_bytes(&b).is_err(),
@@ -218,6 +240,9 @@ fn every_corruption_of_a_learned_image_is_refused() {
             );
         }
     }
+}
+
+fn every_truncation_is_refused(good: &[u8]) {
     for n in 0..good.len() {
         assert!(LearnedDeployment::<CAP>::from_bytes(&good[..n]).is_err());
         // cut inside the section and re-framed: the field it ends in is named
@@ -231,15 +256,11 @@ fn every_corruption_of_a_learned_image_is_refused() {
             ));
         }
     }
-    // undefined or invalid values behind a valid checksum, each named
+}
+
+fn bad_section_frames_are_refused(good: &[u8]) {
     let o = body_offset();
-    let edit = |at: usize, v: &[u8]| {
-        let mut b = good.clone();
-        b[at..at + v.len()].copy_from_slice(v);
-        refit(&mut b);
-        LearnedDeployment::<CAP>::from_bytes(&b).unwrap_err()
-    };
-    let bad = |field, value| LoadError::BadValue { field, value };
+    let edit = |at: usize, v: &[u8]| edited(good, at, v);
     // two sections announced, one present; none announced, one present
     assert_eq!(
         edit(o - 6, &[2]),
@@ -262,6 +283,11 @@ fn every_corruption_of_a_learned_image_is_refused() {
         bad("section.tag", 1)
     );
     assert_eq!(edit(o - 5, &[7]), bad("section.tag", 7));
+}
+
+fn bad_learner_fields_are_refused_by_name(good: &[u8]) {
+    let o = body_offset();
+    let edit = |at: usize, v: &[u8]| edited(good, at, v);
     assert_eq!(
         edit(o, &1u32.to_le_bytes()),
         bad("learner.period_samples", 1)
@@ -276,7 +302,7 @@ fn every_corruption_of_a_learned_image_is_refused() {
     );
     assert_eq!(edit(o + 8, &[9]), bad("learner.form", 9));
     // RC with iterations
-    let mut rc = good.clone();
+    let mut rc = good.to_vec();
     rc[o + 8] = 1;
     refit(&mut rc);
     assert_eq!(
@@ -310,7 +336,12 @@ fn every_corruption_of_a_learned_image_is_refused() {
         edit(f_max, &(-1.0f64).to_le_bytes()),
         LoadError::Param(_)
     ));
-    // the section's length: longer than the payload, or shorter than its body
+}
+
+/// The section's length: longer than the payload, or shorter than its body.
+fn bad_section_lengths_are_refused(good: &[u8]) {
+    let o = body_offset();
+    let edit = |at: usize, v: &[u8]| edited(good, at, v);
     let len_at = o - 4;
     let body = (good.len() - 4 - o) as u32;
     assert_eq!(
@@ -321,14 +352,18 @@ fn every_corruption_of_a_learned_image_is_refused() {
         edit(len_at, &(body - 8).to_le_bytes()),
         LoadError::TrailingBytes { count: 8 }
     );
-    // random bytes in the section behind a valid checksum: an error or a learner that keeps
-    // the contract, never a panic
+}
+
+/// Random bytes in the section behind a valid checksum: an error or a learner that keeps
+/// the contract, never a panic.
+fn random_section_bytes_keep_the_contract(good: &[u8]) {
+    let o = body_offset();
     let mut x = 0x9e37_79b9_7f4a_7c15u64;
     for _ in 0..3000 {
         x = x
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
-        let mut b = good.clone();
+        let mut b = good.to_vec();
         let i = o - 6 + (x >> 33) as usize % (good.len() - 4 - (o - 6));
         b[i] = (x >> 24) as u8;
         refit(&mut b);
