@@ -44,6 +44,25 @@ impl BoucWenParams {
     /// thermodynamically admissible, Erlicher & Point 2004): `alpha1 > 0`,
     /// `alpha2 + alpha3 > 0` and `alpha2 >= alpha3` within [`ALPHA3_TOLERANCE`]. Then
     /// `|h| <= alpha1/(alpha2 + alpha3)` for every input when starting from `h = 0`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::bouc_wen::BoucWenParams;
+    ///
+    /// // Low & Guo's element (µm/V): symmetric, so |h| stays below alpha1/(alpha2 + alpha3)
+    /// let p = BoucWenParams::new(1.0773, 0.40648, 0.00833, 0.00833)?;
+    /// assert_eq!(p.h_bound(), 0.40648 / (0.00833 + 0.00833));
+    /// // alpha3 well above alpha2 leaves the bounded class: refused, naming alpha2
+    /// let e = BoucWenParams::new(1.0, 0.4, 0.001, 0.01).unwrap_err();
+    /// assert!(matches!(e, ParamError::Constraint { name: "alpha2", .. }));
+    /// assert!(matches!(
+    ///     BoucWenParams::new(0.0, 0.4, 0.01, 0.01),
+    ///     Err(ParamError::NonPositive { name: "d", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(d: f64, alpha1: f64, alpha2: f64, alpha3: f64) -> Result<Self, ParamError> {
         positive("d", d)?;
         positive("alpha1", alpha1)?;
@@ -165,11 +184,41 @@ pub struct BoucWen {
 
 impl BoucWen {
     /// Virgin element (`h = 0`) at input `u0`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::bouc_wen::{BoucWen, BoucWenParams};
+    ///
+    /// let (d, a1, a2, a3) = (1.0773, 0.40648, 0.00833, 0.00833);
+    /// let mut e = BoucWen::new(BoucWenParams::new(d, a1, a2, a3)?, 0.0);
+    /// assert_eq!((e.h(), e.output()), (0.0, 0.0));
+    /// // rising from rest, dh/du = a1 - (a2 + a3) h: h = a1 (1 - exp(-k u))/k, k = a2 + a3
+    /// let w = e.step(10.0);
+    /// let k = a2 + a3;
+    /// let h = a1 * (1.0 - (-k * 10.0f64).exp()) / k;
+    /// assert!((w - (d * 10.0 - h)).abs() < 1e-12, "{w}");
+    /// # Ok::<(), nanoservo_core::ParamError>(())
+    /// ```
     pub fn new(params: BoucWenParams, u0: f64) -> Self {
         Self::with_state(params, u0, 0.0)
     }
 
     /// Element at input `u` with hysteretic state `h`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::bouc_wen::{BoucWen, BoucWenParams};
+    ///
+    /// let p = BoucWenParams::new(1.0773, 0.40648, 0.00833, 0.00833)?;
+    /// let mut e = BoucWen::with_state(p, 2.0, 0.1);
+    /// assert_eq!(e.output(), 1.0773 * 2.0 - 0.1);
+    /// // the same input again is no motion: the state and the output stay
+    /// assert_eq!(e.step(2.0), 1.0773 * 2.0 - 0.1);
+    /// assert_eq!(e.h(), 0.1);
+    /// # Ok::<(), nanoservo_core::ParamError>(())
+    /// ```
     pub fn with_state(params: BoucWenParams, u: f64, h: f64) -> Self {
         Self { params, u, h }
     }
@@ -227,6 +276,29 @@ impl InverseBoucWen {
     /// Requires [`BoucWenParams::min_slope`] `> 0` (`d > 2 α1 α2/(α2 + α3)`, and `d > α1`):
     /// then `w(u)` is strictly increasing on every branch and the inverse exists and is
     /// unique.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::bouc_wen::{BoucWen, BoucWenParams, InverseBoucWen};
+    ///
+    /// let p = BoucWenParams::new(1.0773, 0.40648, 0.00833, 0.00833)?;
+    /// let mut inverse = InverseBoucWen::new(p, 0.0)?;
+    /// let mut element = BoucWen::new(p, 0.0);
+    /// // the compensator in front of a matched element: the identity, reversals included
+    /// for v in [1.0, 5.0, 3.0, 8.0, -2.0] {
+    ///     let w = element.step(inverse.step(v));
+    ///     assert!((w - v).abs() < 1e-9, "{w} for {v}");
+    /// }
+    /// // d below the hysteresis' largest slope alpha1: no inverse, refused naming d
+    /// let weak = BoucWenParams::new(0.3, 0.40648, 0.00833, 0.00833)?;
+    /// assert!(matches!(
+    ///     InverseBoucWen::new(weak, 0.0),
+    ///     Err(ParamError::Constraint { name: "d", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(params: BoucWenParams, u0: f64) -> Result<Self, ParamError> {
         if params.d <= params.max_slope(params.h_bound()) {
             return Err(ParamError::Constraint {

@@ -77,6 +77,26 @@ impl Chirp {
     /// # Errors
     /// A non-finite or non-positive value, `f0 >= f1`, `f1` at or above Nyquist, or a sweep
     /// longer than `2^53` samples.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::chirp::{Chirp, Sweep};
+    ///
+    /// // 10 Hz to 1 kHz in 1 s at 20 kHz, 0.5 V about 5 V
+    /// let mut chirp = Chirp::new(Sweep::Log, 10.0, 1000.0, 1.0, 0.5, 5.0, 5e-5)?;
+    /// assert_eq!(chirp.len(), 20_000);
+    /// assert_eq!(chirp.next(), Some(5.0)); // sin(0)
+    /// // a log sweep is at the geometric mean halfway
+    /// assert!((chirp.frequency_at(10_000) - 100.0).abs() < 1e-9);
+    /// assert_eq!(chirp.value(20_000), None);
+    /// assert!(matches!(
+    ///     Chirp::new(Sweep::Log, 10.0, 10_000.0, 1.0, 0.5, 5.0, 5e-5),
+    ///     Err(ParamError::Constraint { name: "fmax_hz", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(
         sweep: Sweep,
         f0_hz: f64,

@@ -22,6 +22,18 @@ pub struct StepInput<'a> {
 
 impl<'a> StepInput<'a> {
     /// Position-only input (what hardware gives).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::StepInput;
+    ///
+    /// let r = [1.4e-5, 8e-4];
+    /// let input = StepInput::new(&r, 1.3e-5);
+    /// assert_eq!((input.reference, input.y), (&r[..], 1.3e-5));
+    /// // what hardware gives: no reference ahead, no true derivatives
+    /// assert!(input.reference_ahead.is_none() && input.derivatives.is_none());
+    /// ```
     pub fn new(reference: &'a [f64], y: f64) -> Self {
         Self {
             reference,
@@ -125,6 +137,20 @@ pub struct FaultLatch {
 
 impl FaultLatch {
     /// Latch at rest holding `u`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::controller::{Fault, FaultLatch};
+    ///
+    /// let mut latch = FaultLatch::new(5.0);
+    /// assert_eq!(latch.fault(), None);
+    /// assert_eq!(latch.pass(6.0), 6.0);
+    /// // a fault holds the last good command and is kept until the latch is replaced
+    /// assert_eq!(latch.trip(Fault::BadInput), 6.0);
+    /// assert_eq!(latch.pass(7.0), 7.0);
+    /// assert_eq!((latch.fault(), latch.last_step_fault()), (Some(Fault::BadInput), None));
+    /// ```
     pub fn new(u: f64) -> Self {
         Self {
             first: None,
@@ -201,6 +227,26 @@ pub struct OutputLimits {
 
 impl OutputLimits {
     /// `min < max`, both finite.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::{OutputLimits, ParamError};
+    ///
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// assert_eq!((limits.clamp(-1.0), limits.clamp(4.0), limits.clamp(12.0)), (0.0, 4.0, 10.0));
+    /// assert!(limits.clamp(f64::NAN).is_nan());
+    /// // an empty range is refused, naming u_min; a NaN bound is refused by name
+    /// assert!(matches!(
+    ///     OutputLimits::new(10.0, 10.0),
+    ///     Err(ParamError::Constraint { name: "u_min", .. })
+    /// ));
+    /// assert!(matches!(
+    ///     OutputLimits::new(0.0, f64::NAN),
+    ///     Err(ParamError::NonFinite { name: "u_max", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(min: f64, max: f64) -> Result<Self, ParamError> {
         finite("u_min", min)?;
         finite("u_max", max)?;

@@ -23,6 +23,27 @@ impl<const CH: usize, const LEN: usize> Recorder<CH, LEN> {
     ///
     /// # Errors
     /// `every == 0`, or no room (`LEN == 0`).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::deploy::Signal;
+    /// use nanoservo_core::recorder::Recorder;
+    ///
+    /// let mut rec = Recorder::<2, 3>::new([Signal::ReferenceM, Signal::ErrorM], 1)?;
+    /// for k in 0..4 {
+    ///     rec.push([k as f64, -(k as f64)]);
+    /// }
+    /// // full: the oldest record went to make room
+    /// assert_eq!((rec.len(), rec.overwritten()), (3, 1));
+    /// assert_eq!(rec.get(0), Some(&[1.0, -1.0]));
+    /// assert!(matches!(
+    ///     Recorder::<2, 3>::new([Signal::ReferenceM, Signal::ErrorM], 0),
+    ///     Err(ParamError::OutOfRange { name: "every", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(signals: [Signal; CH], every: u32) -> Result<Self, ParamError> {
         if every == 0 {
             return Err(ParamError::OutOfRange {

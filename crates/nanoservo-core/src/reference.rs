@@ -70,6 +70,47 @@ pub struct Triangle(Wave);
 
 impl Triangle {
     /// `offset` (m), `amplitude` (m, peak), `freq_hz` (Hz).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::reference::{Reference, Triangle};
+    ///
+    /// // the paper's 50 Hz triangle of +-2 µm about 14 µm: at t = 0 at the offset, rising at 4 A f
+    /// let tri = Triangle::new(1.4e-5, 2e-6, 50.0)?;
+    /// let mut out = [0.0; 3];
+    /// tri.eval(0.0, &mut out);
+    /// assert_eq!(out, [1.4e-5, 4.0 * 2e-6 * 50.0, 0.0]);
+    /// assert_eq!(tri.period(), 0.02);
+    /// assert!(matches!(
+    ///     Triangle::new(1.4e-5, 0.0, 50.0),
+    ///     Err(ParamError::NonPositive { name: "amplitude", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::reference::{Reference, RoundedTriangle};
+    ///
+    /// // at 0.5 Hz the peak is at t = 0.5 s: exactly offset + amplitude, at rest
+    /// let r = RoundedTriangle::new(1.4e-5, 2e-6, 0.5, 0.2)?;
+    /// let mut out = [0.0; 2];
+    /// r.eval(0.5, &mut out);
+    /// assert_eq!(out[0], 1.4e-5 + 2e-6);
+    /// assert!(out[1].abs() < 1e-18, "{}", out[1]);
+    /// // mid-rise, the straight slope is steeper than the sharp triangle's 4 A f
+    /// r.eval(0.0, &mut out);
+    /// assert!(out[1] > 4.0 * 2e-6 * 0.5);
+    /// assert!(matches!(
+    ///     RoundedTriangle::new(1.4e-5, 2e-6, 0.5, 0.0),
+    ///     Err(ParamError::OutOfRange { name: "rounding", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(offset: f64, amplitude: f64, freq_hz: f64) -> Result<Self, ParamError> {
         Ok(Self(Wave::new(offset, amplitude, freq_hz)?))
     }
@@ -107,6 +148,46 @@ pub struct Sine(Wave);
 
 impl Sine {
     /// `offset` (m), `amplitude` (m, peak), `freq_hz` (Hz).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::reference::{Reference, Sine};
+    ///
+    /// let sine = Sine::new(1.4e-5, 2e-6, 50.0)?;
+    /// let mut out = [0.0; 2];
+    /// sine.eval(0.0, &mut out);
+    /// // at t = 0: the offset, rising at A 2 pi f
+    /// assert_eq!(out, [1.4e-5, 2e-6 * (2.0 * core::f64::consts::PI * 50.0)]);
+    /// assert!(matches!(
+    ///     Sine::new(1.4e-5, 2e-6, f64::NAN),
+    ///     Err(ParamError::NonFinite { name: "freq_hz", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::reference::{AnyReference, Reference, ReferenceClock, Triangle};
+    ///
+    /// let tri = Triangle::new(1.4e-5, 2e-6, 50.0)?;
+    /// let clock = ReferenceClock::new(AnyReference::Triangle(tri), 5e-5, 1)?;
+    /// let (mut now, mut ahead) = ([0.0; 2], [0.0; 2]);
+    /// clock.fill(7, &mut now, &mut ahead);
+    /// // sample 7 and one sample later, on the clock's arithmetic t = k T
+    /// let (mut want_now, mut want_ahead) = ([0.0; 2], [0.0; 2]);
+    /// tri.eval(7.0 * 5e-5, &mut want_now);
+    /// tri.eval(7.0 * 5e-5 + 5e-5, &mut want_ahead);
+    /// assert_eq!((now, ahead), (want_now, want_ahead));
+    /// assert!(matches!(
+    ///     ReferenceClock::new(AnyReference::Triangle(tri), 0.0, 1),
+    ///     Err(ParamError::NonPositive { name: "sample_period_s", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(offset: f64, amplitude: f64, freq_hz: f64) -> Result<Self, ParamError> {
         Ok(Self(Wave::new(offset, amplitude, freq_hz)?))
     }

@@ -96,6 +96,37 @@ impl<C: Deployable> DeployedLoop<C> {
     /// sensitivity than the loop, or needs more derivatives than a reference holds;
     /// [`LoadError::Param`] for a non-positive period or sensitivity; [`LoadError::Reset`] if
     /// the controller refuses the operating point.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::deploy::{Deployment, LoadError, LoopSpec};
+    /// use nanoservo_core::linear::{Pid, PidParams};
+    /// use nanoservo_core::reference::{AnyReference, Triangle};
+    /// use nanoservo_core::{AnyController, OperatingPoint, OutputLimits};
+    ///
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let pid = |t| PidParams::new(1.5, 6500.0, 5e-4, 2000.0, t, 2e5, limits);
+    /// let spec = LoopSpec {
+    ///     sample_period_s: 5e-5,
+    ///     sensor_v_per_m: 2e5,
+    ///     limits,
+    ///     operating_point: OperatingPoint { y: 1.4e-5, u: 5.0 },
+    ///     reference: AnyReference::Triangle(Triangle::new(1.4e-5, 2e-6, 50.0)?),
+    ///     ahead_samples: 1,
+    /// };
+    /// let mut d = Deployment::new(AnyController::Pid(Pid::new(pid(5e-5)?)), spec)?;
+    /// // reset at the operating point: the first command holds it
+    /// assert_eq!(d.steps(), 0);
+    /// assert!((d.step(1.4e-5 * 2e5, None).u_v - 5.0).abs() < 1e-9);
+    /// // a controller discretised at 10 kHz does not run in a 20 kHz loop
+    /// let slow = AnyController::Pid(Pid::new(pid(1e-4)?));
+    /// assert!(matches!(
+    ///     Deployment::new(slow, spec),
+    ///     Err(LoadError::Inconsistent { .. })
+    /// ));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(controller: C, spec: LoopSpec) -> Result<Self, LoadError> {
         if controller.command_limits() != spec.limits {
             return Err(LoadError::Inconsistent {
