@@ -45,6 +45,27 @@ impl Biquad {
     ///
     /// `num = [n2, n1, n0]`, `den = [d2, d1, d0]` (first-order sections have `n2 = d2 = 0`).
     /// With `prewarp_rad_s = Some(w)` the map is `s = w/tan(w T/2) (z-1)/(z+1)`, exact at `w`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::filter::Biquad;
+    ///
+    /// // a first-order low-pass w/(s + w) at 1 kHz, 20 kHz sampling: unit DC gain, stable
+    /// let w = 2.0 * core::f64::consts::PI * 1000.0;
+    /// let lp = Biquad::tustin([0.0, 0.0, w], [0.0, 1.0, w], 5e-5, Some(w))?;
+    /// assert!((lp.dc_gain() - 1.0).abs() < 1e-15);
+    /// assert!(lp.is_stable());
+    /// assert_eq!(lp.b[2], 0.0); // first order: no hidden second pole
+    /// // prewarping at Nyquist is refused by name
+    /// let nyquist = core::f64::consts::PI / 5e-5;
+    /// assert!(matches!(
+    ///     Biquad::tustin([0.0, 0.0, w], [0.0, 1.0, w], 5e-5, Some(nyquist)),
+    ///     Err(ParamError::Constraint { name: "prewarp_rad_s", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn tustin(
         num: [f64; 3],
         den: [f64; 3],
@@ -99,6 +120,18 @@ impl Biquad {
     }
 
     /// Trapezoidal integrator `gain T/2 (1 + z^-1)/(1 - z^-1)`, the Tustin image of `gain/s`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::filter::{Biquad, BiquadState};
+    ///
+    /// // 2/s at T = 0.5: y_k = y_{k-1} + (x_k + x_{k-1}) / 2
+    /// let i = Biquad::integrator(2.0, 0.5);
+    /// let mut st = BiquadState::default();
+    /// assert_eq!([i.step(&mut st, 1.0), i.step(&mut st, 1.0), i.step(&mut st, 1.0)], [0.5, 1.5, 2.5]);
+    /// assert!(i.dc_gain().is_infinite());
+    /// ```
     pub fn integrator(gain: f64, sample_period_s: f64) -> Self {
         let g = 0.5 * gain * sample_period_s;
         Self {

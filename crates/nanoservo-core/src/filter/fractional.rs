@@ -39,6 +39,28 @@ impl OustaloupParams {
     /// `s^order` with `-1 < order < 1`, over `[band_lo_hz, band_hi_hz]`, `2N + 1` sections
     /// (`1 <= N <= 10`), discretised at `sample_period_s`. The band's top must stay below
     /// Nyquist.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::filter::OustaloupParams;
+    ///
+    /// // s^-0.5 over 1 Hz - 2 kHz with N = 4: 9 sections; at the band's geometric centre the
+    /// // magnitude w^-0.5 and the phase -pi/4 within the approximation's ripple (1.3 degrees)
+    /// let p = OustaloupParams::new(-0.5, 1.0, 2000.0, 4, 5e-5)?;
+    /// assert_eq!(p.section_count(), 9);
+    /// let w = 2.0 * core::f64::consts::PI * 2000.0f64.sqrt();
+    /// let (mag, phase) = p.continuous_response(w);
+    /// assert!((mag * w.sqrt() - 1.0).abs() < 1e-12, "{mag}");
+    /// assert!((phase + core::f64::consts::FRAC_PI_4).abs() < 0.03, "{phase}");
+    /// // the band must end below Nyquist (10 kHz here)
+    /// assert!(matches!(
+    ///     OustaloupParams::new(-0.5, 1.0, 10_000.0, 4, 5e-5),
+    ///     Err(ParamError::Constraint { name: "band_hi_hz", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(
         order: f64,
         band_lo_hz: f64,
@@ -175,6 +197,24 @@ impl core::fmt::Debug for Oustaloup {
 
 impl Oustaloup {
     /// At rest.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::filter::{Oustaloup, OustaloupParams};
+    ///
+    /// // D^-0.5 of a unit step is 2 sqrt(t/pi); inside the band the operator follows it
+    /// let t = 5e-5;
+    /// let mut op = Oustaloup::new(OustaloupParams::new(-0.5, 0.1, 5000.0, 6, t)?);
+    /// assert_eq!(op.step(0.0), 0.0); // at rest
+    /// let mut y = 0.0;
+    /// for _ in 0..200 {
+    ///     y = op.step(1.0);
+    /// }
+    /// let want = 2.0 * (200.0 * t / core::f64::consts::PI).sqrt();
+    /// assert!((y / want - 1.0).abs() < 0.05, "{y} vs {want}");
+    /// # Ok::<(), nanoservo_core::ParamError>(())
+    /// ```
     pub fn new(p: OustaloupParams) -> Self {
         Self {
             p,
@@ -240,6 +280,27 @@ pub struct GrunwaldLetnikov<const L: usize> {
 
 impl<const L: usize> GrunwaldLetnikov<L> {
     /// Operator of order `r` (finite) at sample period `sample_period_s`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::filter::GrunwaldLetnikov;
+    ///
+    /// // order -1 is the rectangle-rule integral: a unit step integrates to k T
+    /// let mut integral = GrunwaldLetnikov::<8>::new(-1.0, 0.25)?;
+    /// let y: Vec<f64> = (0..4).map(|_| integral.step(1.0)).collect();
+    /// assert_eq!(y, [0.25, 0.5, 0.75, 1.0]);
+    /// // order 1 is the backward difference: a ramp of slope 3 differentiates to 3
+    /// let mut derivative = GrunwaldLetnikov::<8>::new(1.0, 0.5)?;
+    /// let d: Vec<f64> = (1..5).map(|k| derivative.step(3.0 * 0.5 * k as f64)).collect();
+    /// assert_eq!(d[1..], [3.0, 3.0, 3.0]);
+    /// assert!(matches!(
+    ///     GrunwaldLetnikov::<8>::new(f64::NAN, 0.5),
+    ///     Err(ParamError::NonFinite { name: "order", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(order: f64, sample_period_s: f64) -> Result<Self, ParamError> {
         finite("order", order)?;
         let t = positive("sample_period_s", sample_period_s)?;

@@ -59,6 +59,22 @@ impl IrcParams {
     ///
     /// # Errors
     /// A non-positive gain, `feedthrough >= 0`, a damping corner `k |D|` at or above Nyquist.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::linear::IrcParams;
+    /// use nanoservo_core::{OutputLimits, ParamError};
+    ///
+    /// // k = 3000 rad/s, D = -1.5: the damping filter F = k/(s + k |D|) has static gain 1/|D|
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let p = IrcParams::new(3000.0, -1.5, 1.0, 1000.0, 5e-5, 2e5, limits)?;
+    /// assert!((p.damping_section().dc_gain() - 1.0 / 1.5).abs() < 1e-12);
+    /// // the feedthrough must be negative
+    /// let e = IrcParams::new(3000.0, 1.5, 1.0, 1000.0, 5e-5, 2e5, limits).unwrap_err();
+    /// assert!(matches!(e, ParamError::NonPositive { name, .. } if name.starts_with("feedthrough")));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(
         damping_gain: f64,
         feedthrough: f64,
@@ -168,6 +184,23 @@ pub struct Irc {
 
 impl Irc {
     /// Controller at rest.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::linear::{Irc, IrcParams};
+    /// use nanoservo_core::{Controller, OperatingPoint, OutputLimits, StepInput};
+    ///
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let mut c = Irc::new(IrcParams::new(3000.0, -1.5, 1.0, 1000.0, 5e-5, 2e5, limits)?);
+    /// // reset at rest at 14 µm and 5 V: on the reference, the command stays at 5 V (bumpless)
+    /// assert_eq!(c.reset(OperatingPoint { y: 1.4e-5, u: 5.0 }), Ok(()));
+    /// for _ in 0..100 {
+    ///     let u = c.step(&StepInput::new(&[1.4e-5], 1.4e-5));
+    ///     assert!((u - 5.0).abs() < 1e-9, "{u}");
+    /// }
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(p: IrcParams) -> Self {
         Self {
             p,

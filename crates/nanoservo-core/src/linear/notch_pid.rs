@@ -37,6 +37,36 @@ impl Notch {
     /// # Errors
     /// A non-finite or non-positive value, `ζ_z > ζ_p` (that is a peak, not a notch), or a
     /// centre at or above Nyquist.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::filter::Biquad;
+    /// use nanoservo_core::linear::Notch;
+    ///
+    /// let t = 5e-5;
+    /// let notch = Notch { freq_hz: 716.0, zeta_zero: 0.01, zeta_pole: 0.4 };
+    /// let s = notch.section(t)?;
+    /// // |N(e^{jwT})| of the biquad, written out
+    /// let gain = |s: &Biquad, wt: f64| {
+    ///     let (c1, s1, c2, s2) = (wt.cos(), -wt.sin(), (2.0 * wt).cos(), -(2.0 * wt).sin());
+    ///     let num = (s.b[0] + s.b[1] * c1 + s.b[2] * c2, s.b[1] * s1 + s.b[2] * s2);
+    ///     let den = (1.0 + s.a[0] * c1 + s.a[1] * c2, s.a[0] * s1 + s.a[1] * s2);
+    ///     num.0.hypot(num.1) / den.0.hypot(den.1)
+    /// };
+    /// // unit gain at DC, depth zeta_zero/zeta_pole exactly at the centre (prewarped there)
+    /// assert!((gain(&s, 0.0) - 1.0).abs() < 1e-12);
+    /// let centre = 2.0 * core::f64::consts::PI * 716.0 * t;
+    /// assert!((gain(&s, centre) - 0.01 / 0.4).abs() < 1e-9, "{}", gain(&s, centre));
+    /// // a peak is not a notch
+    /// let peak = Notch { zeta_zero: 0.5, ..notch };
+    /// assert!(matches!(
+    ///     peak.section(t),
+    ///     Err(ParamError::Constraint { name: "notch zeta_zero", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn section(&self, sample_period_s: f64) -> Result<Biquad, ParamError> {
         let f = positive("notch freq_hz", self.freq_hz)?;
         let zp = positive("notch zeta_pole", self.zeta_pole)?;
@@ -78,6 +108,26 @@ impl NotchPidParams {
     ///
     /// # Errors
     /// Too many notches, or a notch [`Notch::section`] refuses.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::linear::{Notch, NotchPidParams, PidParams};
+    /// use nanoservo_core::{OutputLimits, ParamError};
+    ///
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let pid = PidParams::new(1.5, 6500.0, 5e-4, 5000.0, 5e-5, 2e5, limits)?;
+    /// let notch = Notch { freq_hz: 716.0, zeta_zero: 0.01, zeta_pole: 0.4 };
+    /// let p = NotchPidParams::new(pid, &[notch], 5e-5)?;
+    /// assert_eq!(p.notches(), &[notch]);
+    /// assert!((p.notch_sections()[0].dc_gain() - 1.0).abs() < 1e-12);
+    /// // at most MAX_NOTCHES (2)
+    /// assert!(matches!(
+    ///     NotchPidParams::new(pid, &[notch; 3], 5e-5),
+    ///     Err(ParamError::OutOfRange { name: "notches", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(
         pid: PidParams,
         notches: &[Notch],
@@ -167,6 +217,25 @@ pub struct NotchPid {
 
 impl NotchPid {
     /// Controller at rest.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::linear::{Notch, NotchPid, NotchPidParams, PidParams};
+    /// use nanoservo_core::{Controller, OperatingPoint, OutputLimits, StepInput};
+    ///
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let pid = PidParams::new(1.5, 6500.0, 5e-4, 5000.0, 5e-5, 2e5, limits)?;
+    /// let notch = Notch { freq_hz: 716.0, zeta_zero: 0.01, zeta_pole: 0.4 };
+    /// let mut c = NotchPid::new(NotchPidParams::new(pid, &[notch], 5e-5)?);
+    /// // reset at 5 V: on the reference the notch (unit DC gain) passes the PID's command
+    /// assert_eq!(c.reset(OperatingPoint { y: 1.4e-5, u: 5.0 }), Ok(()));
+    /// for _ in 0..100 {
+    ///     let u = c.step(&StepInput::new(&[1.4e-5], 1.4e-5));
+    ///     assert!((u - 5.0).abs() < 1e-12, "{u}");
+    /// }
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(p: NotchPidParams) -> Self {
         Self {
             p,

@@ -51,6 +51,30 @@ impl PidParams {
     /// # Errors
     /// A negative gain, a non-positive period, corner or sensitivity, or a corner at or above
     /// Nyquist.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::linear::PidParams;
+    /// use nanoservo_core::{OutputLimits, ParamError};
+    ///
+    /// // the paper's PID, C = 1.5 + 6500/s + 0.0005 s, at 20 kHz
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let p = PidParams::new(1.5, 6500.0, 5e-4, 5000.0, 5e-5, 2e5, limits)?;
+    /// assert_eq!(p.integral_section().b, [0.5 * 6500.0 * 5e-5, 0.5 * 6500.0 * 5e-5, 0.0]);
+    /// // the filtered derivative has no static gain
+    /// assert!(p.derivative_section().dc_gain().abs() < 1e-12);
+    /// assert!(matches!(
+    ///     PidParams::new(1.5, -1.0, 5e-4, 5000.0, 5e-5, 2e5, limits),
+    ///     Err(ParamError::OutOfRange { name: "ki", .. })
+    /// ));
+    /// // a derivative corner at Nyquist (10 kHz) is refused
+    /// assert!(matches!(
+    ///     PidParams::new(1.5, 6500.0, 5e-4, 10_000.0, 5e-5, 2e5, limits),
+    ///     Err(ParamError::Constraint { name: "derivative_cutoff_hz", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(
         kp: f64,
         ki: f64,
@@ -211,6 +235,29 @@ pub struct Pid {
 
 impl Pid {
     /// Controller at rest with zero integral.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::linear::{Pid, PidParams};
+    /// use nanoservo_core::{Controller, OperatingPoint, OutputLimits, StepInput};
+    ///
+    /// // a PI (kd = 0) at 20 kHz holding 5 V, then a constant error of 0.1 sensor volts
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let (kp, ki, t, s) = (1.5, 6500.0, 5e-5, 2e5);
+    /// let mut pid = Pid::new(PidParams::new(kp, ki, 0.0, 5000.0, t, s, limits)?);
+    /// assert_eq!(pid.reset(OperatingPoint { y: 0.0, u: 5.0 }), Ok(()));
+    /// let r = [0.1 / s];
+    /// let e = r[0] * s;
+    /// let u1 = pid.step(&StepInput::new(&r, 0.0));
+    /// let u2 = pid.step(&StepInput::new(&r, 0.0));
+    /// // proportional kick, then the trapezoid's ki T/2 (e_k + e_{k-1}) per sample
+    /// let g = 0.5 * ki * t;
+    /// assert!((u1 - (5.0 + kp * e + g * e)).abs() < 1e-12, "{u1}");
+    /// assert!((u2 - (u1 + 2.0 * g * e)).abs() < 1e-12, "{u2}");
+    /// assert_eq!(pid.fault(), None);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(p: PidParams) -> Self {
         Self {
             p,

@@ -49,6 +49,26 @@ impl PpfIParams {
     /// # Errors
     /// A negative `ki`, a non-positive period or sensitivity, a PPF denominator without
     /// positive coefficients, or a section Tustin refuses.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::linear::PpfIParams;
+    /// use nanoservo_core::{OutputLimits, ParamError};
+    ///
+    /// // the paper's PPF+I: C_PPF = 6.320e7 / (s^2 + 11740 s + 4.855e7), K_I = 1494
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let (num, den) = ([0.0, 0.0, 6.32e7], [1.0, 11740.0, 4.855e7]);
+    /// let p = PpfIParams::new(num, den, 1494.0, 5e-5, 2e5, limits)?;
+    /// // the discretised PPF keeps its static gain n0/d0
+    /// let dc = p.ppf_section().dc_gain();
+    /// assert!((dc - 6.32e7 / 4.855e7).abs() < 1e-9, "{dc}");
+    /// assert!(matches!(
+    ///     PpfIParams::new(num, [1.0, 0.0, 4.855e7], 1494.0, 5e-5, 2e5, limits),
+    ///     Err(ParamError::Constraint { name: "ppf_den", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(
         ppf_num: [f64; 3],
         ppf_den: [f64; 3],
@@ -166,6 +186,24 @@ pub struct PpfI {
 
 impl PpfI {
     /// Controller at rest.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::linear::{PpfI, PpfIParams};
+    /// use nanoservo_core::{Controller, OperatingPoint, OutputLimits, StepInput};
+    ///
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let p = PpfIParams::new([0.0, 0.0, 6.32e7], [1.0, 11740.0, 4.855e7], 1494.0, 5e-5, 2e5, limits)?;
+    /// let mut c = PpfI::new(p);
+    /// // reset at rest at 14 µm and 5 V: on the reference, the command stays at 5 V (bumpless)
+    /// assert_eq!(c.reset(OperatingPoint { y: 1.4e-5, u: 5.0 }), Ok(()));
+    /// for _ in 0..100 {
+    ///     let u = c.step(&StepInput::new(&[1.4e-5], 1.4e-5));
+    ///     assert!((u - 5.0).abs() < 1e-9, "{u}");
+    /// }
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(p: PpfIParams) -> Self {
         Self {
             p,
