@@ -16,13 +16,13 @@
 //! | [`bouc_wen`] | eq. (2), Fig. 3 (inverse compensation) |
 //! | [`reference`](mod@reference) | section 5.3 (triangle), plus sine and rounded triangle |
 //! | [`filter`] | biquads; Oustaloup / Grünwald-Letnikov `D^-μ` (eq. 23-25) |
-//! | [`linear`] | section 5.3 benchmarks (PID, PPF+I); beyond the paper, the notch-PID and IRC (integral resonant control) with integral tracking |
+//! | [`linear`] | section 5.3 benchmarks (PID, PPF+I); beyond it, the notch-PID and IRC (integral resonant control) |
 //! | [`smc`] | eq. (12), (19)-(33), (49)-(56): the proposed controller and the LSMC |
 //! | [`metrics`] | eq. (57), (58) |
 //! | [`any_controller`], [`deploy`] | any controller by value; the export image and the loop around a deployed controller |
 //! | [`recorder`], [`chirp`] | on-target tools: a ring-buffer data recorder, a swept-sine generator |
 //! | [`learn`] | beyond the paper: learned feedforward (ILC, repetitive control) on any controller |
-//! | [`limits`] | every capacity (`MAX_ORDER`, `MAX_OBSERVER_DIM`, ...): what it bounds, why, what it costs |
+//! | [`limits`] | every capacity (`MAX_ORDER`, ...): what it bounds, why, its memory |
 //!
 //! Modules depend one way: `error`, `limits` → `controller`, `filter`, `bouc_wen`, `reference`,
 //! `chirp` → `codec` (the export image's byte reader and writer, private) → `linear`, `smc`,

@@ -129,7 +129,8 @@ impl Biquad {
     /// // 2/s at T = 0.5: y_k = y_{k-1} + (x_k + x_{k-1}) / 2
     /// let i = Biquad::integrator(2.0, 0.5);
     /// let mut st = BiquadState::default();
-    /// assert_eq!([i.step(&mut st, 1.0), i.step(&mut st, 1.0), i.step(&mut st, 1.0)], [0.5, 1.5, 2.5]);
+    /// let y: Vec<f64> = (0..3).map(|_| i.step(&mut st, 1.0)).collect();
+    /// assert_eq!(y, [0.5, 1.5, 2.5]);
     /// assert!(i.dc_gain().is_infinite());
     /// ```
     pub fn integrator(gain: f64, sample_period_s: f64) -> Self {

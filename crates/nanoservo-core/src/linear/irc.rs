@@ -72,7 +72,8 @@ impl IrcParams {
     /// assert!((p.damping_section().dc_gain() - 1.0 / 1.5).abs() < 1e-12);
     /// // the feedthrough must be negative
     /// let e = IrcParams::new(3000.0, 1.5, 1.0, 1000.0, 5e-5, 2e5, limits).unwrap_err();
-    /// assert!(matches!(e, ParamError::NonPositive { name, .. } if name.starts_with("feedthrough")));
+    /// let ParamError::NonPositive { name, .. } = e else { panic!("{e:?}") };
+    /// assert!(name.starts_with("feedthrough"));
     /// # Ok::<(), ParamError>(())
     /// ```
     pub fn new(

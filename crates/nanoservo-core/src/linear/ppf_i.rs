@@ -194,7 +194,8 @@ impl PpfI {
     /// use nanoservo_core::{Controller, OperatingPoint, OutputLimits, StepInput};
     ///
     /// let limits = OutputLimits::new(0.0, 10.0)?;
-    /// let p = PpfIParams::new([0.0, 0.0, 6.32e7], [1.0, 11740.0, 4.855e7], 1494.0, 5e-5, 2e5, limits)?;
+    /// let (num, den) = ([0.0, 0.0, 6.32e7], [1.0, 11740.0, 4.855e7]);
+    /// let p = PpfIParams::new(num, den, 1494.0, 5e-5, 2e5, limits)?;
     /// let mut c = PpfI::new(p);
     /// // reset at rest at 14 µm and 5 V: on the reference, the command stays at 5 V (bumpless)
     /// assert_eq!(c.reset(OperatingPoint { y: 1.4e-5, u: 5.0 }), Ok(()));

@@ -93,6 +93,26 @@ pub struct SmcCoreParams {
 impl SmcCoreParams {
     /// `delay`: the loop's computational delay in samples (`<= 3`), used to pair the TDE's
     /// `V(t - T)` with `y^(n)(t - T)`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::smc::design_model::DesignModel;
+    /// use nanoservo_core::smc::{DisturbanceEstimate, Sensing, SmcCoreParams};
+    /// use nanoservo_core::{OutputLimits, ParamError};
+    ///
+    /// let design = DesignModel::new(2, 4500.0, &[1.0, 0.016], 2.8e-6, &[], 5e-5)?;
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let core = SmcCoreParams::new(design, limits, Sensing::Ideal, 1, None)?;
+    /// assert_eq!((core.delay(), core.limits(), core.design().order()), (1, limits, 2));
+    /// assert!(core.inverse().is_none());
+    /// // the TDE pairs with at most MAX_DELAY (3) samples of delay
+    /// assert!(matches!(
+    ///     SmcCoreParams::new(design, limits, Sensing::Ideal, 4, None),
+    ///     Err(ParamError::OutOfRange { name: "delay", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(
         design: DesignModel,
         limits: OutputLimits,
@@ -147,6 +167,27 @@ impl SmcCoreParams {
     ///
     /// # Errors
     /// [`DisturbanceEstimate::Observer`] under ideal sensing (there is no observer).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::smc::design_model::DesignModel;
+    /// use nanoservo_core::smc::{DisturbanceEstimate, Sensing, SmcCoreParams};
+    /// use nanoservo_core::{OutputLimits, ParamError};
+    ///
+    /// let design = DesignModel::new(2, 4500.0, &[1.0, 0.016], 2.8e-6, &[], 5e-5)?;
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let core = SmcCoreParams::new(design, limits, Sensing::Ideal, 1, None)?;
+    /// assert_eq!(core.disturbance_estimate(), DisturbanceEstimate::Tde); // eq. (12) unless told
+    /// let off = core.with_disturbance_estimate(DisturbanceEstimate::Off)?;
+    /// assert_eq!(off.disturbance_estimate(), DisturbanceEstimate::Off);
+    /// // ideal sensing has no observer to take the estimate from
+    /// assert!(matches!(
+    ///     core.with_disturbance_estimate(DisturbanceEstimate::Observer),
+    ///     Err(ParamError::Constraint { name: "disturbance_estimate", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn with_disturbance_estimate(
         mut self,
         source: DisturbanceEstimate,
@@ -169,6 +210,25 @@ impl SmcCoreParams {
     /// The length unit (m) in which errors, surfaces and the reaching law are expressed
     /// (default 1: metres). The paper does not say; the terminal and `φ2` terms are not
     /// scale-invariant, so the unit is part of the parameter set.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::smc::design_model::DesignModel;
+    /// use nanoservo_core::smc::{DisturbanceEstimate, Sensing, SmcCoreParams};
+    /// use nanoservo_core::{OutputLimits, ParamError};
+    ///
+    /// let design = DesignModel::new(2, 4500.0, &[1.0, 0.016], 2.8e-6, &[], 5e-5)?;
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let core = SmcCoreParams::new(design, limits, Sensing::Ideal, 1, None)?;
+    /// assert_eq!(core.position_unit(), 1.0); // metres unless told
+    /// assert_eq!(core.with_position_unit(1e-6)?.position_unit(), 1e-6);
+    /// assert!(matches!(
+    ///     core.with_position_unit(0.0),
+    ///     Err(ParamError::NonPositive { name: "position_unit_m", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn with_position_unit(mut self, unit_m: f64) -> Result<Self, ParamError> {
         self.unit_m = positive("position_unit_m", unit_m)?;
         Ok(self)

@@ -40,6 +40,32 @@ impl DesignModel {
     /// unit command; since `B(0) = b_0`, the static gain is `G(0) = b̄_0/ā_0`); `zeros_bar` the
     /// scaled zeros of `B`, given as `(re, im)` with one entry per real zero and one per
     /// conjugate pair (`im > 0`); `sample_period_s` for the `1/B` sections.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::smc::design_model::DesignModel;
+    ///
+    /// // order 2 in scaled time (w_s = 4500 rad/s), static gain G(0) = b0/a0 = 2.8e-6 m/V
+    /// let m = DesignModel::new(2, 4500.0, &[1.0, 0.016], 2.8e-6, &[], 5e-5)?;
+    /// assert_eq!((m.order(), m.b0_bar() / m.a_bar()[0]), (2, 2.8e-6));
+    /// assert!(m.inverse_b_sections().is_empty());
+    /// // a conjugate pair of zeros: one 1/B section, of unit DC gain
+    /// let z = DesignModel::new(4, 4500.0, &[1.0; 4], 1.0, &[(-0.3, 0.8)], 5e-5)?;
+    /// assert_eq!(z.inverse_b_sections().len(), 1);
+    /// assert!((z.inverse_b_sections()[0].dc_gain() - 1.0).abs() < 1e-12);
+    /// // a zero in the right half-plane (not minimum phase), an order beyond MAX_ORDER: refused
+    /// assert!(matches!(
+    ///     DesignModel::new(2, 4500.0, &[1.0, 0.016], 2.8e-6, &[(0.5, 0.0)], 5e-5),
+    ///     Err(ParamError::Constraint { name: "b_zeros", .. })
+    /// ));
+    /// assert!(matches!(
+    ///     DesignModel::new(11, 4500.0, &[1.0; 11], 2.8e-6, &[], 5e-5),
+    ///     Err(ParamError::OutOfRange { name: "n", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(
         n: usize,
         time_scale: f64,

@@ -19,6 +19,43 @@ pub struct FotsmcParams {
 
 impl FotsmcParams {
     /// The manifold's order must equal the design model's.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::filter::OustaloupParams;
+    /// use nanoservo_core::smc::manifold::ManifoldParams;
+    /// use nanoservo_core::smc::reaching::{ReachingKind, ReachingLaw, ReachingParams};
+    /// use nanoservo_core::smc::design_model::DesignModel;
+    /// use nanoservo_core::smc::{FotsmcParams, Sensing, SmcCoreParams};
+    /// use nanoservo_core::{OutputLimits, ParamError};
+    ///
+    /// // order 2 in µm, ideal sensing, one sample of delay
+    /// let design = DesignModel::new(2, 4500.0, &[1.0, 0.016], 2.8e-6, &[], 5e-5)?;
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let core = SmcCoreParams::new(design, limits, Sensing::Ideal, 1, None)?;
+    /// let core = core.with_position_unit(1e-6)?;
+    /// let p = ReachingParams::new(820.0, 40.0, 0.0, [6, 115], [4, 115], [5, 3, 3, 7])?;
+    /// let d = |mu: f64, t| OustaloupParams::new(-mu, 1.0, 2000.0, 4, t);
+    /// let law = |t| -> Result<ReachingLaw, ParamError> {
+    ///     let kind = ReachingKind::FractionalFastFixedTime;
+    ///     ReachingLaw::new(kind, p, d(p.mu1(), t)?, d(p.mu2(), t)?)
+    /// };
+    /// let manifold = ManifoldParams::new(2, 0.005, 1.25e-4, &[25], &[13])?;
+    /// let p = FotsmcParams::new(core, manifold, law(5e-5)?)?;
+    /// assert_eq!(p.manifold().order(), p.core().design().order());
+    /// // a manifold of another order than the design model, operators at another period: refused
+    /// let order3 = ManifoldParams::new(3, 0.005, 1.25e-4, &[39, 25], &[13, 13])?;
+    /// assert!(matches!(
+    ///     FotsmcParams::new(core, order3, law(5e-5)?),
+    ///     Err(ParamError::Constraint { name: "n", .. })
+    /// ));
+    /// assert!(matches!(
+    ///     FotsmcParams::new(core, manifold, law(1e-4)?),
+    ///     Err(ParamError::Constraint { name: "sample_period_s", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(
         core: SmcCoreParams,
         manifold: ManifoldParams,
@@ -69,6 +106,49 @@ pub struct Fotsmc {
 
 impl Fotsmc {
     /// Controller at rest (call [`Controller::reset`] before use).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::filter::OustaloupParams;
+    /// use nanoservo_core::smc::manifold::ManifoldParams;
+    /// use nanoservo_core::smc::reaching::{ReachingKind, ReachingLaw, ReachingParams};
+    /// use nanoservo_core::smc::design_model::DesignModel;
+    /// use nanoservo_core::smc::{Fotsmc, FotsmcParams, Sensing, SmcCoreParams};
+    /// use nanoservo_core::{Controller, OperatingPoint, OutputLimits, ParamError, StepInput};
+    ///
+    /// // order 2 in µm, ideal sensing, one sample of delay
+    /// let design = DesignModel::new(2, 4500.0, &[1.0, 0.016], 2.8e-6, &[], 5e-5)?;
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let core = SmcCoreParams::new(design, limits, Sensing::Ideal, 1, None)?;
+    /// let core = core.with_position_unit(1e-6)?;
+    /// let p = ReachingParams::new(820.0, 40.0, 0.0, [6, 115], [4, 115], [5, 3, 3, 7])?;
+    /// let d = |mu: f64, t| OustaloupParams::new(-mu, 1.0, 2000.0, 4, t);
+    /// let law = |t| -> Result<ReachingLaw, ParamError> {
+    ///     let kind = ReachingKind::FractionalFastFixedTime;
+    ///     ReachingLaw::new(kind, p, d(p.mu1(), t)?, d(p.mu2(), t)?)
+    /// };
+    /// let manifold = ManifoldParams::new(2, 0.005, 1.25e-4, &[25], &[13])?;
+    /// let mut c = Fotsmc::new(FotsmcParams::new(core, manifold, law(5e-5)?)?);
+    /// // at rest at 14 µm holding 6 V (where the model needs 5) on a still reference, ideal
+    /// // sensing: the law sits at s = 0, the TDE carries the static disturbance b0 u - a0 y
+    /// // and the command holds
+    /// let op = OperatingPoint { y: 1.4e-5, u: 6.0 };
+    /// assert_eq!(c.reset(op), Ok(()));
+    /// let r = [op.y, 0.0, 0.0];
+    /// for _ in 0..20 {
+    ///     let u = c.step(&StepInput {
+    ///         reference: &r,
+    ///         y: op.y,
+    ///         reference_ahead: Some(&r),
+    ///         derivatives: Some(&r),
+    ///     });
+    ///     assert!((u - op.u).abs() < 1e-12, "{u}");
+    /// }
+    /// let want = 2.8e-6 * op.u - 1.0 * op.y;
+    /// assert!((c.disturbance_estimate() - want).abs() < 1e-12 * want);
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(p: FotsmcParams) -> Self {
         Self {
             manifold: p.manifold,

@@ -27,6 +27,18 @@ pub struct Jet {
 
 impl Jet {
     /// From `d[k] = f^(k)` (at most [`JET_CAPACITY`] entries are used).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::smc::jet::Jet;
+    ///
+    /// // sin about 0: sin, cos, -sin, -cos = 0, 1, 0, -1; its square has (sin^2)'' = 2 cos(2t) = 2
+    /// let sin = Jet::from_derivatives(&[0.0, 1.0, 0.0, -1.0]);
+    /// assert_eq!(sin.coefficients(), &[0.0, 1.0, 0.0, -1.0 / 6.0]);
+    /// let sq = sin.mul(&sin);
+    /// assert_eq!([sq.value(), sq.derivative(1), sq.derivative(2)], [0.0, 0.0, 2.0]);
+    /// ```
     pub fn from_derivatives(d: &[f64]) -> Self {
         let len = d.len().min(JET_CAPACITY);
         let mut c = [0.0; JET_CAPACITY];
@@ -119,6 +131,17 @@ impl Jet {
     }
 
     /// From raw normalised coefficients `c_k = f^(k)/k!`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::smc::jet::Jet;
+    ///
+    /// // 1 + 2t + 3t^2: f'' = 2! 3 = 6, and its time derivative is 2 + 6t
+    /// let f = Jet::from_coefficients(&[1.0, 2.0, 3.0]);
+    /// assert_eq!((f.len(), f.derivative(2)), (3, 6.0));
+    /// assert_eq!(f.d().coefficients(), &[2.0, 6.0]);
+    /// ```
     pub fn from_coefficients(c: &[f64]) -> Self {
         let len = c.len().min(JET_CAPACITY);
         let mut out = [0.0; JET_CAPACITY];

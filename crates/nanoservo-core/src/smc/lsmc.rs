@@ -30,6 +30,32 @@ pub struct LsmcLaw {
 impl LsmcParams {
     /// `beta` (s) as for the manifold; `k_linear` (1/s) and `k_switch` (position unit per
     /// second, see [`SmcCoreParams::with_position_unit`]) as printed.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::smc::design_model::DesignModel;
+    /// use nanoservo_core::smc::{LsmcParams, Sensing, SmcCoreParams};
+    /// use nanoservo_core::{OutputLimits, ParamError};
+    ///
+    /// // order 2 in µm, ideal sensing, one sample of delay
+    /// let design = DesignModel::new(2, 4500.0, &[1.0, 0.016], 2.8e-6, &[], 5e-5)?;
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let core = SmcCoreParams::new(design, limits, Sensing::Ideal, 1, None)?;
+    /// let core = core.with_position_unit(1e-6)?;
+    /// let p = LsmcParams::new(core, 2e-4, 2.0, 0.05)?;
+    /// let law = p.law();
+    /// assert_eq!((law.beta(), law.k_linear(), law.k_switch()), (2e-4, 2.0, 0.05));
+    /// assert!(matches!(
+    ///     LsmcParams::new(core, 0.0, 2.0, 0.05),
+    ///     Err(ParamError::NonPositive { name: "beta", .. })
+    /// ));
+    /// assert!(matches!(
+    ///     LsmcParams::new(core, 2e-4, -2.0, 0.05),
+    ///     Err(ParamError::OutOfRange { name: "k_linear", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(
         core: SmcCoreParams,
         beta: f64,
@@ -96,6 +122,39 @@ pub struct Lsmc {
 
 impl Lsmc {
     /// Controller at rest.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::smc::design_model::DesignModel;
+    /// use nanoservo_core::smc::{Lsmc, LsmcParams, Sensing, SmcCoreParams};
+    /// use nanoservo_core::{Controller, OperatingPoint, OutputLimits, StepInput};
+    ///
+    /// // order 2 in µm, ideal sensing, one sample of delay
+    /// let design = DesignModel::new(2, 4500.0, &[1.0, 0.016], 2.8e-6, &[], 5e-5)?;
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let core = SmcCoreParams::new(design, limits, Sensing::Ideal, 1, None)?;
+    /// let core = core.with_position_unit(1e-6)?;
+    /// let mut c = Lsmc::new(LsmcParams::new(core, 2e-4, 2.0, 0.05)?);
+    /// // at rest at 14 µm holding 6 V (where the model needs 5) on a still reference, ideal
+    /// // sensing: the law sits at s = 0, the TDE carries the static disturbance b0 u - a0 y
+    /// // and the command holds
+    /// let op = OperatingPoint { y: 1.4e-5, u: 6.0 };
+    /// assert_eq!(c.reset(op), Ok(()));
+    /// let r = [op.y, 0.0, 0.0];
+    /// for _ in 0..20 {
+    ///     let u = c.step(&StepInput {
+    ///         reference: &r,
+    ///         y: op.y,
+    ///         reference_ahead: Some(&r),
+    ///         derivatives: Some(&r),
+    ///     });
+    ///     assert!((u - op.u).abs() < 1e-12, "{u}");
+    /// }
+    /// let want = 2.8e-6 * op.u - 1.0 * op.y;
+    /// assert!((c.disturbance_estimate() - want).abs() < 1e-12 * want);
+    /// # Ok::<(), nanoservo_core::ParamError>(())
+    /// ```
     pub fn new(p: LsmcParams) -> Self {
         Self {
             law: p.law,

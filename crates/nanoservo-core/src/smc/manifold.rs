@@ -74,6 +74,27 @@ impl ManifoldParams {
     /// Design order `2 <= n <= 10`; `alpha > 0`; `beta > 0` (s); exponents `p_j/q_j`,
     /// `j = 0..n-2`, with `p_j`, `q_j` odd and `p_j/q_j > n - 1 - j` (non-singularity: the
     /// `(n-1-j)`-th derivative of `sig(s_j)^{p_j/q_j}` stays finite at `s_j = 0`).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::smc::manifold::ManifoldParams;
+    ///
+    /// let m = ManifoldParams::new(2, 0.005, 1.25e-4, &[25], &[13])?;
+    /// assert_eq!((m.order(), m.exponents()), (2, &[25.0 / 13.0][..]));
+    /// assert_eq!(m.exponent_ratios(), &[[25, 13]]);
+    /// // p_0/q_0 must exceed n - 1 = 1 (non-singular), and both must be odd
+    /// assert!(matches!(
+    ///     ManifoldParams::new(2, 0.005, 1.25e-4, &[13], &[13]),
+    ///     Err(ParamError::Constraint { name: "p", .. })
+    /// ));
+    /// assert!(matches!(
+    ///     ManifoldParams::new(2, 0.005, 1.25e-4, &[25], &[12]),
+    ///     Err(ParamError::Constraint { name: "q", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(n: usize, alpha: f64, beta: f64, p: &[u32], q: &[u32]) -> Result<Self, ParamError> {
         if !(2..=MAX_ORDER).contains(&n) {
             return Err(ParamError::OutOfRange {

@@ -49,6 +49,38 @@ impl ObserverParams {
     /// `ȳ^(k) = deriv[k] z`, row n including the applied input and the disturbance),
     /// `rest_per_input`, `rest_per_disturbance` (equilibria per unit input and per unit
     /// disturbance), `disturbance` (row reading the disturbance estimate in V̄ units).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::smc::observer::{Matrix, ObserverParams};
+    ///
+    /// // order 2: states y, y' and the disturbance; y'' = -y - 0.016 y' + disturbance
+    /// let phi = [0.9, 0.1, 0.0, -0.1, 0.9, 0.1, 0.0, 0.0, 1.0];
+    /// let deriv = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, -0.016, 1.0];
+    /// let observer = |phi: &[f64], deriv: Matrix<'_>| {
+    ///     let square = Matrix { rows: 3, cols: 3, data: phi };
+    ///     let (gamma, c, gain) = ([0.0, 0.1, 0.0], [1.0, 0.0, 0.0], [0.5, 0.2, 0.1]);
+    ///     let (rest_u, rest_d, disturbance) = ([0.5, 0.0, 0.0], [1.0, 0.0, 1.0], [0.0, 0.0, 1.0]);
+    ///     ObserverParams::new(2, square, &gamma, &c, &gain, deriv, &rest_u, &rest_d, &disturbance)
+    /// };
+    /// let p = observer(&phi, Matrix { rows: 3, cols: 3, data: &deriv })?;
+    /// assert_eq!((p.dim(), p.order()), (3, 2));
+    /// // deriv needs n + 1 rows; a NaN is refused by name
+    /// let short = Matrix { rows: 2, cols: 3, data: &deriv[..6] };
+    /// assert!(matches!(
+    ///     observer(&phi, short),
+    ///     Err(ParamError::Constraint { name: "observer", .. })
+    /// ));
+    /// let mut bad = phi;
+    /// bad[4] = f64::NAN;
+    /// assert!(matches!(
+    ///     observer(&bad, Matrix { rows: 3, cols: 3, data: &deriv }),
+    ///     Err(ParamError::NonFinite { name: "observer.phi", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         n: usize,
@@ -225,6 +257,31 @@ impl Default for Observer {
 
 impl Observer {
     /// At zero.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::smc::observer::{Matrix, Observer, ObserverParams};
+    ///
+    /// // order 2: states y, y' and the disturbance; y'' = -y - 0.016 y' + disturbance
+    /// let phi = [0.9, 0.1, 0.0, -0.1, 0.9, 0.1, 0.0, 0.0, 1.0];
+    /// let deriv = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, -0.016, 1.0];
+    /// let observer = |phi: &[f64], deriv: Matrix<'_>| {
+    ///     let square = Matrix { rows: 3, cols: 3, data: phi };
+    ///     let (gamma, c, gain) = ([0.0, 0.1, 0.0], [1.0, 0.0, 0.0], [0.5, 0.2, 0.1]);
+    ///     let (rest_u, rest_d, disturbance) = ([0.5, 0.0, 0.0], [1.0, 0.0, 1.0], [0.0, 0.0, 1.0]);
+    ///     ObserverParams::new(2, square, &gamma, &c, &gain, deriv, &rest_u, &rest_d, &disturbance)
+    /// };
+    /// let p = observer(&phi, Matrix { rows: 3, cols: 3, data: &deriv })?;
+    /// let mut o = Observer::new();
+    /// assert!(o.state().iter().all(|&v| v == 0.0));
+    /// // settled at input 2 and position 3: the disturbance state takes up the mismatch
+    /// // 3 - 0.5 * 2
+    /// assert!(o.settle(&p, 2.0, 3.0));
+    /// assert_eq!(o.state()[..3], [3.0, 0.0, 2.0]);
+    /// assert_eq!(o.disturbance(&p), 2.0);
+    /// # Ok::<(), nanoservo_core::ParamError>(())
+    /// ```
     pub fn new() -> Self {
         Self {
             z: [[0.0; MAX_OBSERVER_DIM]; 2],

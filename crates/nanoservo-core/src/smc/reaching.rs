@@ -71,6 +71,28 @@ impl ReachingParams {
     /// law) and `phi3 >= 0` (eq. 26 only); `mu1 = [even, odd]` in `(0, 1)`,
     /// `mu2 = [even, odd]` in `(0, 1/2)`; `lambda = [λ1, λ2, λ3, λ4]` odd with `λ1/λ2 > 1` and
     /// `0 < λ3/λ4 < 1/2`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::smc::reaching::ReachingParams;
+    ///
+    /// // the paper's: phi1 = 820, phi2 = 40, mu1 = 6/115, mu2 = 4/115, lambda = 5/3, 3/7
+    /// let p = ReachingParams::new(820.0, 40.0, 0.0, [6, 115], [4, 115], [5, 3, 3, 7])?;
+    /// assert_eq!((p.mu1(), p.mu2()), (6.0 / 115.0, 4.0 / 115.0));
+    /// assert_eq!((p.lambda12(), p.lambda34()), (5.0 / 3.0, 3.0 / 7.0));
+    /// // mu is an even over an odd integer; mu2 below 1/2
+    /// assert!(matches!(
+    ///     ReachingParams::new(820.0, 40.0, 0.0, [5, 115], [4, 115], [5, 3, 3, 7]),
+    ///     Err(ParamError::Constraint { name: "mu1", .. })
+    /// ));
+    /// assert!(matches!(
+    ///     ReachingParams::new(820.0, 40.0, 0.0, [6, 115], [60, 115], [5, 3, 3, 7]),
+    ///     Err(ParamError::OutOfRange { name: "mu2", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(
         phi1: f64,
         phi2: f64,
@@ -215,6 +237,27 @@ pub struct ReachingLaw {
 impl ReachingLaw {
     /// `d_mu1`, `d_mu2`: the Oustaloup operators for `D^-μ1`, `D^-μ2` (their orders must be
     /// `-μ1`, `-μ2`; they are used by the fractional law only).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::filter::OustaloupParams;
+    /// use nanoservo_core::smc::reaching::{ReachingKind, ReachingLaw, ReachingParams};
+    ///
+    /// let p = ReachingParams::new(820.0, 40.0, 0.0, [6, 115], [4, 115], [5, 3, 3, 7])?;
+    /// let d = |mu: f64| OustaloupParams::new(-mu, 1.0, 2000.0, 4, 5e-5);
+    /// // eq. (26) at s = 1: every sig(1, r) is 1, so ds/dt = -(phi1 + phi2 + phi3)
+    /// let mut law = ReachingLaw::new(ReachingKind::FiniteTime, p, d(p.mu1())?, d(p.mu2())?)?;
+    /// assert_eq!(law.rate(1.0), -(820.0 + 40.0));
+    /// assert_eq!(law.sample_period_s(), 5e-5);
+    /// // the operators must be D^-mu1 and D^-mu2, in that order
+    /// assert!(matches!(
+    ///     ReachingLaw::new(ReachingKind::FiniteTime, p, d(p.mu2())?, d(p.mu1())?),
+    ///     Err(ParamError::Constraint { name: "mu1", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(
         kind: ReachingKind,
         p: ReachingParams,
