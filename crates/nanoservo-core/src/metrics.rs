@@ -39,6 +39,23 @@ impl Default for ErrorAccumulator {
 
 impl ErrorAccumulator {
     /// Empty window.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::metrics::ErrorAccumulator;
+    ///
+    /// let mut acc = ErrorAccumulator::new();
+    /// assert_eq!(acc.finish(), None); // an empty window has no metrics
+    /// // a reference spanning 2, errors of +-0.1: eq. (57) and (58) give 5 % each
+    /// for (k, y_d) in [-1.0, 1.0, -1.0, 1.0].into_iter().enumerate() {
+    ///     let e = if k % 2 == 0 { 0.1 } else { -0.1 };
+    ///     acc.push(y_d, y_d + e);
+    /// }
+    /// let m = acc.finish().unwrap();
+    /// assert_eq!((m.range, m.samples), (2.0, 4));
+    /// assert!((m.rms_pct - 5.0).abs() < 1e-12 && (m.max_pct - 5.0).abs() < 1e-12);
+    /// ```
     pub const fn new() -> Self {
         Self {
             n: 0,

@@ -89,28 +89,6 @@ impl Triangle {
     /// ));
     /// # Ok::<(), ParamError>(())
     /// ```
-    ///
-    /// # Examples
-    ///
-    /// ```
-    /// use nanoservo_core::ParamError;
-    /// use nanoservo_core::reference::{Reference, RoundedTriangle};
-    ///
-    /// // at 0.5 Hz the peak is at t = 0.5 s: exactly offset + amplitude, at rest
-    /// let r = RoundedTriangle::new(1.4e-5, 2e-6, 0.5, 0.2)?;
-    /// let mut out = [0.0; 2];
-    /// r.eval(0.5, &mut out);
-    /// assert_eq!(out[0], 1.4e-5 + 2e-6);
-    /// assert!(out[1].abs() < 1e-18, "{}", out[1]);
-    /// // mid-rise, the straight slope is steeper than the sharp triangle's 4 A f
-    /// r.eval(0.0, &mut out);
-    /// assert!(out[1] > 4.0 * 2e-6 * 0.5);
-    /// assert!(matches!(
-    ///     RoundedTriangle::new(1.4e-5, 2e-6, 0.5, 0.0),
-    ///     Err(ParamError::OutOfRange { name: "rounding", .. })
-    /// ));
-    /// # Ok::<(), ParamError>(())
-    /// ```
     pub fn new(offset: f64, amplitude: f64, freq_hz: f64) -> Result<Self, ParamError> {
         Ok(Self(Wave::new(offset, amplitude, freq_hz)?))
     }
@@ -166,28 +144,6 @@ impl Sine {
     /// ));
     /// # Ok::<(), ParamError>(())
     /// ```
-    ///
-    /// # Examples
-    ///
-    /// ```
-    /// use nanoservo_core::ParamError;
-    /// use nanoservo_core::reference::{AnyReference, Reference, ReferenceClock, Triangle};
-    ///
-    /// let tri = Triangle::new(1.4e-5, 2e-6, 50.0)?;
-    /// let clock = ReferenceClock::new(AnyReference::Triangle(tri), 5e-5, 1)?;
-    /// let (mut now, mut ahead) = ([0.0; 2], [0.0; 2]);
-    /// clock.fill(7, &mut now, &mut ahead);
-    /// // sample 7 and one sample later, on the clock's arithmetic t = k T
-    /// let (mut want_now, mut want_ahead) = ([0.0; 2], [0.0; 2]);
-    /// tri.eval(7.0 * 5e-5, &mut want_now);
-    /// tri.eval(7.0 * 5e-5 + 5e-5, &mut want_ahead);
-    /// assert_eq!((now, ahead), (want_now, want_ahead));
-    /// assert!(matches!(
-    ///     ReferenceClock::new(AnyReference::Triangle(tri), 0.0, 1),
-    ///     Err(ParamError::NonPositive { name: "sample_period_s", .. })
-    /// ));
-    /// # Ok::<(), ParamError>(())
-    /// ```
     pub fn new(offset: f64, amplitude: f64, freq_hz: f64) -> Result<Self, ParamError> {
         Ok(Self(Wave::new(offset, amplitude, freq_hz)?))
     }
@@ -239,6 +195,28 @@ pub struct RoundedTriangle {
 
 impl RoundedTriangle {
     /// `offset` (m), `amplitude` (m, peak), `freq_hz` (Hz), `rounding` in `(0, 1]`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::reference::{Reference, RoundedTriangle};
+    ///
+    /// // at 0.5 Hz the peak is at t = 0.5 s: exactly offset + amplitude, at rest
+    /// let r = RoundedTriangle::new(1.4e-5, 2e-6, 0.5, 0.2)?;
+    /// let mut out = [0.0; 2];
+    /// r.eval(0.5, &mut out);
+    /// assert_eq!(out[0], 1.4e-5 + 2e-6);
+    /// assert!(out[1].abs() < 1e-18, "{}", out[1]);
+    /// // mid-rise, the straight slope is steeper than the sharp triangle's 4 A f
+    /// r.eval(0.0, &mut out);
+    /// assert!(out[1] > 4.0 * 2e-6 * 0.5);
+    /// assert!(matches!(
+    ///     RoundedTriangle::new(1.4e-5, 2e-6, 0.5, 0.0),
+    ///     Err(ParamError::OutOfRange { name: "rounding", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(
         offset: f64,
         amplitude: f64,
@@ -388,6 +366,28 @@ impl ReferenceClock {
     ///
     /// # Errors
     /// A non-positive or non-finite period.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::reference::{AnyReference, Reference, ReferenceClock, Triangle};
+    ///
+    /// let tri = Triangle::new(1.4e-5, 2e-6, 50.0)?;
+    /// let clock = ReferenceClock::new(AnyReference::Triangle(tri), 5e-5, 1)?;
+    /// let (mut now, mut ahead) = ([0.0; 2], [0.0; 2]);
+    /// clock.fill(7, &mut now, &mut ahead);
+    /// // sample 7 and one sample later, on the clock's arithmetic t = k T
+    /// let (mut want_now, mut want_ahead) = ([0.0; 2], [0.0; 2]);
+    /// tri.eval(7.0 * 5e-5, &mut want_now);
+    /// tri.eval(7.0 * 5e-5 + 5e-5, &mut want_ahead);
+    /// assert_eq!((now, ahead), (want_now, want_ahead));
+    /// assert!(matches!(
+    ///     ReferenceClock::new(AnyReference::Triangle(tri), 0.0, 1),
+    ///     Err(ParamError::NonPositive { name: "sample_period_s", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(
         wave: AnyReference,
         sample_period_s: f64,

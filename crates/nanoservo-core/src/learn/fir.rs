@@ -31,6 +31,29 @@ impl<const CAP: usize> Fir<CAP> {
     ///
     /// # Errors
     /// No taps, more than `CAP`, a non-finite tap, or an offset beyond ±2^20 samples.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::learn::Fir;
+    ///
+    /// // a three-tap average centred on the sample: unit gain at DC, none at Nyquist
+    /// let f = Fir::<8>::new(&[0.25, 0.5, 0.25], -1)?;
+    /// assert_eq!((f.first(), f.last()), (-1, 1));
+    /// assert_eq!(f.response(0.0), (1.0, 0.0));
+    /// assert!(f.response(core::f64::consts::PI).0.abs() < 1e-16);
+    /// // more taps than the capacity, a NaN tap: refused by name
+    /// assert!(matches!(
+    ///     Fir::<2>::new(&[0.25, 0.5, 0.25], -1),
+    ///     Err(ParamError::OutOfRange { name: "fir_taps", .. })
+    /// ));
+    /// assert!(matches!(
+    ///     Fir::<8>::new(&[f64::NAN], 0),
+    ///     Err(ParamError::NonFinite { name: "fir_tap", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(taps: &[f64], first: i32) -> Result<Self, ParamError> {
         if taps.is_empty() || taps.len() > CAP {
             return Err(count_error("fir_taps", taps.len(), 1, CAP));
@@ -60,6 +83,20 @@ impl<const CAP: usize> Fir<CAP> {
     ///
     /// # Errors
     /// As [`Fir::new`], with `2 half.len() - 1` taps.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::learn::Fir;
+    ///
+    /// let q = Fir::<8>::zero_phase(&[0.5, 0.25])?;
+    /// assert_eq!((q.taps(), q.first()), (&[0.25, 0.5, 0.25][..], -1));
+    /// // symmetric about offset 0: a real response, 0.5 + 0.5 cos w, at every frequency
+    /// let (re, im) = q.response(1.0);
+    /// assert_eq!(im, 0.0);
+    /// assert!((re - (0.5 + 0.5 * 1.0f64.cos())).abs() < 1e-15);
+    /// # Ok::<(), nanoservo_core::ParamError>(())
+    /// ```
     pub fn zero_phase(half: &[f64]) -> Result<Self, ParamError> {
         let m = half.len();
         if m == 0 || 2 * m - 1 > CAP {
@@ -74,6 +111,16 @@ impl<const CAP: usize> Fir<CAP> {
     }
 
     /// The identity (`y[k] = x[k]`): no Q-filtering.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::learn::Fir;
+    ///
+    /// let q = Fir::<4>::identity();
+    /// assert_eq!((q.taps(), q.first()), (&[1.0][..], 0));
+    /// assert_eq!(q.response(0.7), (1.0, 0.0));
+    /// ```
     pub fn identity() -> Self {
         Self::new(&[1.0], 0).expect("one finite tap")
     }
@@ -82,6 +129,19 @@ impl<const CAP: usize> Fir<CAP> {
     ///
     /// # Errors
     /// A non-finite gain.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::learn::Fir;
+    ///
+    /// // gain 0.3 two samples ahead: a phase lead of 2 w at every frequency w
+    /// let l = Fir::<4>::p_type(0.3, 2)?;
+    /// let (re, im) = l.response(0.1);
+    /// assert!((re.hypot(im) - 0.3).abs() < 1e-15);
+    /// assert!((im.atan2(re) - 0.2).abs() < 1e-12);
+    /// # Ok::<(), nanoservo_core::ParamError>(())
+    /// ```
     pub fn p_type(gain: f64, lead: i32) -> Result<Self, ParamError> {
         Self::new(&[gain], lead)
     }
@@ -90,6 +150,18 @@ impl<const CAP: usize> Fir<CAP> {
     ///
     /// # Errors
     /// A non-finite gain.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::learn::Fir;
+    ///
+    /// // kp x[k+1] + kd (x[k+1] - x[k]): the taps -kd at offset 0 and kp + kd at offset 1
+    /// let l = Fir::<4>::pd_type(2.0, 0.5, 1)?;
+    /// assert_eq!((l.taps(), l.first()), (&[-0.5, 2.5][..], 0));
+    /// assert_eq!(l.response(0.0), (2.0, 0.0)); // the difference has no static gain
+    /// # Ok::<(), nanoservo_core::ParamError>(())
+    /// ```
     pub fn pd_type(kp: f64, kd: f64, lead: i32) -> Result<Self, ParamError> {
         Self::new(&[-kd, kp + kd], lead - 1)
     }

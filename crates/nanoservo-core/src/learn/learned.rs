@@ -27,6 +27,29 @@ pub struct Learned<C, const CAP: usize = MAX_PERIOD> {
 impl<C: Controller, const CAP: usize> Learned<C, CAP> {
     /// `controller` (at rest) with a learner of parameters `p`, the sum clamped to `limits`
     /// (the actuator's command range).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::learn::{Fir, LearnForm, Learned, LearnerParams};
+    /// use nanoservo_core::linear::{Pid, PidParams};
+    /// use nanoservo_core::{Controller, OperatingPoint, OutputLimits, StepInput};
+    ///
+    /// // a P controller (0.2 sensor V of error: 0.3 V) and P-type learning (1e5 V/m, period 4)
+    /// let limits = OutputLimits::new(-100.0, 100.0)?;
+    /// let pid = Pid::new(PidParams::new(1.5, 0.0, 0.0, 5000.0, 5e-5, 2e5, limits)?);
+    /// let l = Fir::<8>::p_type(1e5, 0)?;
+    /// let ilc = LearnForm::Ilc { iterations: 0 };
+    /// let p = LearnerParams::<8>::new(4, 0, ilc, Fir::identity(), &l, 1.0)?;
+    /// let mut c = Learned::new(pid, p, limits);
+    /// assert_eq!(c.reset(OperatingPoint { y: 0.0, u: 0.0 }), Ok(()));
+    /// let r = [1e-6]; // e = y - r = -1 µm
+    /// let u: Vec<f64> = (0..8).map(|_| c.step(&StepInput::new(&r, 0.0))).collect();
+    /// // trial 0 is the controller's command alone; trial 1 adds f = -1e5 e = 0.1 V
+    /// assert!(u[..4].iter().all(|&u| (u - 0.3).abs() < 1e-12), "{u:?}");
+    /// assert!(u[4..].iter().all(|&u| (u - 0.4).abs() < 1e-12), "{u:?}");
+    /// # Ok::<(), nanoservo_core::ParamError>(())
+    /// ```
     pub fn new(controller: C, p: LearnerParams<CAP>, limits: OutputLimits) -> Self {
         Self {
             controller,

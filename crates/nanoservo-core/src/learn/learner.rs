@@ -63,6 +63,32 @@ impl<const CAP: usize> LearnerParams<CAP> {
     /// A period outside `2..=CAP`, a non-positive bound, or (repetitive control) filters that
     /// reach beyond the stored history: the update `Q L` must fit `CAP` taps, look ahead at
     /// most one period (`last <= N` for `QL`, `< N` for `Q`) and look back at most `N` more.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::learn::{Fir, LearnForm, LearnerParams};
+    ///
+    /// // ILC applies Q and L circularly over the period: the update filter is Q L (taps at
+    /// // offsets -1..=1 shifted one ahead), over the period's 8 samples
+    /// let (q, l) = (Fir::zero_phase(&[0.5, 0.25])?, Fir::<16>::p_type(2.0, 1)?);
+    /// let p = LearnerParams::<16>::new(8, 1, LearnForm::Ilc { iterations: 3 }, q, &l, 1.0)?;
+    /// let h = p.update_filter();
+    /// assert_eq!((h.taps(), h.first()), (&[0.5, 1.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0][..], 0));
+    /// assert_eq!((p.period(), p.start_period(), p.f_max()), (8, 1, 1.0));
+    /// // a period beyond the capacity, a bound that is not positive: refused by name
+    /// let form = LearnForm::Rc;
+    /// assert!(matches!(
+    ///     LearnerParams::<16>::new(17, 0, form, q, &l, 1.0),
+    ///     Err(ParamError::OutOfRange { name: "period_samples", .. })
+    /// ));
+    /// assert!(matches!(
+    ///     LearnerParams::<16>::new(8, 0, form, q, &l, 0.0),
+    ///     Err(ParamError::NonPositive { name: "f_max", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(
         period: usize,
         start_period: u32,
@@ -84,6 +110,28 @@ impl<const CAP: usize> LearnerParams<CAP> {
     ///
     /// # Errors
     /// As [`LearnerParams::new`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::learn::{Fir, LearnForm, LearnerParams};
+    ///
+    /// // what LearnerParams::new computes, given directly: the same parameters
+    /// let (q, l) = (Fir::zero_phase(&[0.5, 0.25])?, Fir::<16>::p_type(0.5, 1)?);
+    /// let form = LearnForm::Ilc { iterations: 0 };
+    /// let p = LearnerParams::<16>::new(8, 0, form, q, &l, 1.0)?;
+    /// let same = LearnerParams::<16>::with_update_filter(8, 0, form, q, *p.update_filter(), 1.0)?;
+    /// assert_eq!(same, p);
+    /// // repetitive control looks ahead at most one period: QL reaching 9 samples ahead of 8 is
+    /// // refused
+    /// let ahead = Fir::<16>::p_type(0.5, 9)?;
+    /// assert!(matches!(
+    ///     LearnerParams::<16>::with_update_filter(8, 0, LearnForm::Rc, q, ahead, 1.0),
+    ///     Err(ParamError::Constraint { name: "learning_filter", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn with_update_filter(
         period: usize,
         start_period: u32,
@@ -192,6 +240,25 @@ struct Acc {
 
 impl<const CAP: usize> Learner<CAP> {
     /// At rest: no feedforward learned, period 0 about to start.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::learn::{Fir, LearnForm, Learner, LearnerParams};
+    ///
+    /// // P-type ILC, f_{j+1} = f_j - 0.5 e_j, a period of 4 samples, learning from the start
+    /// let l = Fir::<8>::p_type(0.5, 0)?;
+    /// let ilc = LearnForm::Ilc { iterations: 0 };
+    /// let p = LearnerParams::<8>::new(4, 0, ilc, Fir::identity(), &l, 10.0)?;
+    /// let mut learner = Learner::new(p);
+    /// assert_eq!(learner.iteration(), Some(0));
+    /// // trial 0 only records the error; trial 1 applies -0.5 of it, sample by sample
+    /// let trial0: Vec<f64> = (0..4).map(|_| learner.step(1.0)).collect();
+    /// let trial1: Vec<f64> = (0..4).map(|_| learner.step(1.0)).collect();
+    /// assert_eq!((trial0, trial1), (vec![0.0; 4], vec![-0.5; 4]));
+    /// assert_eq!((learner.iteration(), learner.fault()), (Some(2), None));
+    /// # Ok::<(), nanoservo_core::ParamError>(())
+    /// ```
     pub fn new(p: LearnerParams<CAP>) -> Self {
         Self {
             ring: ring_len(p.period, &p.q, &p.h),
