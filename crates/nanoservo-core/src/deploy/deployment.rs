@@ -188,6 +188,24 @@ impl<C: Deployable> DeployedLoop<C> {
     /// A frame error (too short, bad magic, unsupported version, length mismatch, bad
     /// checksum), a payload error (truncated, undefined tag, trailing bytes), or any check of
     /// the controllers' constructors and [`Deployment::new`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::deploy::{Deployment, LoadError};
+    ///
+    /// // (a round trip is the example of DeployedLoop) any slice gives a typed error, never a panic
+    /// assert_eq!(Deployment::from_bytes(&[]).unwrap_err(), LoadError::TooShort { len: 0 });
+    /// let mut junk = [0u8; 64];
+    /// junk[..4].copy_from_slice(b"NSVX");
+    /// assert_eq!(Deployment::from_bytes(&junk).unwrap_err(), LoadError::BadMagic);
+    /// junk[..4].copy_from_slice(b"NSVC");
+    /// junk[4] = 9; // format version 9
+    /// assert!(matches!(
+    ///     Deployment::from_bytes(&junk),
+    ///     Err(LoadError::UnsupportedVersion { found: 9, .. })
+    /// ));
+    /// ```
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, LoadError> {
         let (controller, spec) = C::read_image(bytes)?;
         Self::new(controller, spec)
