@@ -16,15 +16,17 @@
 //! | [`bouc_wen`] | eq. (2), Fig. 3 (inverse compensation) |
 //! | [`reference`](mod@reference) | section 5.3 (triangle), plus sine and rounded triangle |
 //! | [`filter`] | biquads; Oustaloup / Grünwald-Letnikov `D^-μ` (eq. 23-25) |
-//! | [`linear`] | section 5.3 benchmarks (PID, PPF+I) and the notch-PID |
+//! | [`linear`] | section 5.3 benchmarks (PID, PPF+I); beyond it, the notch-PID and IRC (integral resonant control) |
 //! | [`smc`] | eq. (12), (19)-(33), (49)-(56): the proposed controller and the LSMC |
 //! | [`metrics`] | eq. (57), (58) |
 //! | [`any_controller`], [`deploy`] | any controller by value; the export image and the loop around a deployed controller |
 //! | [`recorder`], [`chirp`] | on-target tools: a ring-buffer data recorder, a swept-sine generator |
 //! | [`learn`] | beyond the paper: learned feedforward (ILC, repetitive control) on any controller |
+//! | [`limits`] | every capacity (`MAX_ORDER`, ...): what it bounds, why, its memory |
 //!
-//! Modules depend one way: `error` → `controller`, `filter`, `bouc_wen`, `reference`,
-//! `chirp` → `linear`, `smc`, `learn` → `any_controller` → `deploy` → `recorder`.
+//! Modules depend one way: `error`, `limits` → `controller`, `filter`, `bouc_wen`, `reference`,
+//! `chirp` → `codec` (the export image's byte reader and writer, private) → `linear`, `smc`,
+//! `learn` → `any_controller` → `deploy` → `recorder`.
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -37,11 +39,13 @@ extern crate std;
 pub mod any_controller;
 pub mod bouc_wen;
 pub mod chirp;
+mod codec;
 pub mod controller;
 pub mod deploy;
 pub mod error;
 pub mod filter;
 pub mod learn;
+pub mod limits;
 pub mod linear;
 pub mod metrics;
 pub mod recorder;

@@ -4,10 +4,10 @@
 //! export` writes, what the firmware and the C ABI load and step with one sensor reading per
 //! sample.
 
-use super::codec::{EncodeError, LoadError};
 use super::deployable::Deployable;
 use super::loop_spec::LoopSpec;
 use crate::any_controller::AnyController;
+use crate::codec::{EncodeError, LoadError};
 use crate::controller::{Fault, StepInput};
 use crate::learn::{Learned, MAX_PERIOD};
 use crate::reference::{REFERENCE_DERIVATIVES, ReferenceClock};
@@ -96,6 +96,37 @@ impl<C: Deployable> DeployedLoop<C> {
     /// sensitivity than the loop, or needs more derivatives than a reference holds;
     /// [`LoadError::Param`] for a non-positive period or sensitivity; [`LoadError::Reset`] if
     /// the controller refuses the operating point.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::deploy::{Deployment, LoadError, LoopSpec};
+    /// use nanoservo_core::linear::{Pid, PidParams};
+    /// use nanoservo_core::reference::{AnyReference, Triangle};
+    /// use nanoservo_core::{AnyController, OperatingPoint, OutputLimits};
+    ///
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let pid = |t| PidParams::new(1.5, 6500.0, 5e-4, 2000.0, t, 2e5, limits);
+    /// let spec = LoopSpec {
+    ///     sample_period_s: 5e-5,
+    ///     sensor_v_per_m: 2e5,
+    ///     limits,
+    ///     operating_point: OperatingPoint { y: 1.4e-5, u: 5.0 },
+    ///     reference: AnyReference::Triangle(Triangle::new(1.4e-5, 2e-6, 50.0)?),
+    ///     ahead_samples: 1,
+    /// };
+    /// let mut d = Deployment::new(AnyController::Pid(Pid::new(pid(5e-5)?)), spec)?;
+    /// // reset at the operating point: the first command holds it
+    /// assert_eq!(d.steps(), 0);
+    /// assert!((d.step(1.4e-5 * 2e5, None).u_v - 5.0).abs() < 1e-9);
+    /// // a controller discretised at 10 kHz does not run in a 20 kHz loop
+    /// let slow = AnyController::Pid(Pid::new(pid(1e-4)?));
+    /// assert!(matches!(
+    ///     Deployment::new(slow, spec),
+    ///     Err(LoadError::Inconsistent { .. })
+    /// ));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(controller: C, spec: LoopSpec) -> Result<Self, LoadError> {
         if controller.command_limits() != spec.limits {
             return Err(LoadError::Inconsistent {
@@ -157,6 +188,24 @@ impl<C: Deployable> DeployedLoop<C> {
     /// A frame error (too short, bad magic, unsupported version, length mismatch, bad
     /// checksum), a payload error (truncated, undefined tag, trailing bytes), or any check of
     /// the controllers' constructors and [`Deployment::new`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::deploy::{Deployment, LoadError};
+    ///
+    /// // (a round trip is the example of DeployedLoop) any slice gives a typed error, never a panic
+    /// assert_eq!(Deployment::from_bytes(&[]).unwrap_err(), LoadError::TooShort { len: 0 });
+    /// let mut junk = [0u8; 64];
+    /// junk[..4].copy_from_slice(b"NSVX");
+    /// assert_eq!(Deployment::from_bytes(&junk).unwrap_err(), LoadError::BadMagic);
+    /// junk[..4].copy_from_slice(b"NSVC");
+    /// junk[4] = 9; // format version 9
+    /// assert!(matches!(
+    ///     Deployment::from_bytes(&junk),
+    ///     Err(LoadError::UnsupportedVersion { found: 9, .. })
+    /// ));
+    /// ```
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, LoadError> {
         let (controller, spec) = C::read_image(bytes)?;
         Self::new(controller, spec)

@@ -18,6 +18,7 @@
 //!
 //! A step is computed aside and committed only when everything it produced is finite.
 
+use crate::codec::{LoadError, LoopContext, Reader, Writer};
 use crate::controller::{
     Controller, Fault, FaultLatch, OperatingPoint, OutputLimits, StepInput, all_finite, clamp,
     finite_op, position_input,
@@ -48,6 +49,26 @@ impl PpfIParams {
     /// # Errors
     /// A negative `ki`, a non-positive period or sensitivity, a PPF denominator without
     /// positive coefficients, or a section Tustin refuses.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::linear::PpfIParams;
+    /// use nanoservo_core::{OutputLimits, ParamError};
+    ///
+    /// // the paper's PPF+I: C_PPF = 6.320e7 / (s^2 + 11740 s + 4.855e7), K_I = 1494
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let (num, den) = ([0.0, 0.0, 6.32e7], [1.0, 11740.0, 4.855e7]);
+    /// let p = PpfIParams::new(num, den, 1494.0, 5e-5, 2e5, limits)?;
+    /// // the discretised PPF keeps its static gain n0/d0
+    /// let dc = p.ppf_section().dc_gain();
+    /// assert!((dc - 6.32e7 / 4.855e7).abs() < 1e-9, "{dc}");
+    /// assert!(matches!(
+    ///     PpfIParams::new(num, [1.0, 0.0, 4.855e7], 1494.0, 5e-5, 2e5, limits),
+    ///     Err(ParamError::Constraint { name: "ppf_den", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(
         ppf_num: [f64; 3],
         ppf_den: [f64; 3],
@@ -131,6 +152,28 @@ impl PpfIParams {
     }
 }
 
+/// The export image's PPF+I body (layout on [`Kind`](crate::any_controller::Kind)).
+impl PpfIParams {
+    /// Writes `ppf_num [3] | ppf_den [3] | ki`.
+    pub(crate) fn write_image(&self, w: &mut Writer<'_>) {
+        w.f64s(&self.ppf_num());
+        w.f64s(&self.ppf_den());
+        w.f64(self.ki());
+    }
+
+    /// Reads what [`PpfIParams::write_image`] writes, through [`PpfIParams::new`] in the loop
+    /// `cx`.
+    pub(crate) fn read_image(r: &mut Reader<'_>, cx: &LoopContext) -> Result<Self, LoadError> {
+        let mut num = [0.0; 3];
+        let mut den = [0.0; 3];
+        r.f64s("ppfi.ppf_num", &mut num)?;
+        r.f64s("ppfi.ppf_den", &mut den)?;
+        let ki = r.f64("ppfi.ki")?;
+        let (t, s) = (cx.sample_period_s, cx.sensor_v_per_m);
+        Ok(Self::new(num, den, ki, t, s, cx.limits)?)
+    }
+}
+
 /// PPF+I controller: parameters and state.
 #[derive(Clone, Copy, Debug)]
 pub struct PpfI {
@@ -143,6 +186,25 @@ pub struct PpfI {
 
 impl PpfI {
     /// Controller at rest.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::linear::{PpfI, PpfIParams};
+    /// use nanoservo_core::{Controller, OperatingPoint, OutputLimits, StepInput};
+    ///
+    /// let limits = OutputLimits::new(0.0, 10.0)?;
+    /// let (num, den) = ([0.0, 0.0, 6.32e7], [1.0, 11740.0, 4.855e7]);
+    /// let p = PpfIParams::new(num, den, 1494.0, 5e-5, 2e5, limits)?;
+    /// let mut c = PpfI::new(p);
+    /// // reset at rest at 14 µm and 5 V: on the reference, the command stays at 5 V (bumpless)
+    /// assert_eq!(c.reset(OperatingPoint { y: 1.4e-5, u: 5.0 }), Ok(()));
+    /// for _ in 0..100 {
+    ///     let u = c.step(&StepInput::new(&[1.4e-5], 1.4e-5));
+    ///     assert!((u - 5.0).abs() < 1e-9, "{u}");
+    /// }
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(p: PpfIParams) -> Self {
         Self {
             p,

@@ -14,14 +14,11 @@
 //! half-plane is a typed error here, not a divergence later.
 
 use super::MAX_ORDER;
+use crate::codec::{LoadError, Reader, Writer};
 use crate::error::{ParamError, finite, positive};
 use crate::filter::biquad::{Biquad, BiquadState};
 
-/// Largest number of `1/B` sections (so `m <= 8` zeros).
-pub const MAX_B_SECTIONS: usize = 4;
-
-/// Largest number of zero entries (one per real zero or conjugate pair) of `B`.
-pub const MAX_B_ZEROS: usize = 2 * MAX_B_SECTIONS;
+pub use crate::limits::{MAX_B_SECTIONS, MAX_B_ZEROS};
 
 /// Validated design model (with the zeros it was built from, for export).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -43,6 +40,32 @@ impl DesignModel {
     /// unit command; since `B(0) = b_0`, the static gain is `G(0) = b̄_0/ā_0`); `zeros_bar` the
     /// scaled zeros of `B`, given as `(re, im)` with one entry per real zero and one per
     /// conjugate pair (`im > 0`); `sample_period_s` for the `1/B` sections.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::smc::design_model::DesignModel;
+    ///
+    /// // order 2 in scaled time (w_s = 4500 rad/s), static gain G(0) = b0/a0 = 2.8e-6 m/V
+    /// let m = DesignModel::new(2, 4500.0, &[1.0, 0.016], 2.8e-6, &[], 5e-5)?;
+    /// assert_eq!((m.order(), m.b0_bar() / m.a_bar()[0]), (2, 2.8e-6));
+    /// assert!(m.inverse_b_sections().is_empty());
+    /// // a conjugate pair of zeros: one 1/B section, of unit DC gain
+    /// let z = DesignModel::new(4, 4500.0, &[1.0; 4], 1.0, &[(-0.3, 0.8)], 5e-5)?;
+    /// assert_eq!(z.inverse_b_sections().len(), 1);
+    /// assert!((z.inverse_b_sections()[0].dc_gain() - 1.0).abs() < 1e-12);
+    /// // a zero in the right half-plane (not minimum phase), an order beyond MAX_ORDER: refused
+    /// assert!(matches!(
+    ///     DesignModel::new(2, 4500.0, &[1.0, 0.016], 2.8e-6, &[(0.5, 0.0)], 5e-5),
+    ///     Err(ParamError::Constraint { name: "b_zeros", .. })
+    /// ));
+    /// assert!(matches!(
+    ///     DesignModel::new(11, 4500.0, &[1.0; 11], 2.8e-6, &[], 5e-5),
+    ///     Err(ParamError::OutOfRange { name: "n", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(
         n: usize,
         time_scale: f64,
@@ -51,110 +74,13 @@ impl DesignModel {
         zeros_bar: &[(f64, f64)],
         sample_period_s: f64,
     ) -> Result<Self, ParamError> {
-        if !(2..=MAX_ORDER).contains(&n) {
-            return Err(ParamError::OutOfRange {
-                name: "n",
-                value: n as f64,
-                min: 2.0,
-                max: MAX_ORDER as f64,
-            });
-        }
+        check_order(n)?;
         let ws = positive("time_scale", time_scale)?;
         let t = positive("sample_period_s", sample_period_s)?;
-        if a_bar.len() != n {
-            return Err(ParamError::Constraint {
-                name: "a_bar",
-                requirement: "needs exactly n coefficients a_0..a_{n-1}",
-            });
-        }
-        let mut a = [0.0; MAX_ORDER];
-        for (k, &v) in a_bar.iter().enumerate() {
-            a[k] = finite("a_bar", v)?;
-        }
-        finite("b0_bar", b0_bar)?;
-        if b0_bar == 0.0 {
-            return Err(ParamError::Constraint {
-                name: "b0_bar",
-                requirement: "the static input gain must not be zero",
-            });
-        }
-        // m zeros, m < n
-        let m: usize = zeros_bar
-            .iter()
-            .map(|&(_, im)| if im != 0.0 { 2 } else { 1 })
-            .sum();
-        if m >= n {
-            return Err(ParamError::Constraint {
-                name: "b_zeros",
-                requirement: "B(s) needs fewer zeros than the design order (m < n)",
-            });
-        }
-        if zeros_bar.len() > MAX_B_ZEROS {
-            return Err(ParamError::Constraint {
-                name: "b_zeros",
-                requirement: "at most 8 zeros (4 sections) in B(s)",
-            });
-        }
-        let mut zeros = [(0.0, 0.0); MAX_B_ZEROS];
-        zeros[..zeros_bar.len()].copy_from_slice(zeros_bar);
-        // group real zeros in pairs, pairs alone
-        let mut inv_b = [Biquad::IDENTITY; MAX_B_SECTIONS];
-        let mut len = 0;
-        let mut pending_real: Option<f64> = None;
-        let mut push = |sec: Biquad, len: &mut usize| -> Result<(), ParamError> {
-            if *len == MAX_B_SECTIONS {
-                return Err(ParamError::Constraint {
-                    name: "b_zeros",
-                    requirement: "at most 8 zeros (4 sections) in B(s)",
-                });
-            }
-            inv_b[*len] = sec;
-            *len += 1;
-            Ok(())
-        };
-        for &(re, im) in zeros_bar {
-            finite("b_zeros", re)?;
-            finite("b_zeros", im)?;
-            if re >= 0.0 {
-                return Err(ParamError::Constraint {
-                    name: "b_zeros",
-                    requirement: "B(s) must be minimum phase (every zero in the open left half-plane)",
-                });
-            }
-            if im < 0.0 {
-                return Err(ParamError::Constraint {
-                    name: "b_zeros",
-                    requirement: "give each conjugate pair once, with im > 0",
-                });
-            }
-            if im > 0.0 {
-                // 1/B section: w² / (s² - 2 re s + |z|²) in physical rad/s (unit DC gain)
-                let w2 = (re * re + im * im) * ws * ws;
-                let sec = Biquad::tustin(
-                    [0.0, 0.0, w2],
-                    [1.0, -2.0 * re * ws, w2],
-                    t,
-                    prewarp(libm::sqrt(w2), t),
-                )?;
-                push(sec, &mut len)?;
-            } else if let Some(r0) = pending_real.take() {
-                let (p1, p2) = (-r0 * ws, -re * ws);
-                let sec = Biquad::tustin(
-                    [0.0, 0.0, p1 * p2],
-                    [1.0, p1 + p2, p1 * p2],
-                    t,
-                    prewarp(libm::sqrt(p1 * p2), t),
-                )?;
-                push(sec, &mut len)?;
-            } else {
-                pending_real = Some(re);
-            }
-        }
-        if let Some(r0) = pending_real {
-            let p = -r0 * ws;
-            let sec = Biquad::tustin([0.0, 0.0, p], [0.0, 1.0, p], t, prewarp(p, t))?;
-            push(sec, &mut len)?;
-        }
+        let a = denominator(n, a_bar)?;
+        check_input_gain(b0_bar)?;
+        let zeros = zero_entries(n, zeros_bar)?;
+        let (inv_b, len) = inverse_b(zeros_bar, ws, t)?;
         Ok(Self {
             n,
             time_scale: ws,
@@ -201,6 +127,181 @@ impl DesignModel {
     pub fn sum_a(&self, y_bar: &[f64]) -> f64 {
         self.a[..self.n].iter().zip(y_bar).map(|(a, y)| a * y).sum()
     }
+}
+
+/// The design model's part of the export image's SMC core (layout on
+/// [`Kind`](crate::any_controller::Kind)).
+impl DesignModel {
+    /// Writes `n | time_scale | a_bar [n] | b0_bar | zeros | zeros x (re, im)`.
+    pub(crate) fn write_image(&self, w: &mut Writer<'_>) {
+        w.count(self.order());
+        w.f64(self.time_scale());
+        w.f64s(self.a_bar());
+        w.f64(self.b0_bar());
+        w.count(self.zeros_bar().len());
+        for &(re, im) in self.zeros_bar() {
+            w.f64s(&[re, im]);
+        }
+    }
+
+    /// Reads what [`DesignModel::write_image`] writes, through [`DesignModel::new`] at the
+    /// loop's period `t` (s).
+    pub(crate) fn read_image(r: &mut Reader<'_>, t: f64) -> Result<Self, LoadError> {
+        let n = r.count("design.n", 2, MAX_ORDER)?;
+        let ws = r.f64("design.time_scale")?;
+        let mut a = [0.0; MAX_ORDER];
+        r.f64s("design.a_bar", &mut a[..n])?;
+        let b0 = r.f64("design.b0_bar")?;
+        let m = r.count("design.zeros", 0, MAX_B_ZEROS)?;
+        let mut zeros = [(0.0, 0.0); MAX_B_ZEROS];
+        for z in zeros.iter_mut().take(m) {
+            *z = (r.f64("design.zeros")?, r.f64("design.zeros")?);
+        }
+        Ok(Self::new(n, ws, &a[..n], b0, &zeros[..m], t)?)
+    }
+}
+
+/// `n` in `2..=MAX_ORDER`.
+fn check_order(n: usize) -> Result<(), ParamError> {
+    if !(2..=MAX_ORDER).contains(&n) {
+        return Err(ParamError::OutOfRange {
+            name: "n",
+            value: n as f64,
+            min: 2.0,
+            max: MAX_ORDER as f64,
+        });
+    }
+    Ok(())
+}
+
+/// `ā_0 .. ā_{n-1}`, exactly `n` finite coefficients, in an array of the capacity.
+fn denominator(n: usize, a_bar: &[f64]) -> Result<[f64; MAX_ORDER], ParamError> {
+    if a_bar.len() != n {
+        return Err(ParamError::Constraint {
+            name: "a_bar",
+            requirement: "needs exactly n coefficients a_0..a_{n-1}",
+        });
+    }
+    let mut a = [0.0; MAX_ORDER];
+    for (k, &v) in a_bar.iter().enumerate() {
+        a[k] = finite("a_bar", v)?;
+    }
+    Ok(a)
+}
+
+/// `b̄_0` finite and not zero.
+fn check_input_gain(b0_bar: f64) -> Result<(), ParamError> {
+    finite("b0_bar", b0_bar)?;
+    if b0_bar == 0.0 {
+        return Err(ParamError::Constraint {
+            name: "b0_bar",
+            requirement: "the static input gain must not be zero",
+        });
+    }
+    Ok(())
+}
+
+/// The zero entries as given, fewer zeros than the order (`m < n`, a pair counting two) and
+/// at most [`MAX_B_ZEROS`] entries, in an array of the capacity.
+fn zero_entries(
+    n: usize,
+    zeros_bar: &[(f64, f64)],
+) -> Result<[(f64, f64); MAX_B_ZEROS], ParamError> {
+    // m zeros, m < n
+    let m: usize = zeros_bar
+        .iter()
+        .map(|&(_, im)| if im != 0.0 { 2 } else { 1 })
+        .sum();
+    if m >= n {
+        return Err(ParamError::Constraint {
+            name: "b_zeros",
+            requirement: "B(s) needs fewer zeros than the design order (m < n)",
+        });
+    }
+    if zeros_bar.len() > MAX_B_ZEROS {
+        return Err(ParamError::Constraint {
+            name: "b_zeros",
+            requirement: "at most 8 zeros (4 sections) in B(s)",
+        });
+    }
+    let mut zeros = [(0.0, 0.0); MAX_B_ZEROS];
+    zeros[..zeros_bar.len()].copy_from_slice(zeros_bar);
+    Ok(zeros)
+}
+
+/// The `1/B` cascade (eq. 33) of the scaled zeros `zeros_bar` in physical rad/s (`ws`), each
+/// section with unit DC gain, discretised at `t` by Tustin prewarped at its natural
+/// frequency: real zeros grouped in pairs, conjugate pairs alone, a last odd real zero in a
+/// first-order section. The sections and how many.
+fn inverse_b(
+    zeros_bar: &[(f64, f64)],
+    ws: f64,
+    t: f64,
+) -> Result<([Biquad; MAX_B_SECTIONS], usize), ParamError> {
+    let mut inv_b = [Biquad::IDENTITY; MAX_B_SECTIONS];
+    let mut len = 0;
+    let mut pending_real: Option<f64> = None;
+    let mut push = |sec: Biquad, len: &mut usize| -> Result<(), ParamError> {
+        if *len == MAX_B_SECTIONS {
+            return Err(ParamError::Constraint {
+                name: "b_zeros",
+                requirement: "at most 8 zeros (4 sections) in B(s)",
+            });
+        }
+        inv_b[*len] = sec;
+        *len += 1;
+        Ok(())
+    };
+    for &(re, im) in zeros_bar {
+        check_zero(re, im)?;
+        if im > 0.0 {
+            // 1/B section: w² / (s² - 2 re s + |z|²) in physical rad/s (unit DC gain)
+            let w2 = (re * re + im * im) * ws * ws;
+            let sec = Biquad::tustin(
+                [0.0, 0.0, w2],
+                [1.0, -2.0 * re * ws, w2],
+                t,
+                prewarp(libm::sqrt(w2), t),
+            )?;
+            push(sec, &mut len)?;
+        } else if let Some(r0) = pending_real.take() {
+            let (p1, p2) = (-r0 * ws, -re * ws);
+            let sec = Biquad::tustin(
+                [0.0, 0.0, p1 * p2],
+                [1.0, p1 + p2, p1 * p2],
+                t,
+                prewarp(libm::sqrt(p1 * p2), t),
+            )?;
+            push(sec, &mut len)?;
+        } else {
+            pending_real = Some(re);
+        }
+    }
+    if let Some(r0) = pending_real {
+        let p = -r0 * ws;
+        let sec = Biquad::tustin([0.0, 0.0, p], [0.0, 1.0, p], t, prewarp(p, t))?;
+        push(sec, &mut len)?;
+    }
+    Ok((inv_b, len))
+}
+
+/// A zero entry `(re, im)`: finite, in the open left half-plane, a pair given once (`im > 0`).
+fn check_zero(re: f64, im: f64) -> Result<(), ParamError> {
+    finite("b_zeros", re)?;
+    finite("b_zeros", im)?;
+    if re >= 0.0 {
+        return Err(ParamError::Constraint {
+            name: "b_zeros",
+            requirement: "B(s) must be minimum phase (every zero in the open left half-plane)",
+        });
+    }
+    if im < 0.0 {
+        return Err(ParamError::Constraint {
+            name: "b_zeros",
+            requirement: "give each conjugate pair once, with im > 0",
+        });
+    }
+    Ok(())
 }
 
 /// Prewarp at `w` if it is safely below Nyquist.

@@ -14,6 +14,7 @@
 
 use super::MAX_ORDER;
 use super::jet::sig_pow_into;
+use crate::codec::{LoadError, Reader, Writer};
 use crate::error::{ParamError, positive};
 
 /// Validated manifold parameters (with the exponents' integers, for export).
@@ -73,6 +74,27 @@ impl ManifoldParams {
     /// Design order `2 <= n <= 10`; `alpha > 0`; `beta > 0` (s); exponents `p_j/q_j`,
     /// `j = 0..n-2`, with `p_j`, `q_j` odd and `p_j/q_j > n - 1 - j` (non-singularity: the
     /// `(n-1-j)`-th derivative of `sig(s_j)^{p_j/q_j}` stays finite at `s_j = 0`).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::smc::manifold::ManifoldParams;
+    ///
+    /// let m = ManifoldParams::new(2, 0.005, 1.25e-4, &[25], &[13])?;
+    /// assert_eq!((m.order(), m.exponents()), (2, &[25.0 / 13.0][..]));
+    /// assert_eq!(m.exponent_ratios(), &[[25, 13]]);
+    /// // p_0/q_0 must exceed n - 1 = 1 (non-singular), and both must be odd
+    /// assert!(matches!(
+    ///     ManifoldParams::new(2, 0.005, 1.25e-4, &[13], &[13]),
+    ///     Err(ParamError::Constraint { name: "p", .. })
+    /// ));
+    /// assert!(matches!(
+    ///     ManifoldParams::new(2, 0.005, 1.25e-4, &[25], &[12]),
+    ///     Err(ParamError::Constraint { name: "q", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     pub fn new(n: usize, alpha: f64, beta: f64, p: &[u32], q: &[u32]) -> Result<Self, ParamError> {
         if !(2..=MAX_ORDER).contains(&n) {
             return Err(ParamError::OutOfRange {
@@ -187,6 +209,40 @@ impl ManifoldParams {
             s[j + 1] = f[0];
         }
         (f[1], (0..n - 1).fold(1.0, |g, _| g * beta))
+    }
+}
+
+/// The manifold's part of the export image's body of the proposed controller (layout on
+/// [`Kind`](crate::any_controller::Kind)).
+impl ManifoldParams {
+    /// Writes `alpha | beta | count (n - 1) | p [count] | q [count]`.
+    pub(crate) fn write_image(&self, w: &mut Writer<'_>) {
+        w.f64(self.alpha());
+        w.f64(self.beta());
+        w.count(self.exponent_ratios().len());
+        for pq in self.exponent_ratios() {
+            w.u32(pq[0]);
+        }
+        for pq in self.exponent_ratios() {
+            w.u32(pq[1]);
+        }
+    }
+
+    /// Reads what [`ManifoldParams::write_image`] writes, through [`ManifoldParams::new`] for
+    /// a design of order `n`.
+    pub(crate) fn read_image(r: &mut Reader<'_>, n: usize) -> Result<Self, LoadError> {
+        let alpha = r.f64("manifold.alpha")?;
+        let beta = r.f64("manifold.beta")?;
+        let count = r.count("manifold.exponents", 1, MAX_ORDER - 1)?;
+        let mut p = [0u32; MAX_ORDER - 1];
+        let mut q = [0u32; MAX_ORDER - 1];
+        for v in p.iter_mut().take(count) {
+            *v = r.u32("manifold.p")?;
+        }
+        for v in q.iter_mut().take(count) {
+            *v = r.u32("manifold.q")?;
+        }
+        Ok(Self::new(n, alpha, beta, &p[..count], &q[..count])?)
     }
 }
 

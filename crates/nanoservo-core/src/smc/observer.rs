@@ -8,10 +8,10 @@
 //! command. Fixed-size arrays, no allocation.
 
 use super::MAX_ORDER;
+use crate::codec::{LoadError, Reader, Writer};
 use crate::error::{ParamError, finite};
 
-/// Largest observer dimension (design order 10, disturbance, three delay samples).
-pub const MAX_OBSERVER_DIM: usize = 14;
+pub use crate::limits::MAX_OBSERVER_DIM;
 
 /// Observer matrices (all in scaled time, see [`crate::smc::design_model`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -49,6 +49,38 @@ impl ObserverParams {
     /// `ȳ^(k) = deriv[k] z`, row n including the applied input and the disturbance),
     /// `rest_per_input`, `rest_per_disturbance` (equilibria per unit input and per unit
     /// disturbance), `disturbance` (row reading the disturbance estimate in V̄ units).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::ParamError;
+    /// use nanoservo_core::smc::observer::{Matrix, ObserverParams};
+    ///
+    /// // order 2: states y, y' and the disturbance; y'' = -y - 0.016 y' + disturbance
+    /// let phi = [0.9, 0.1, 0.0, -0.1, 0.9, 0.1, 0.0, 0.0, 1.0];
+    /// let deriv = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, -0.016, 1.0];
+    /// let observer = |phi: &[f64], deriv: Matrix<'_>| {
+    ///     let square = Matrix { rows: 3, cols: 3, data: phi };
+    ///     let (gamma, c, gain) = ([0.0, 0.1, 0.0], [1.0, 0.0, 0.0], [0.5, 0.2, 0.1]);
+    ///     let (rest_u, rest_d, disturbance) = ([0.5, 0.0, 0.0], [1.0, 0.0, 1.0], [0.0, 0.0, 1.0]);
+    ///     ObserverParams::new(2, square, &gamma, &c, &gain, deriv, &rest_u, &rest_d, &disturbance)
+    /// };
+    /// let p = observer(&phi, Matrix { rows: 3, cols: 3, data: &deriv })?;
+    /// assert_eq!((p.dim(), p.order()), (3, 2));
+    /// // deriv needs n + 1 rows; a NaN is refused by name
+    /// let short = Matrix { rows: 2, cols: 3, data: &deriv[..6] };
+    /// assert!(matches!(
+    ///     observer(&phi, short),
+    ///     Err(ParamError::Constraint { name: "observer", .. })
+    /// ));
+    /// let mut bad = phi;
+    /// bad[4] = f64::NAN;
+    /// assert!(matches!(
+    ///     observer(&bad, Matrix { rows: 3, cols: 3, data: &deriv }),
+    ///     Err(ParamError::NonFinite { name: "observer.phi", .. })
+    /// ));
+    /// # Ok::<(), ParamError>(())
+    /// ```
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         n: usize,
@@ -130,6 +162,71 @@ impl ObserverParams {
     }
 }
 
+/// The observer's part of the export image's SMC core under measured sensing (layout on
+/// [`Kind`](crate::any_controller::Kind)).
+impl ObserverParams {
+    /// Writes `dim | phi [dim^2] (row-major) | gamma | c | gain [dim each]
+    /// | deriv [(n+1) dim] | rest_per_input | rest_per_disturbance | disturbance [dim each]`.
+    pub(crate) fn write_image(&self, w: &mut Writer<'_>) {
+        w.count(self.dim);
+        for row in &self.phi[..self.dim] {
+            w.f64s(&row[..self.dim]);
+        }
+        for v in [&self.gamma, &self.c, &self.gain] {
+            w.f64s(&v[..self.dim]);
+        }
+        for row in &self.deriv[..=self.n] {
+            w.f64s(&row[..self.dim]);
+        }
+        for v in [
+            &self.rest_per_input,
+            &self.rest_per_disturbance,
+            &self.disturbance,
+        ] {
+            w.f64s(&v[..self.dim]);
+        }
+    }
+
+    /// Reads what [`ObserverParams::write_image`] writes for a design of order `n`, through
+    /// [`ObserverParams::new`].
+    pub(crate) fn read_image(r: &mut Reader<'_>, n: usize) -> Result<Self, LoadError> {
+        let dim = r.count("observer.dim", 1, MAX_OBSERVER_DIM)?;
+        let mut phi = [0.0; MAX_OBSERVER_DIM * MAX_OBSERVER_DIM];
+        r.f64s("observer.phi", &mut phi[..dim * dim])?;
+        let mut vectors = [[0.0; MAX_OBSERVER_DIM]; 3];
+        for v in &mut vectors {
+            r.f64s("observer.gamma_c_gain", &mut v[..dim])?;
+        }
+        let mut deriv = [0.0; (MAX_ORDER + 1) * MAX_OBSERVER_DIM];
+        r.f64s("observer.deriv", &mut deriv[..(n + 1) * dim])?;
+        let mut rest = [[0.0; MAX_OBSERVER_DIM]; 3];
+        for v in &mut rest {
+            r.f64s("observer.rest", &mut v[..dim])?;
+        }
+        let [gamma, c, gain] = &vectors;
+        let [rest_in, rest_d, disturbance] = &rest;
+        Ok(Self::new(
+            n,
+            Matrix {
+                rows: dim,
+                cols: dim,
+                data: &phi[..dim * dim],
+            },
+            &gamma[..dim],
+            &c[..dim],
+            &gain[..dim],
+            Matrix {
+                rows: n + 1,
+                cols: dim,
+                data: &deriv[..(n + 1) * dim],
+            },
+            &rest_in[..dim],
+            &rest_d[..dim],
+            &disturbance[..dim],
+        )?)
+    }
+}
+
 /// A state vector of the observer.
 pub type ObserverVector = [f64; MAX_OBSERVER_DIM];
 
@@ -160,6 +257,31 @@ impl Default for Observer {
 
 impl Observer {
     /// At zero.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use nanoservo_core::smc::observer::{Matrix, Observer, ObserverParams};
+    ///
+    /// // order 2: states y, y' and the disturbance; y'' = -y - 0.016 y' + disturbance
+    /// let phi = [0.9, 0.1, 0.0, -0.1, 0.9, 0.1, 0.0, 0.0, 1.0];
+    /// let deriv = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, -0.016, 1.0];
+    /// let observer = |phi: &[f64], deriv: Matrix<'_>| {
+    ///     let square = Matrix { rows: 3, cols: 3, data: phi };
+    ///     let (gamma, c, gain) = ([0.0, 0.1, 0.0], [1.0, 0.0, 0.0], [0.5, 0.2, 0.1]);
+    ///     let (rest_u, rest_d, disturbance) = ([0.5, 0.0, 0.0], [1.0, 0.0, 1.0], [0.0, 0.0, 1.0]);
+    ///     ObserverParams::new(2, square, &gamma, &c, &gain, deriv, &rest_u, &rest_d, &disturbance)
+    /// };
+    /// let p = observer(&phi, Matrix { rows: 3, cols: 3, data: &deriv })?;
+    /// let mut o = Observer::new();
+    /// assert!(o.state().iter().all(|&v| v == 0.0));
+    /// // settled at input 2 and position 3: the disturbance state takes up the mismatch
+    /// // 3 - 0.5 * 2
+    /// assert!(o.settle(&p, 2.0, 3.0));
+    /// assert_eq!(o.state()[..3], [3.0, 0.0, 2.0]);
+    /// assert_eq!(o.disturbance(&p), 2.0);
+    /// # Ok::<(), nanoservo_core::ParamError>(())
+    /// ```
     pub fn new() -> Self {
         Self {
             z: [[0.0; MAX_OBSERVER_DIM]; 2],
