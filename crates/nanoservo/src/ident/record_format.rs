@@ -444,280 +444,15 @@ impl RecordFormat {
     pub fn parse(&self, text: &str, origin: &str) -> Result<ReadRecord> {
         self.validate()?;
         let (lines, comments) = content_lines(text);
-        let (delim, width) = detect_delimiter(&lines).ok_or_else(|| {
-            record_err(
-                origin,
-                None,
-                "0 samples: a record needs at least two (expected a header naming t, u, y and \
-                 one sample per line, separated by tabs, semicolons, commas or spaces)"
-                    .into(),
-            )
-        })?;
-        let comma_ok = delim != Delimiter::Comma;
-        let first_data = lines
-            .iter()
-            .position(|(_, l)| data_row(&delim.split(l), width, comma_ok))
-            .expect("the delimiter was chosen on a numeric row");
-        // header: the last line before the data with `width` fields naming the columns; a
-        // units row right below it is read as units
-        let pre: Vec<(usize, Vec<String>)> = lines[..first_data]
-            .iter()
-            .map(|(n, l)| (*n, delim.split(l).iter().map(|s| s.to_string()).collect()))
-            .collect();
-        let is_units_row = |f: &[String]| {
-            f.iter()
-                .all(|x| x.is_empty() || unit_of(x.trim_matches(['[', ']', '(', ')'])).is_some())
-        };
-        let mut header: Option<(usize, Vec<String>)> = None;
-        let mut units_row: Option<Vec<String>> = None;
-        for (k, (n, f)) in pre.iter().enumerate().rev() {
-            if f.len() != width {
-                continue;
-            }
-            if is_units_row(f) && k + 1 == pre.len() && units_row.is_none() {
-                units_row = Some(f.clone());
-                continue;
-            }
-            header = Some((*n, f.clone()));
-            break;
-        }
-        let skipped = comments + first_data
-            - usize::from(header.is_some())
-            - usize::from(units_row.is_some());
-        let names: Vec<String> = match &header {
-            Some((_, f)) => f.clone(),
-            None => (1..=width).map(|i| format!("column {i}")).collect(),
-        };
-        let split: Vec<(String, Option<(Unit, &'static str)>)> = names
-            .iter()
-            .enumerate()
-            .map(|(i, n)| {
-                let (base, unit) = split_name(n);
-                let unit = unit.or_else(|| {
-                    units_row
-                        .as_ref()
-                        .and_then(|r| unit_of(r[i].trim_matches(['[', ']', '(', ')'])))
-                });
-                (base, unit)
-            })
-            .collect();
-        let header_line = header.as_ref().map(|h| h.0);
-        let listing = || names.join(", ");
-        // resolve the columns
-        let find = |r: &ColumnRef, role: Role| -> Result<usize> {
-            match r {
-                ColumnRef::Index(i) => {
-                    if *i >= 1 && *i <= width {
-                        Ok(i - 1)
-                    } else {
-                        Err(Error::Argument {
-                            setting: Setting::RecordColumns,
-                            value: i.to_string(),
-                            reason: format!(
-                                "the {} column: {origin} has {width} columns",
-                                role.what()
-                            ),
-                        })
-                    }
-                }
-                ColumnRef::Name(n) => {
-                    let want = n.trim().to_lowercase();
-                    let (base, _) = split_name(n);
-                    names
-                        .iter()
-                        .position(|h| h.trim().to_lowercase() == want)
-                        .or_else(|| split.iter().position(|(b, _)| *b == base))
-                        .ok_or_else(|| Error::Argument {
-                            setting: Setting::RecordColumns,
-                            value: n.clone(),
-                            reason: format!(
-                                "no {} column of that name in {origin} (header: {})",
-                                role.what(),
-                                listing()
-                            ),
-                        })
-                }
-            }
-        };
-        let by_name = |role: Role| -> Result<usize> {
-            if header.is_none() {
-                return Err(record_err(
-                    origin,
-                    None,
-                    format!(
-                        "no header line: name the columns (t, u, y) in a header, or choose them \
-                         by 1-based index ({} columns; {})",
-                        width,
-                        Setting::RecordColumns
-                    ),
-                ));
-            }
-            let hits: Vec<usize> = split
-                .iter()
-                .enumerate()
-                .filter(|(_, (b, _))| role.names().contains(&b.as_str()))
-                .map(|(i, _)| i)
-                .collect();
-            match hits.len() {
-                1 => Ok(hits[0]),
-                0 => Err(record_err(
-                    origin,
-                    header_line,
-                    format!(
-                        "missing column `{}` in the header (found: {}); need the {} column \
-                         named one of {}, or the columns chosen by name or index ({})",
-                        match role {
-                            Role::Time => "t",
-                            Role::Command => "u",
-                            Role::Output => "y",
-                        },
-                        listing(),
-                        role.what(),
-                        role.names().join(", "),
-                        Setting::RecordColumns
-                    ),
-                )),
-                _ => Err(record_err(
-                    origin,
-                    header_line,
-                    format!(
-                        "several columns could be the {}: {}; choose one ({})",
-                        role.what(),
-                        hits.iter()
-                            .map(|&i| format!("`{}`", names[i]))
-                            .collect::<Vec<_>>()
-                            .join(", "),
-                        Setting::RecordColumns
-                    ),
-                )),
-            }
-        };
-        let roles: Vec<Role> = if self.sample_rate_hz.is_some() {
-            vec![Role::Command, Role::Output]
-        } else {
-            vec![Role::Time, Role::Command, Role::Output]
-        };
-        let mut idx = Vec::with_capacity(3);
-        for (k, &role) in roles.iter().enumerate() {
-            idx.push(match &self.columns {
-                Some(c) => find(&c[k], role)?,
-                None => by_name(role)?,
-            });
-        }
-        for a in 0..idx.len() {
-            for b in a + 1..idx.len() {
-                if idx[a] == idx[b] {
-                    return Err(Error::Argument {
-                        setting: Setting::RecordColumns,
-                        value: names[idx[a]].clone(),
-                        reason: format!(
-                            "the same column is both the {} and the {}",
-                            roles[a].what(),
-                            roles[b].what()
-                        ),
-                    });
-                }
-            }
-        }
+        let layout = Layout::find(&lines, comments, origin)?;
+        let (roles, idx) = self.resolve_columns(&layout, origin)?;
         let mut warnings = Vec::new();
-        let column_use = |role: Role, i: usize, warnings: &mut Vec<String>| -> Result<ColumnUse> {
-            let given = match role {
-                Role::Time => self.time_scale,
-                Role::Command => self.u_scale,
-                Role::Output => self.y_scale,
-            };
-            let unit = split[i].1;
-            let name = names[i].clone();
-            let (scale, from) = match (given, unit) {
-                (Some(g), Some((u, label))) => {
-                    let f = match u {
-                        Unit::Time(f) | Unit::Volt(f) | Unit::Length(f) => f,
-                    };
-                    if matches!(u, Unit::Length(_)) || (g / f - 1.0).abs() < 1e-9 {
-                        (g, "given".to_string())
-                    } else {
-                        warnings.push(format!(
-                            "column `{name}`: the header says {label} (x {}) but the {} given \
-                             is {}; the given scale is used",
-                            crate::error::show(f),
-                            role.setting(),
-                            crate::error::show(g)
-                        ));
-                        (g, "given".to_string())
-                    }
-                }
-                (Some(g), None) => (g, "given".to_string()),
-                (None, Some((u, label))) => match (role, u) {
-                    (Role::Time, Unit::Time(f)) => (f, format!("header unit {label}")),
-                    (Role::Command | Role::Output, Unit::Volt(f)) => {
-                        (f, format!("header unit {label}"))
-                    }
-                    _ => {
-                        return Err(Error::RecordUnits {
-                            file: origin.to_string(),
-                            column: name,
-                            message: format!(
-                                "the header gives {label}, which is not a unit of the {} \
-                                 (s for time, V for the command and the sensor output)",
-                                role.what()
-                            ),
-                            fix: role.setting(),
-                            suggestion: match (role, u) {
-                                (Role::Output, Unit::Length(_)) => {
-                                    format!("the sensor's volts per {label}")
-                                }
-                                _ => "the multiplier to s or V".into(),
-                            },
-                        });
-                    }
-                },
-                (None, None) => (1.0, "default".to_string()),
-            };
-            Ok(ColumnUse {
-                index: i + 1,
-                name,
-                scale,
-                scale_from: from,
-            })
-        };
         let uses: Vec<ColumnUse> = roles
             .iter()
             .zip(&idx)
-            .map(|(&r, &i)| column_use(r, i, &mut warnings))
+            .map(|(&r, &i)| self.column_use(&layout, r, i, origin, &mut warnings))
             .collect::<Result<_>>()?;
-        // values
-        let n_cols = idx.len();
-        let mut cols: Vec<Vec<f64>> = vec![Vec::new(); n_cols];
-        let mut line_of = Vec::new();
-        for (no, l) in &lines[first_data..] {
-            let f = delim.split(l);
-            if f.len() != width {
-                return Err(record_err(
-                    origin,
-                    Some(*no),
-                    format!("{} fields, the data rows have {width}", f.len()),
-                ));
-            }
-            for (k, &c) in idx.iter().enumerate() {
-                let raw = f[c];
-                let v = number(raw, comma_ok).ok_or_else(|| {
-                    record_err(
-                        origin,
-                        Some(*no),
-                        format!("column `{}`: `{raw}` is not a number", names[c]),
-                    )
-                })?;
-                if !v.is_finite() {
-                    return Err(record_err(
-                        origin,
-                        Some(*no),
-                        format!("column `{}`: `{raw}` is not finite", names[c]),
-                    ));
-                }
-                cols[k].push(v * uses[k].scale);
-            }
-            line_of.push(*no);
-        }
+        let (mut cols, line_of) = layout.values(&lines, &idx, &uses, origin)?;
         let n = line_of.len();
         if n < 2 {
             return Err(record_err(
@@ -747,97 +482,11 @@ impl RecordFormat {
             }
         };
         let (command, output) = (uses[uses.len() - 2].clone(), uses[uses.len() - 1].clone());
-        let fs = 1.0 / dt;
-        let (lo, hi) = SAMPLE_RATE_RANGE_HZ;
-        if !(lo..=hi).contains(&fs) {
-            let (column, fix, message) = match &time {
-                Some(tc) => (
-                    tc.name.clone(),
-                    Setting::TimeScale,
-                    format!(
-                        "the timestamps give a sample rate of {} Hz (x {} to s), far from any \
-                         control loop ({}-{} Hz)",
-                        crate::error::sig(fs),
-                        crate::error::show(tc.scale),
-                        lo,
-                        crate::error::show(hi)
-                    ),
-                ),
-                None => (
-                    "(none)".into(),
-                    Setting::SampleRate,
-                    format!(
-                        "the sample rate {} Hz is far from any control loop",
-                        crate::error::sig(fs)
-                    ),
-                ),
-            };
-            let base = time.as_ref().map_or(1.0, |t| t.scale);
-            let suggestion = if fs < lo {
-                // time in ms or us read as s
-                [1e-3, 1e-6]
-                    .iter()
-                    .find(|&&f| (lo..=hi).contains(&(fs * base / f)))
-                    .map_or("a time scale that gives the loop's rate".into(), |f| {
-                        format!(
-                            "{} (time in {})",
-                            crate::error::show(base * f),
-                            if *f == 1e-3 { "ms" } else { "us" }
-                        )
-                    })
-            } else {
-                [1e3, 1e6]
-                    .iter()
-                    .find(|&&f| (lo..=hi).contains(&(fs * base / f)))
-                    .map_or("a time scale that gives the loop's rate".into(), |f| {
-                        format!(
-                            "{} (time in {})",
-                            crate::error::show(base * f),
-                            if *f == 1e3 { "ks" } else { "Ms" }
-                        )
-                    })
-            };
-            return Err(Error::RecordUnits {
-                file: origin.to_string(),
-                column,
-                message,
-                fix,
-                suggestion,
-            });
-        }
-        for (role, cu, v) in [(Role::Command, &command, &u), (Role::Output, &output, &y)] {
-            let peak = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            if peak > CONVERTER_RANGE_V {
-                let fix = [1e-3, 1e-6]
-                    .iter()
-                    .find(|&&f| peak * f <= CONVERTER_RANGE_V)
-                    .map_or("the multiplier to volts".to_string(), |f| {
-                        format!(
-                            "{} (the column in {})",
-                            crate::error::show(cu.scale * f),
-                            if *f == 1e-3 { "mV" } else { "uV" }
-                        )
-                    });
-                return Err(Error::RecordUnits {
-                    file: origin.to_string(),
-                    column: cu.name.clone(),
-                    message: format!(
-                        "the {} reaches {} V (x {} to V), beyond any data converter's range \
-                         (|v| <= {CONVERTER_RANGE_V} V){}",
-                        role.what(),
-                        crate::error::sig(peak),
-                        crate::error::show(cu.scale),
-                        if role == Role::Command {
-                            "; a record of the amplifier output is divided by the amplifier's gain"
-                        } else {
-                            ""
-                        }
-                    ),
-                    fix: role.setting(),
-                    suggestion: fix,
-                });
-            }
-        }
+        check_sample_rate(1.0 / dt, time.as_ref(), origin)?;
+        check_converter_range(
+            &[(Role::Command, &command, &u), (Role::Output, &output, &y)],
+            origin,
+        )?;
         if jitter_rms > JITTER_WARNING {
             let tname = time.as_ref().map_or("", |t| t.name.as_str());
             warnings.push(format!(
@@ -847,6 +496,7 @@ impl RecordFormat {
                 100.0 * jitter_max
             ));
         }
+        let (delim, comma_ok, first_data) = (layout.delim, layout.comma_ok, layout.first_data);
         Ok(ReadRecord {
             record: Record {
                 t0_s: t0,
@@ -861,8 +511,8 @@ impl RecordFormat {
                         .iter()
                         .take(5)
                         .any(|(_, l)| delim.split(l).iter().any(|f| f.contains(','))),
-                header_line,
-                skipped_lines: skipped,
+                header_line: layout.header_line,
+                skipped_lines: layout.skipped,
                 time,
                 command,
                 output,
@@ -870,6 +520,93 @@ impl RecordFormat {
                 jitter_max,
                 warnings,
             },
+        })
+    }
+
+    /// The roles to read (time only without a given sample rate) and the 0-based column of
+    /// each: the given columns, else the header's usual names; one column in two roles is an
+    /// error.
+    fn resolve_columns(&self, layout: &Layout, origin: &str) -> Result<(Vec<Role>, Vec<usize>)> {
+        let roles: Vec<Role> = if self.sample_rate_hz.is_some() {
+            vec![Role::Command, Role::Output]
+        } else {
+            vec![Role::Time, Role::Command, Role::Output]
+        };
+        let mut idx = Vec::with_capacity(3);
+        for (k, &role) in roles.iter().enumerate() {
+            idx.push(match &self.columns {
+                Some(c) => layout.column(&c[k], role, origin)?,
+                None => layout.by_name(role, origin)?,
+            });
+        }
+        for a in 0..idx.len() {
+            for b in a + 1..idx.len() {
+                if idx[a] == idx[b] {
+                    return Err(Error::Argument {
+                        setting: Setting::RecordColumns,
+                        value: layout.names[idx[a]].clone(),
+                        reason: format!(
+                            "the same column is both the {} and the {}",
+                            roles[a].what(),
+                            roles[b].what()
+                        ),
+                    });
+                }
+            }
+        }
+        Ok((roles, idx))
+    }
+
+    /// How column `i` is read in `role`: its scale, from the given one (a header unit that
+    /// disagrees is a warning), else the header's unit, else 1.
+    fn column_use(
+        &self,
+        layout: &Layout,
+        role: Role,
+        i: usize,
+        origin: &str,
+        warnings: &mut Vec<String>,
+    ) -> Result<ColumnUse> {
+        let given = match role {
+            Role::Time => self.time_scale,
+            Role::Command => self.u_scale,
+            Role::Output => self.y_scale,
+        };
+        let unit = layout.split[i].1;
+        let name = layout.names[i].clone();
+        let (scale, from) = match (given, unit) {
+            (Some(g), Some((u, label))) => {
+                let f = match u {
+                    Unit::Time(f) | Unit::Volt(f) | Unit::Length(f) => f,
+                };
+                if matches!(u, Unit::Length(_)) || (g / f - 1.0).abs() < 1e-9 {
+                    (g, "given".to_string())
+                } else {
+                    warnings.push(format!(
+                        "column `{name}`: the header says {label} (x {}) but the {} given \
+                         is {}; the given scale is used",
+                        crate::error::show(f),
+                        role.setting(),
+                        crate::error::show(g)
+                    ));
+                    (g, "given".to_string())
+                }
+            }
+            (Some(g), None) => (g, "given".to_string()),
+            (None, Some((u, label))) => match (role, u) {
+                (Role::Time, Unit::Time(f)) => (f, format!("header unit {label}")),
+                (Role::Command | Role::Output, Unit::Volt(f)) => {
+                    (f, format!("header unit {label}"))
+                }
+                _ => return Err(unit_mismatch(role, u, label, name, origin)),
+            },
+            (None, None) => (1.0, "default".to_string()),
+        };
+        Ok(ColumnUse {
+            index: i + 1,
+            name,
+            scale,
+            scale_from: from,
         })
     }
 
@@ -881,6 +618,374 @@ impl RecordFormat {
         self.validate()?;
         crate::util::file_io::load(path, |text, origin| self.parse(text, origin))
     }
+}
+
+/// The layout of a record's text: delimiter, header (with a units row) and where the data
+/// start.
+struct Layout {
+    delim: Delimiter,
+    /// Fields per data row.
+    width: usize,
+    /// A decimal comma may be read (any delimiter but a comma).
+    comma_ok: bool,
+    /// Index in the content lines of the first data row.
+    first_data: usize,
+    /// There is a header line.
+    has_header: bool,
+    /// 1-based line of the header.
+    header_line: Option<usize>,
+    /// Comment, blank and preamble lines skipped.
+    skipped: usize,
+    /// Column names (header fields, or `column N`).
+    names: Vec<String>,
+    /// Each name's normalised base and unit (from the name or the units row).
+    split: Vec<(String, Option<(Unit, &'static str)>)>,
+}
+
+impl Layout {
+    /// The delimiter and the width of the data rows, then the header: the last line before
+    /// the data with `width` fields naming the columns; a units row right below it is read as
+    /// units.
+    fn find(lines: &[(usize, String)], comments: usize, origin: &str) -> Result<Self> {
+        let (delim, width) = detect_delimiter(lines).ok_or_else(|| {
+            record_err(
+                origin,
+                None,
+                "0 samples: a record needs at least two (expected a header naming t, u, y and \
+                 one sample per line, separated by tabs, semicolons, commas or spaces)"
+                    .into(),
+            )
+        })?;
+        let comma_ok = delim != Delimiter::Comma;
+        let first_data = lines
+            .iter()
+            .position(|(_, l)| data_row(&delim.split(l), width, comma_ok))
+            .expect("the delimiter was chosen on a numeric row");
+        let pre: Vec<(usize, Vec<String>)> = lines[..first_data]
+            .iter()
+            .map(|(n, l)| (*n, delim.split(l).iter().map(|s| s.to_string()).collect()))
+            .collect();
+        let (header, units_row) = header_and_units(&pre, width);
+        let skipped = comments + first_data
+            - usize::from(header.is_some())
+            - usize::from(units_row.is_some());
+        let names: Vec<String> = match &header {
+            Some((_, f)) => f.clone(),
+            None => (1..=width).map(|i| format!("column {i}")).collect(),
+        };
+        let split: Vec<(String, Option<(Unit, &'static str)>)> = names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| {
+                let (base, unit) = split_name(n);
+                let unit = unit.or_else(|| {
+                    units_row
+                        .as_ref()
+                        .and_then(|r| unit_of(r[i].trim_matches(['[', ']', '(', ')'])))
+                });
+                (base, unit)
+            })
+            .collect();
+        Ok(Layout {
+            delim,
+            width,
+            comma_ok,
+            first_data,
+            has_header: header.is_some(),
+            header_line: header.as_ref().map(|h| h.0),
+            skipped,
+            names,
+            split,
+        })
+    }
+
+    /// The column names, comma-separated, for errors.
+    fn listing(&self) -> String {
+        self.names.join(", ")
+    }
+
+    /// The 0-based index of a given column in `role`.
+    fn column(&self, r: &ColumnRef, role: Role, origin: &str) -> Result<usize> {
+        let width = self.width;
+        match r {
+            ColumnRef::Index(i) => {
+                if *i >= 1 && *i <= width {
+                    Ok(i - 1)
+                } else {
+                    Err(Error::Argument {
+                        setting: Setting::RecordColumns,
+                        value: i.to_string(),
+                        reason: format!("the {} column: {origin} has {width} columns", role.what()),
+                    })
+                }
+            }
+            ColumnRef::Name(n) => {
+                let want = n.trim().to_lowercase();
+                let (base, _) = split_name(n);
+                self.names
+                    .iter()
+                    .position(|h| h.trim().to_lowercase() == want)
+                    .or_else(|| self.split.iter().position(|(b, _)| *b == base))
+                    .ok_or_else(|| Error::Argument {
+                        setting: Setting::RecordColumns,
+                        value: n.clone(),
+                        reason: format!(
+                            "no {} column of that name in {origin} (header: {})",
+                            role.what(),
+                            self.listing()
+                        ),
+                    })
+            }
+        }
+    }
+
+    /// The 0-based index of the one header column with a usual name of `role`.
+    fn by_name(&self, role: Role, origin: &str) -> Result<usize> {
+        if !self.has_header {
+            return Err(record_err(
+                origin,
+                None,
+                format!(
+                    "no header line: name the columns (t, u, y) in a header, or choose them \
+                     by 1-based index ({} columns; {})",
+                    self.width,
+                    Setting::RecordColumns
+                ),
+            ));
+        }
+        let hits: Vec<usize> = self
+            .split
+            .iter()
+            .enumerate()
+            .filter(|(_, (b, _))| role.names().contains(&b.as_str()))
+            .map(|(i, _)| i)
+            .collect();
+        match hits.len() {
+            1 => Ok(hits[0]),
+            0 => Err(record_err(
+                origin,
+                self.header_line,
+                format!(
+                    "missing column `{}` in the header (found: {}); need the {} column \
+                     named one of {}, or the columns chosen by name or index ({})",
+                    match role {
+                        Role::Time => "t",
+                        Role::Command => "u",
+                        Role::Output => "y",
+                    },
+                    self.listing(),
+                    role.what(),
+                    role.names().join(", "),
+                    Setting::RecordColumns
+                ),
+            )),
+            _ => Err(record_err(
+                origin,
+                self.header_line,
+                format!(
+                    "several columns could be the {}: {}; choose one ({})",
+                    role.what(),
+                    hits.iter()
+                        .map(|&i| format!("`{}`", self.names[i]))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    Setting::RecordColumns
+                ),
+            )),
+        }
+    }
+
+    /// The values of columns `idx`, scaled, and the 1-based line of each row.
+    fn values(
+        &self,
+        lines: &[(usize, String)],
+        idx: &[usize],
+        uses: &[ColumnUse],
+        origin: &str,
+    ) -> Result<(Vec<Vec<f64>>, Vec<usize>)> {
+        let width = self.width;
+        let mut cols: Vec<Vec<f64>> = vec![Vec::new(); idx.len()];
+        let mut line_of = Vec::new();
+        for (no, l) in &lines[self.first_data..] {
+            let f = self.delim.split(l);
+            if f.len() != width {
+                return Err(record_err(
+                    origin,
+                    Some(*no),
+                    format!("{} fields, the data rows have {width}", f.len()),
+                ));
+            }
+            for (k, &c) in idx.iter().enumerate() {
+                let raw = f[c];
+                let v = number(raw, self.comma_ok).ok_or_else(|| {
+                    record_err(
+                        origin,
+                        Some(*no),
+                        format!("column `{}`: `{raw}` is not a number", self.names[c]),
+                    )
+                })?;
+                if !v.is_finite() {
+                    return Err(record_err(
+                        origin,
+                        Some(*no),
+                        format!("column `{}`: `{raw}` is not finite", self.names[c]),
+                    ));
+                }
+                cols[k].push(v * uses[k].scale);
+            }
+            line_of.push(*no);
+        }
+        Ok((cols, line_of))
+    }
+}
+
+/// Header line and units row of the lines before the data: scanning back, a units row right
+/// above the data is taken first; the next line with `width` fields is the header.
+fn header_and_units(
+    pre: &[(usize, Vec<String>)],
+    width: usize,
+) -> (Option<(usize, Vec<String>)>, Option<Vec<String>>) {
+    let is_units_row = |f: &[String]| {
+        f.iter()
+            .all(|x| x.is_empty() || unit_of(x.trim_matches(['[', ']', '(', ')'])).is_some())
+    };
+    let mut header: Option<(usize, Vec<String>)> = None;
+    let mut units_row: Option<Vec<String>> = None;
+    for (k, (n, f)) in pre.iter().enumerate().rev() {
+        if f.len() != width {
+            continue;
+        }
+        if is_units_row(f) && k + 1 == pre.len() && units_row.is_none() {
+            units_row = Some(f.clone());
+            continue;
+        }
+        header = Some((*n, f.clone()));
+        break;
+    }
+    (header, units_row)
+}
+
+/// The error for a header unit that is not one of `role`'s (a length unit on the output needs
+/// the sensor's scale).
+fn unit_mismatch(role: Role, u: Unit, label: &str, name: String, origin: &str) -> Error {
+    Error::RecordUnits {
+        file: origin.to_string(),
+        column: name,
+        message: format!(
+            "the header gives {label}, which is not a unit of the {} \
+             (s for time, V for the command and the sensor output)",
+            role.what()
+        ),
+        fix: role.setting(),
+        suggestion: match (role, u) {
+            (Role::Output, Unit::Length(_)) => {
+                format!("the sensor's volts per {label}")
+            }
+            _ => "the multiplier to s or V".into(),
+        },
+    }
+}
+
+/// A sample rate `fs` outside [`SAMPLE_RATE_RANGE_HZ`] is an error naming the time column
+/// (or the given rate) and the time scale that would give a plausible rate.
+fn check_sample_rate(fs: f64, time: Option<&ColumnUse>, origin: &str) -> Result<()> {
+    let (lo, hi) = SAMPLE_RATE_RANGE_HZ;
+    if (lo..=hi).contains(&fs) {
+        return Ok(());
+    }
+    let (column, fix, message) = match time {
+        Some(tc) => (
+            tc.name.clone(),
+            Setting::TimeScale,
+            format!(
+                "the timestamps give a sample rate of {} Hz (x {} to s), far from any \
+                 control loop ({}-{} Hz)",
+                crate::error::sig(fs),
+                crate::error::show(tc.scale),
+                lo,
+                crate::error::show(hi)
+            ),
+        ),
+        None => (
+            "(none)".into(),
+            Setting::SampleRate,
+            format!(
+                "the sample rate {} Hz is far from any control loop",
+                crate::error::sig(fs)
+            ),
+        ),
+    };
+    let base = time.map_or(1.0, |t| t.scale);
+    let suggestion = if fs < lo {
+        // time in ms or us read as s
+        [1e-3, 1e-6]
+            .iter()
+            .find(|&&f| (lo..=hi).contains(&(fs * base / f)))
+            .map_or("a time scale that gives the loop's rate".into(), |f| {
+                format!(
+                    "{} (time in {})",
+                    crate::error::show(base * f),
+                    if *f == 1e-3 { "ms" } else { "us" }
+                )
+            })
+    } else {
+        [1e3, 1e6]
+            .iter()
+            .find(|&&f| (lo..=hi).contains(&(fs * base / f)))
+            .map_or("a time scale that gives the loop's rate".into(), |f| {
+                format!(
+                    "{} (time in {})",
+                    crate::error::show(base * f),
+                    if *f == 1e3 { "ks" } else { "Ms" }
+                )
+            })
+    };
+    Err(Error::RecordUnits {
+        file: origin.to_string(),
+        column,
+        message,
+        fix,
+        suggestion,
+    })
+}
+
+/// A command or output beyond [`CONVERTER_RANGE_V`] is an error naming the column and the
+/// scale (mV or uV) that would bring it in range.
+fn check_converter_range(columns: &[(Role, &ColumnUse, &Vec<f64>)], origin: &str) -> Result<()> {
+    for &(role, cu, v) in columns {
+        let peak = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        if peak > CONVERTER_RANGE_V {
+            let fix = [1e-3, 1e-6]
+                .iter()
+                .find(|&&f| peak * f <= CONVERTER_RANGE_V)
+                .map_or("the multiplier to volts".to_string(), |f| {
+                    format!(
+                        "{} (the column in {})",
+                        crate::error::show(cu.scale * f),
+                        if *f == 1e-3 { "mV" } else { "uV" }
+                    )
+                });
+            return Err(Error::RecordUnits {
+                file: origin.to_string(),
+                column: cu.name.clone(),
+                message: format!(
+                    "the {} reaches {} V (x {} to V), beyond any data converter's range \
+                     (|v| <= {CONVERTER_RANGE_V} V){}",
+                    role.what(),
+                    crate::error::sig(peak),
+                    crate::error::show(cu.scale),
+                    if role == Role::Command {
+                        "; a record of the amplifier output is divided by the amplifier's gain"
+                    } else {
+                        ""
+                    }
+                ),
+                fix: role.setting(),
+                suggestion: fix,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Reading a record file: the layout [`RecordFormat::default`] finds.
