@@ -202,8 +202,6 @@ pub fn build(
     ds: &Datasheet,
 ) -> Result<Twin> {
     ds.validate()?;
-    let reference = StageConfig::reference();
-    let by_ref = "default: the reference stage's";
     let mut warnings: Vec<String> = model
         .warnings
         .iter()
@@ -215,61 +213,141 @@ pub fn build(
                 .map(|w| format!("{element_name}: {w}")),
         )
         .collect();
-    let g = pick(
-        ds.amp_gain_v_per_v,
-        reference.amplifier.gain_v_per_v,
-        by_ref,
-    );
-    let s = pick(
-        ds.sensor_v_per_um,
-        reference.sensor.sensitivity_v_per_um,
-        by_ref,
-    );
-    let (amp_lo, amp_hi) = pick(
-        ds.amp_range_v,
-        (
-            reference.amplifier.min_output_v,
-            reference.amplifier.max_output_v,
-        ),
-        by_ref,
-    )
-    .value;
-    let amp_from = if ds.amp_range_v.is_some() {
-        "datasheet (given)"
-    } else {
-        by_ref
-    };
-    let dac_bits = pick(ds.dac_bits, reference.dac.bits, by_ref);
-    let dac_range = pick(
-        ds.dac_range_v,
-        (reference.dac.min_v, reference.dac.max_v),
-        by_ref,
-    );
-    let adc_bits = pick(ds.adc_bits, reference.adc.bits, by_ref);
-    let adc_range = pick(
-        ds.adc_range_v,
-        (reference.adc.min_v, reference.adc.max_v),
-        by_ref,
-    );
-    let delay = pick(
-        ds.loop_delay_samples,
-        model.delay_samples,
-        &format!("{model_name}: the record's delay"),
-    );
-    let bias = pick(
-        ds.bias_v,
-        element.u0_v,
-        &format!("{element_name}: the hysteresis record's first input"),
-    );
-    // the sensor noise: the chirp record's noise at rest less the ADC's quantisation
-    let lsb = (adc_range.value.1 - adc_range.value.0) / (1u64 << adc_bits.value) as f64;
-    let noise = match (ds.sensor_noise_nm, model.output_noise_rms_v) {
+    let c = Choices::new(model, model_name, element, element_name, ds);
+    let m = TwinMechanics::new(model, model_name, element, &mut warnings)?;
+    let mut t = String::new();
+    write_header(&mut t, model, model_name, element_name, &m.removed);
+    write_timing(&mut t, model, model_name, &c);
+    write_amplifier(&mut t, &c);
+    write_hysteresis(&mut t, element, element_name, &c);
+    write_mechanics(&mut t, model, model_name, &m);
+    write_sensor(&mut t, &c);
+    let stage = StageConfig::from_toml_str(&t, "the built stage")?;
+    Ok(Twin {
+        stage,
+        toml: t,
+        warnings,
+    })
+}
+
+/// The origin of a value the datasheet does not give.
+const BY_REF: &str = "default: the reference stage's";
+
+/// The twin's values from the datasheet or their defaults, each with its origin.
+struct Choices {
+    /// Amplifier gain.
+    g: Sourced<f64>,
+    /// Sensor sensitivity.
+    s: Sourced<f64>,
+    /// Amplifier output range and its origin.
+    amp_lo: f64,
+    amp_hi: f64,
+    amp_from: &'static str,
+    dac_bits: Sourced<u32>,
+    dac_range: Sourced<(f64, f64)>,
+    adc_bits: Sourced<u32>,
+    adc_range: Sourced<(f64, f64)>,
+    delay: Sourced<u32>,
+    bias: Sourced<f64>,
+    noise: Sourced<f64>,
+}
+
+impl Choices {
+    /// The given datasheet values, else the reference stage's, the model's delay and the
+    /// element's bias; the sensor noise from the model's output noise at rest.
+    fn new(
+        model: &ModelFile,
+        model_name: &str,
+        element: &HysteresisFile,
+        element_name: &str,
+        ds: &Datasheet,
+    ) -> Self {
+        let reference = StageConfig::reference();
+        let by_ref = BY_REF;
+        let g = pick(
+            ds.amp_gain_v_per_v,
+            reference.amplifier.gain_v_per_v,
+            by_ref,
+        );
+        let s = pick(
+            ds.sensor_v_per_um,
+            reference.sensor.sensitivity_v_per_um,
+            by_ref,
+        );
+        let (amp_lo, amp_hi) = pick(
+            ds.amp_range_v,
+            (
+                reference.amplifier.min_output_v,
+                reference.amplifier.max_output_v,
+            ),
+            by_ref,
+        )
+        .value;
+        let amp_from = if ds.amp_range_v.is_some() {
+            "datasheet (given)"
+        } else {
+            by_ref
+        };
+        let dac_bits = pick(ds.dac_bits, reference.dac.bits, by_ref);
+        let dac_range = pick(
+            ds.dac_range_v,
+            (reference.dac.min_v, reference.dac.max_v),
+            by_ref,
+        );
+        let adc_bits = pick(ds.adc_bits, reference.adc.bits, by_ref);
+        let adc_range = pick(
+            ds.adc_range_v,
+            (reference.adc.min_v, reference.adc.max_v),
+            by_ref,
+        );
+        let delay = pick(
+            ds.loop_delay_samples,
+            model.delay_samples,
+            &format!("{model_name}: the record's delay"),
+        );
+        let bias = pick(
+            ds.bias_v,
+            element.u0_v,
+            &format!("{element_name}: the hysteresis record's first input"),
+        );
+        // the sensor noise: the chirp record's noise at rest less the ADC's quantisation
+        let lsb = (adc_range.value.1 - adc_range.value.0) / (1u64 << adc_bits.value) as f64;
+        let noise = sensor_noise(ds, model, model_name, lsb, s.value, &reference);
+        Choices {
+            g,
+            s,
+            amp_lo,
+            amp_hi,
+            amp_from,
+            dac_bits,
+            dac_range,
+            adc_bits,
+            adc_range,
+            delay,
+            bias,
+            noise,
+        }
+    }
+}
+
+/// The sensor noise: the given one, else the chirp record's noise at rest less the ADC's
+/// quantisation `lsb` (referred to displacement by the sensitivity `s`), else the reference
+/// stage's.
+fn sensor_noise(
+    ds: &Datasheet,
+    model: &ModelFile,
+    model_name: &str,
+    lsb: f64,
+    s: f64,
+    reference: &StageConfig,
+) -> Sourced<f64> {
+    match (ds.sensor_noise_nm, model.output_noise_rms_v) {
         (Some(n), _) => Sourced {
             value: n,
             from: "datasheet (given)".into(),
         },
         (None, Some(v)) => Sourced {
-            value: (v * v - lsb * lsb / 12.0).max(0.0).sqrt() / s.value * 1e3,
+            value: (v * v - lsb * lsb / 12.0).max(0.0).sqrt() / s * 1e3,
             from: format!(
                 "{model_name}: the output's noise at rest ({} V RMS) less the ADC's quantisation",
                 crate::error::sig(v)
@@ -277,98 +355,139 @@ pub fn build(
         },
         (None, None) => Sourced {
             value: reference.sensor.noise_rms_nm,
-            from: by_ref.into(),
+            from: BY_REF.into(),
         },
-    };
-    // mechanics: the model without its near cancellations, static gain κ
-    let zpk = model.zpk();
-    let removed = zpk.near_cancellations(CANCELLATION_THRESHOLD);
-    let zpk = zpk
-        .without_cancellations(CANCELLATION_THRESHOLD)
-        .map_err(|e| Error::Lti {
-            context: format!("{model_name}: the model without its cancelling pairs"),
-            source: e,
-        })?;
-    let g0 = zpk.eval(C64::new(0.0, 0.0)).re;
-    let p = element.params();
-    let slope = p.d() - p.alpha1();
-    if !(g0.is_finite() && g0 > 0.0) {
-        return Err(Error::Invalid {
-            file: model_name.to_string(),
-            field: "gain".into(),
-            value: crate::error::sig(g0),
-            reason: "a stage model needs a positive static gain G(0) (amplifier input to sensor); \
-                     refit the model (see its warnings)"
-                .into(),
-        });
     }
-    let kappa = g0 / slope;
-    if (kappa - 1.0).abs() > 0.1 {
-        warnings.push(format!(
-            "consistency: the chirp's small-signal gain G(0) = {} and the hysteresis element's \
-             centred slope d - alpha1 = {} differ by {:.0} %: records at different operating \
-             points, sensor settings or amplifier gains, or an unconditioned chirp; the twin \
-             keeps the chirp's gain and scales the element's loops by {}",
-            crate::error::sig(g0),
-            crate::error::sig(slope),
-            100.0 * (kappa - 1.0),
-            crate::error::sig(kappa)
-        ));
+}
+
+/// The twin's mechanics: the model's roots without its near cancellations, as modes,
+/// anti-resonances and real roots, and the static gain κ.
+struct TwinMechanics {
+    /// The dropped pole-zero pairs (pole, zero, cancellation).
+    removed: Vec<(C64, C64, f64)>,
+    /// `G(0)` over the element's centred slope.
+    kappa: f64,
+    /// Pole pairs (Hz, damping), by frequency.
+    modes: Vec<(f64, f64)>,
+    /// Zero pairs (Hz, damping), by frequency.
+    anti: Vec<(f64, f64)>,
+    /// Real poles at `-2 pi f` (Hz).
+    real_poles: Vec<f64>,
+    /// Real zeros at `-2 pi f` (Hz).
+    real_zeros: Vec<f64>,
+}
+
+impl TwinMechanics {
+    /// The mechanics from the model and the element's slope; warnings for a gain that
+    /// disagrees with the element and for a band short of the first mode.
+    fn new(
+        model: &ModelFile,
+        model_name: &str,
+        element: &HysteresisFile,
+        warnings: &mut Vec<String>,
+    ) -> Result<Self> {
+        let zpk = model.zpk();
+        let removed = zpk.near_cancellations(CANCELLATION_THRESHOLD);
+        let zpk = zpk
+            .without_cancellations(CANCELLATION_THRESHOLD)
+            .map_err(|e| Error::Lti {
+                context: format!("{model_name}: the model without its cancelling pairs"),
+                source: e,
+            })?;
+        let g0 = zpk.eval(C64::new(0.0, 0.0)).re;
+        let p = element.params();
+        let slope = p.d() - p.alpha1();
+        if !(g0.is_finite() && g0 > 0.0) {
+            return Err(Error::Invalid {
+                file: model_name.to_string(),
+                field: "gain".into(),
+                value: crate::error::sig(g0),
+                reason:
+                    "a stage model needs a positive static gain G(0) (amplifier input to sensor); \
+                         refit the model (see its warnings)"
+                        .into(),
+            });
+        }
+        let kappa = g0 / slope;
+        if (kappa - 1.0).abs() > 0.1 {
+            warnings.push(format!(
+                "consistency: the chirp's small-signal gain G(0) = {} and the hysteresis element's \
+                 centred slope d - alpha1 = {} differ by {:.0} %: records at different operating \
+                 points, sensor settings or amplifier gains, or an unconditioned chirp; the twin \
+                 keeps the chirp's gain and scales the element's loops by {}",
+                crate::error::sig(g0),
+                crate::error::sig(slope),
+                100.0 * (kappa - 1.0),
+                crate::error::sig(kappa)
+            ));
+        }
+        let (mut modes, real_poles) = pairs_and_reals(zpk.poles());
+        let (mut anti, real_zeros) = pairs_and_reals(zpk.zeros());
+        if modes.is_empty() {
+            return Err(Error::Invalid {
+                file: model_name.to_string(),
+                field: "poles".into(),
+                value: format!("{} real poles", real_poles.len()),
+                reason: "a stage needs at least one resonance (a pole pair); identify with more \
+                         poles or a band that covers the first mode"
+                    .into(),
+            });
+        }
+        modes.sort_by(|a, b| a.0.total_cmp(&b.0));
+        anti.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // a band that stops short of twice the first mode leaves the loop's roll-off region (and
+        // any mode there) outside the model: the tuning's probe mode stands for it, the data do not
+        let first = modes[0].0;
+        if band_short_of_first_mode(model.fmax_hz, first) {
+            warnings.push(format!(
+                "band: {model_name} is known to {} Hz, {:.2} times its first mode ({} Hz); modes \
+                 above the band are not in the twin, and a controller tuned on it is checked only \
+                 against probe modes there; record the chirp to at least {} Hz to see them",
+                crate::error::sig(model.fmax_hz),
+                model.fmax_hz / first,
+                crate::error::sig(first),
+                crate::error::sig((BAND_OVER_FIRST_MODE * first).min(0.4 * model.sample_rate_hz))
+            ));
+        }
+        Ok(TwinMechanics {
+            removed,
+            kappa,
+            modes,
+            anti,
+            real_poles,
+            real_zeros,
+        })
     }
-    let mut modes = Vec::new();
-    let mut real_poles = Vec::new();
-    for r in zpk.poles().iter().filter(|r| r.im >= 0.0) {
+}
+
+/// Roots in the upper half-plane as pairs (Hz, damping) and real roots at `-2 pi f` (Hz).
+fn pairs_and_reals(roots: &[C64]) -> (Vec<(f64, f64)>, Vec<f64>) {
+    let mut pairs = Vec::new();
+    let mut reals = Vec::new();
+    for r in roots.iter().filter(|r| r.im >= 0.0) {
         if r.im > 0.0 {
-            modes.push((r.norm() / (2.0 * PI), -r.re / r.norm()));
+            pairs.push((r.norm() / (2.0 * PI), -r.re / r.norm()));
         } else {
-            real_poles.push(-r.re / (2.0 * PI));
+            reals.push(-r.re / (2.0 * PI));
         }
     }
-    let mut anti = Vec::new();
-    let mut real_zeros = Vec::new();
-    for r in zpk.zeros().iter().filter(|r| r.im >= 0.0) {
-        if r.im > 0.0 {
-            anti.push((r.norm() / (2.0 * PI), -r.re / r.norm()));
-        } else {
-            real_zeros.push(-r.re / (2.0 * PI));
-        }
-    }
-    if modes.is_empty() {
-        return Err(Error::Invalid {
-            file: model_name.to_string(),
-            field: "poles".into(),
-            value: format!("{} real poles", real_poles.len()),
-            reason: "a stage needs at least one resonance (a pole pair); identify with more \
-                     poles or a band that covers the first mode"
-                .into(),
-        });
-    }
-    modes.sort_by(|a, b| a.0.total_cmp(&b.0));
-    anti.sort_by(|a, b| a.0.total_cmp(&b.0));
-    // a band that stops short of twice the first mode leaves the loop's roll-off region (and
-    // any mode there) outside the model: the tuning's probe mode stands for it, the data do not
-    let first = modes[0].0;
-    if band_short_of_first_mode(model.fmax_hz, first) {
-        warnings.push(format!(
-            "band: {model_name} is known to {} Hz, {:.2} times its first mode ({} Hz); modes \
-             above the band are not in the twin, and a controller tuned on it is checked only \
-             against probe modes there; record the chirp to at least {} Hz to see them",
-            crate::error::sig(model.fmax_hz),
-            model.fmax_hz / first,
-            crate::error::sig(first),
-            crate::error::sig((BAND_OVER_FIRST_MODE * first).min(0.4 * model.sample_rate_hz))
-        ));
-    }
-    // the element at the stack
-    let (gs, gv) = (g.value * s.value, g.value);
-    let mut t = String::new();
-    let w = &mut t;
+    (pairs, reals)
+}
+
+/// The stage file's opening comments: the sources and the dropped pairs.
+fn write_header(
+    w: &mut String,
+    model: &ModelFile,
+    model_name: &str,
+    element_name: &str,
+    removed: &[(C64, C64, f64)],
+) {
     let _ = writeln!(
         w,
         "# nanoservo stage built from identified data (a digital twin):\n#   linear model   {model_name}\n#   hysteresis     {element_name}\n# Records fix the chain from the command to the sensor; the datasheet values split it.\n# Above the model's band ({} Hz) the twin's response is the model's extrapolation.",
         num(model.fmax_hz)
     );
-    for (f, _, e) in &removed {
+    for (f, _, e) in removed {
         let _ = writeln!(
             w,
             "# dropped: the pole-zero pair at {} Hz of {model_name} (they cancel to {:.1e})",
@@ -376,6 +495,10 @@ pub fn build(
             e
         );
     }
+}
+
+/// The `[timing]`, `[dac]` and `[adc]` sections.
+fn write_timing(w: &mut String, model: &ModelFile, model_name: &str, c: &Choices) {
     let _ = writeln!(w, "\n[timing]");
     let _ = writeln!(
         w,
@@ -385,26 +508,36 @@ pub fn build(
     let _ = writeln!(
         w,
         "computational_delay_samples = {}  # {}",
-        delay.value, delay.from
+        c.delay.value, c.delay.from
     );
     let _ = writeln!(w, "substeps = 4  # default: the reference stage's");
     for (name, bits, range) in [
-        ("dac", &dac_bits, &dac_range),
-        ("adc", &adc_bits, &adc_range),
+        ("dac", &c.dac_bits, &c.dac_range),
+        ("adc", &c.adc_bits, &c.adc_range),
     ] {
         let _ = writeln!(w, "\n[{name}]");
         let _ = writeln!(w, "bits = {}  # {}", bits.value, bits.from);
         let _ = writeln!(w, "min_v = {}  # {}", num(range.value.0), range.from);
         let _ = writeln!(w, "max_v = {}  # {}", num(range.value.1), range.from);
     }
+}
+
+/// The `[amplifier]` section.
+fn write_amplifier(w: &mut String, c: &Choices) {
     let _ = writeln!(w, "\n[amplifier]");
-    let _ = writeln!(w, "gain_v_per_v = {}  # {}", num(g.value), g.from);
+    let _ = writeln!(w, "gain_v_per_v = {}  # {}", num(c.g.value), c.g.from);
     let _ = writeln!(
         w,
         "bandwidth_hz = inf  # no lag of its own: the identified model's poles hold it"
     );
-    let _ = writeln!(w, "min_output_v = {}  # {amp_from}", num(amp_lo));
-    let _ = writeln!(w, "max_output_v = {}  # {amp_from}", num(amp_hi));
+    let _ = writeln!(w, "min_output_v = {}  # {}", num(c.amp_lo), c.amp_from);
+    let _ = writeln!(w, "max_output_v = {}  # {}", num(c.amp_hi), c.amp_from);
+}
+
+/// The `[hysteresis]` section: the element at the stack.
+fn write_hysteresis(w: &mut String, element: &HysteresisFile, element_name: &str, c: &Choices) {
+    let p = element.params();
+    let (gs, gv) = (c.g.value * c.s.value, c.g.value);
     let conv = format!(
         "{element_name} over the amplifier gain x sensor sensitivity ({})",
         crate::error::sig(gs)
@@ -425,6 +558,10 @@ pub fn build(
         "alpha3_per_v = {}  # {element_name} over the amplifier gain",
         num(p.alpha3() / gv)
     );
+}
+
+/// The `[mechanics]` section: the model's poles and zeros, normalised.
+fn write_mechanics(w: &mut String, model: &ModelFile, model_name: &str, m: &TwinMechanics) {
     let _ = writeln!(
         w,
         "\n[mechanics]  # {model_name}: its poles and zeros, normalised"
@@ -432,7 +569,7 @@ pub fn build(
     let _ = writeln!(
         w,
         "dc_gain = {}  # G(0) of {model_name} over the element's centred slope d - alpha1",
-        num(kappa)
+        num(m.kappa)
     );
     let list = |w: &mut String, name: &str, v: &[(f64, f64)], what: &str| {
         let _ = writeln!(w, "{name} = [");
@@ -446,8 +583,8 @@ pub fn build(
         }
         let _ = writeln!(w, "]");
     };
-    list(w, "modes", &modes, "pole pair");
-    list(w, "antiresonances", &anti, "zero pair");
+    list(w, "modes", &m.modes, "pole pair");
+    list(w, "antiresonances", &m.anti, "zero pair");
     let reals = |w: &mut String, name: &str, v: &[f64], what: &str| {
         if !v.is_empty() {
             let items: Vec<String> = v.iter().map(|f| num(*f)).collect();
@@ -459,28 +596,36 @@ pub fn build(
         "known_to_hz = {}  # {model_name}: the top of its band; modes above it are unknown",
         num(model.fmax_hz)
     );
-    reals(w, "real_poles_hz", &real_poles, "real poles at -2 pi f");
+    reals(w, "real_poles_hz", &m.real_poles, "real poles at -2 pi f");
     reals(
         w,
         "real_zeros_hz",
-        &real_zeros,
+        &m.real_zeros,
         "real zeros at -2 pi f (negative: right half-plane)",
     );
+}
+
+/// The `[sensor]` and `[operating_point]` sections.
+fn write_sensor(w: &mut String, c: &Choices) {
     let _ = writeln!(w, "\n[sensor]");
-    let _ = writeln!(w, "sensitivity_v_per_um = {}  # {}", num(s.value), s.from);
+    let _ = writeln!(
+        w,
+        "sensitivity_v_per_um = {}  # {}",
+        num(c.s.value),
+        c.s.from
+    );
     let _ = writeln!(
         w,
         "bandwidth_hz = inf  # no lag of its own: the identified model's poles hold it"
     );
-    let _ = writeln!(w, "noise_rms_nm = {}  # {}", num(noise.value), noise.from);
+    let _ = writeln!(
+        w,
+        "noise_rms_nm = {}  # {}",
+        num(c.noise.value),
+        c.noise.from
+    );
     let _ = writeln!(w, "\n[operating_point]");
-    let _ = writeln!(w, "bias_v = {}  # {}", num(bias.value), bias.from);
-    let stage = StageConfig::from_toml_str(&t, "the built stage")?;
-    Ok(Twin {
-        stage,
-        toml: t,
-        warnings,
-    })
+    let _ = writeln!(w, "bias_v = {}  # {}", num(c.bias.value), c.bias.from);
 }
 
 /// The other way: a stage's own chain as the files identification would write for it (the
