@@ -235,71 +235,16 @@ pub fn record_findings(record: &Record, s: &LinearSettings) -> Vec<Finding> {
         )];
     }
     let mut out = clipping_findings(record);
-    let n = record.len();
     let drift = output_drift(record, s.fmin_hz);
     let resp: Vec<f64> = record.y.iter().zip(&drift).map(|(y, d)| y - d).collect();
-    let rms = |v: &[f64]| {
-        let m = v.iter().sum::<f64>() / v.len().max(1) as f64;
-        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len().max(1) as f64).sqrt()
-    };
     // the response while the command moves
     let resp_rms = rms(&resp);
     let q = quantum(&record.y);
     if let Some(q) = q {
-        let lsb = resp_rms / q;
-        let msg = format!(
-            "excitation: the output's response is {lsb:.1} quantisation steps RMS ({} V, step {} \
-             V): SNR at most {:.0} dB",
-            crate::error::sig(resp_rms),
-            crate::error::sig(q),
-            20.0 * (lsb * 12f64.sqrt()).log10()
-        );
-        if lsb < MIN_RESPONSE_LSB {
-            out.push(Finding::unusable(
-                msg,
-                "a larger excitation amplitude, so that the output's response spans at least \
-                 100 codes of the ADC",
-            ));
-        } else if lsb < LOW_RESPONSE_LSB {
-            out.push(Finding::warning(msg));
-        }
+        out.extend(response_lsb_finding(resp_rms, q));
     }
-    // noise at rest
     if starts_and_ends_at_rest(record) {
-        let m = rest_samples(n);
-        let noise = rms(&record.y[..m]).max(q.map_or(0.0, |q| q / 12f64.sqrt()));
-        if noise > 0.0 {
-            let snr = resp_rms / noise;
-            let msg = format!(
-                "excitation: SNR {:.1} dB (response {} V RMS against {} V of noise at rest)",
-                20.0 * snr.log10(),
-                crate::error::sig(resp_rms),
-                crate::error::sig(noise)
-            );
-            if snr < MIN_SNR {
-                out.push(Finding::unusable(
-                    msg,
-                    "a larger excitation amplitude or a quieter sensor setting (the response \
-                     should exceed the noise at rest 30 times)",
-                ));
-            } else if snr < LOW_SNR {
-                out.push(Finding::warning(msg));
-            }
-        }
-        // from the first rest to the last: an output that does not come back
-        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-        let moved = mean(&record.y[n - m..]) - mean(&record.y[..m]);
-        if moved.abs() > DRIFT_FRACTION * resp_rms && moved.abs() > 5.0 * noise {
-            out.push(Finding::warning(format!(
-                "drift: the output at rest moves by {} V from the first rest to the last ({:.0} \
-                 % of its response RMS): a hysteresis state off the centre of its minor loop \
-                 (run the sweep once before recording) or a drifting sensor; the drift is \
-                 removed below the band, but the lowest frequencies were measured while it \
-                 moved",
-                crate::error::sig(moved),
-                100.0 * moved.abs() / resp_rms
-            )));
-        }
+        out.extend(rest_findings(record, resp_rms, q));
     }
     let periods = record.duration_s() * s.fmin_hz;
     if periods < MIN_PERIODS {
@@ -309,6 +254,78 @@ pub fn record_findings(record: &Record, s: &LinearSettings) -> Vec<Finding> {
             record.duration_s(),
             s.fmin_hz,
             MIN_PERIODS / s.fmin_hz
+        )));
+    }
+    out
+}
+
+/// RMS about the mean.
+fn rms(v: &[f64]) -> f64 {
+    let m = v.iter().sum::<f64>() / v.len().max(1) as f64;
+    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len().max(1) as f64).sqrt()
+}
+
+/// The output's response `resp_rms` in quantisation steps `q`: too few is unusable, few a
+/// warning.
+fn response_lsb_finding(resp_rms: f64, q: f64) -> Option<Finding> {
+    let lsb = resp_rms / q;
+    let msg = format!(
+        "excitation: the output's response is {lsb:.1} quantisation steps RMS ({} V, step {} \
+         V): SNR at most {:.0} dB",
+        crate::error::sig(resp_rms),
+        crate::error::sig(q),
+        20.0 * (lsb * 12f64.sqrt()).log10()
+    );
+    if lsb < MIN_RESPONSE_LSB {
+        Some(Finding::unusable(
+            msg,
+            "a larger excitation amplitude, so that the output's response spans at least \
+             100 codes of the ADC",
+        ))
+    } else if lsb < LOW_RESPONSE_LSB {
+        Some(Finding::warning(msg))
+    } else {
+        None
+    }
+}
+
+/// Of a record that starts and ends at rest: the response against the noise at rest (SNR),
+/// and an output that does not come back from the first rest to the last (drift).
+fn rest_findings(record: &Record, resp_rms: f64, q: Option<f64>) -> Vec<Finding> {
+    let mut out = Vec::new();
+    let n = record.len();
+    let m = rest_samples(n);
+    let noise = rms(&record.y[..m]).max(q.map_or(0.0, |q| q / 12f64.sqrt()));
+    if noise > 0.0 {
+        let snr = resp_rms / noise;
+        let msg = format!(
+            "excitation: SNR {:.1} dB (response {} V RMS against {} V of noise at rest)",
+            20.0 * snr.log10(),
+            crate::error::sig(resp_rms),
+            crate::error::sig(noise)
+        );
+        if snr < MIN_SNR {
+            out.push(Finding::unusable(
+                msg,
+                "a larger excitation amplitude or a quieter sensor setting (the response \
+                 should exceed the noise at rest 30 times)",
+            ));
+        } else if snr < LOW_SNR {
+            out.push(Finding::warning(msg));
+        }
+    }
+    // from the first rest to the last: an output that does not come back
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let moved = mean(&record.y[n - m..]) - mean(&record.y[..m]);
+    if moved.abs() > DRIFT_FRACTION * resp_rms && moved.abs() > 5.0 * noise {
+        out.push(Finding::warning(format!(
+            "drift: the output at rest moves by {} V from the first rest to the last ({:.0} \
+             % of its response RMS): a hysteresis state off the centre of its minor loop \
+             (run the sweep once before recording) or a drifting sensor; the drift is \
+             removed below the band, but the lowest frequencies were measured while it \
+             moved",
+            crate::error::sig(moved),
+            100.0 * moved.abs() / resp_rms
         )));
     }
     out
@@ -370,13 +387,23 @@ pub const UNUSABLE_ERROR: f64 = 0.2;
 /// Checks of the fitted model against the estimate and the data's reach.
 pub fn model_findings(m: &IdentifiedModel, est: &FrfEstimate, s: &LinearSettings) -> Vec<Finding> {
     let mut out = Vec::new();
-    let fs = m.sample_rate_hz;
     let rel: Vec<f64> = est
         .freq_hz
         .iter()
         .zip(&est.h_smooth)
         .map(|(&f, h)| (m.sampled_response_hz(f) - h).norm() / h.norm().max(1e-300))
         .collect();
+    fit_findings(&mut out, m, est, &rel);
+    dc_findings(&mut out, m, est, s);
+    below_band_findings(&mut out, m, s);
+    let far = root_findings(&mut out, m, est, s);
+    order_findings(&mut out, m, s, &far);
+    out
+}
+
+/// The in-band error: over the whole band, and per band against the estimate's noise (`rel`:
+/// the relative error at each bin).
+fn fit_findings(out: &mut Vec<Finding>, m: &IdentifiedModel, est: &FrfEstimate, rel: &[f64]) {
     if m.fit.median_rel_error > UNUSABLE_ERROR {
         out.push(Finding::unusable(
             format!(
@@ -425,6 +452,12 @@ pub fn model_findings(m: &IdentifiedModel, est: &FrfEstimate, s: &LinearSettings
             )));
         }
     }
+}
+
+/// The DC gain's sign against the measured response's at the band's bottom, and the static
+/// gain's extrapolation below the band.
+fn dc_findings(out: &mut Vec<Finding>, m: &IdentifiedModel, est: &FrfEstimate, s: &LinearSettings) {
+    let fs = m.sample_rate_hz;
     // DC gain: the sign of the measured response at the band's bottom (delay and hold divided
     // out) where its phase says it is quasi-static
     let low: Vec<C64> = est
@@ -471,6 +504,10 @@ pub fn model_findings(m: &IdentifiedModel, est: &FrfEstimate, s: &LinearSettings
             )));
         }
     }
+}
+
+/// Roots below the band's bottom (beyond those of cancelling pairs).
+fn below_band_findings(out: &mut Vec<Finding>, m: &IdentifiedModel, s: &LinearSettings) {
     let w_lo = 2.0 * PI * s.fmin_hz;
     let below: Vec<f64> = m
         .zpk
@@ -499,6 +536,16 @@ pub fn model_findings(m: &IdentifiedModel, est: &FrfEstimate, s: &LinearSettings
                 .join(", ")
         )));
     }
+}
+
+/// Roots the data do not determine: unstable poles, far roots, cancelling pairs, resonances
+/// as narrow as the resolution. Returns the far roots.
+fn root_findings(
+    out: &mut Vec<Finding>,
+    m: &IdentifiedModel,
+    est: &FrfEstimate,
+    s: &LinearSettings,
+) -> Vec<C64> {
     if m.zpk.poles().iter().any(|p| p.re >= 0.0) {
         out.push(Finding::unusable(
             "poles: the model is unstable".into(),
@@ -548,6 +595,11 @@ pub fn model_findings(m: &IdentifiedModel, est: &FrfEstimate, s: &LinearSettings
             est.resolution_hz
         )));
     }
+    far
+}
+
+/// A requested order the data do not support, and an order search that did not converge.
+fn order_findings(out: &mut Vec<Finding>, m: &IdentifiedModel, s: &LinearSettings, far: &[C64]) {
     // a requested order the data do not support: the selection's parsimonious structure
     if let (Some(n), Some(z), Some((sp, sz))) = (s.poles, s.zeros, m.fit.supported_orders) {
         let dirty = !far.is_empty() || !m.fit.cancelling_pairs.is_empty();
@@ -567,5 +619,4 @@ pub fn model_findings(m: &IdentifiedModel, est: &FrfEstimate, s: &LinearSettings
             100.0 * ORDER_TOLERANCE
         )));
     }
-    out
 }
