@@ -249,6 +249,38 @@ impl StageConfig {
 
     /// Check every value; errors name the field.
     pub fn validate(&self, file: &str) -> Result<()> {
+        self.validate_timing(file)?;
+        self.validate_converters(file)?;
+        self.validate_amplifier(file)?;
+        self.validate_hysteresis(file)?;
+        self.validate_mechanics(file)?;
+        self.validate_sensor(file)?;
+        let b = self.operating_point.bias_v;
+        let (lo, hi) = self.command_range();
+        if !(b.is_finite() && b > lo && b < hi) {
+            return Err(invalid(
+                file,
+                "operating_point.bias_v",
+                b,
+                &format!("must lie inside the usable command range ({lo} V, {hi} V)"),
+            ));
+        }
+        // the models the simulator builds from these values must exist
+        self.try_mechanics_zpk()
+            .and_then(|z| z.realise())
+            .map_err(|e| {
+                invalid(
+                    file,
+                    "mechanics",
+                    "modes and anti-resonances",
+                    &e.to_string(),
+                )
+            })?;
+        Ok(())
+    }
+
+    /// `[timing]`: the rate, the delay and the sub-steps.
+    fn validate_timing(&self, file: &str) -> Result<()> {
         let t = &self.timing;
         check_range(file, "timing.sample_rate_hz", t.sample_rate_hz, 100.0, 1e7)?;
         if t.computational_delay_samples > 16 {
@@ -267,6 +299,11 @@ impl StageConfig {
                 "must be in 1..=64",
             ));
         }
+        Ok(())
+    }
+
+    /// `[dac]` and `[adc]`: bits and a range with `min_v < max_v`.
+    fn validate_converters(&self, file: &str) -> Result<()> {
         for (name, c) in [("dac", &self.dac), ("adc", &self.adc)] {
             if !(1..=24).contains(&c.bits) {
                 return Err(invalid(
@@ -287,12 +324,20 @@ impl StageConfig {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// `[amplifier]`: gain, bandwidth and an output range with `min < max`.
+    fn validate_amplifier(&self, file: &str) -> Result<()> {
         let a = &self.amplifier;
         check_range(file, "amplifier.gain_v_per_v", a.gain_v_per_v, 1e-3, 1e4)?;
-        let (f_lo, f_hi) = FREQ_RANGE_HZ;
         check_bandwidth(file, "amplifier.bandwidth_hz", a.bandwidth_hz)?;
-        check_range(file, "amplifier.min_output_v", a.min_output_v, -1e5, 1e5)?;
-        check_range(file, "amplifier.max_output_v", a.max_output_v, -1e5, 1e5)?;
+        for (field, v, lo, hi) in [
+            ("amplifier.min_output_v", a.min_output_v, -1e5, 1e5),
+            ("amplifier.max_output_v", a.max_output_v, -1e5, 1e5),
+        ] {
+            check_range(file, field, v, lo, hi)?;
+        }
         if a.min_output_v >= a.max_output_v {
             return Err(invalid(
                 file,
@@ -301,17 +346,20 @@ impl StageConfig {
                 "need min_output_v < max_output_v",
             ));
         }
+        Ok(())
+    }
+
+    /// `[hysteresis]`: the ranges, the core's Bouc-Wen class, and `alpha1 < d`.
+    fn validate_hysteresis(&self, file: &str) -> Result<()> {
         let h = &self.hysteresis;
-        check_range(file, "hysteresis.d_um_per_v", h.d_um_per_v, 1e-6, 1e3)?;
-        check_range(
-            file,
-            "hysteresis.alpha1_um_per_v",
-            h.alpha1_um_per_v,
-            -1e3,
-            1e3,
-        )?;
-        check_range(file, "hysteresis.alpha2_per_v", h.alpha2_per_v, -1e3, 1e3)?;
-        check_range(file, "hysteresis.alpha3_per_v", h.alpha3_per_v, -1e3, 1e3)?;
+        for (field, v, lo, hi) in [
+            ("hysteresis.d_um_per_v", h.d_um_per_v, 1e-6, 1e3),
+            ("hysteresis.alpha1_um_per_v", h.alpha1_um_per_v, -1e3, 1e3),
+            ("hysteresis.alpha2_per_v", h.alpha2_per_v, -1e3, 1e3),
+            ("hysteresis.alpha3_per_v", h.alpha3_per_v, -1e3, 1e3),
+        ] {
+            check_range(file, field, v, lo, hi)?;
+        }
         self.bouc_wen_params().map_err(|e| {
             let field = match e {
                 nanoservo_core::ParamError::NonFinite { name, .. }
@@ -341,7 +389,13 @@ impl StageConfig {
                 ),
             ));
         }
+        Ok(())
+    }
+
+    /// `[mechanics]`: gain, strictly proper orders, the pairs, the real roots and the band.
+    fn validate_mechanics(&self, file: &str) -> Result<()> {
         let m = &self.mechanics;
+        let (f_lo, f_hi) = FREQ_RANGE_HZ;
         check_range(file, "mechanics.dc_gain", m.dc_gain, 1e-3, 1e3)?;
         if m.modes.is_empty() {
             return Err(invalid(
@@ -403,6 +457,11 @@ impl StageConfig {
         if let Some(f) = m.known_to_hz {
             check_range(file, "mechanics.known_to_hz", f, f_lo, f_hi)?;
         }
+        Ok(())
+    }
+
+    /// `[sensor]`: sensitivity, bandwidth and noise.
+    fn validate_sensor(&self, file: &str) -> Result<()> {
         let s = &self.sensor;
         check_range(
             file,
@@ -412,29 +471,7 @@ impl StageConfig {
             1e3,
         )?;
         check_bandwidth(file, "sensor.bandwidth_hz", s.bandwidth_hz)?;
-        check_range(file, "sensor.noise_rms_nm", s.noise_rms_nm, 0.0, 1e6)?;
-        let b = self.operating_point.bias_v;
-        let (lo, hi) = self.command_range();
-        if !(b.is_finite() && b > lo && b < hi) {
-            return Err(invalid(
-                file,
-                "operating_point.bias_v",
-                b,
-                &format!("must lie inside the usable command range ({lo} V, {hi} V)"),
-            ));
-        }
-        // the models the simulator builds from these values must exist
-        self.try_mechanics_zpk()
-            .and_then(|z| z.realise())
-            .map_err(|e| {
-                invalid(
-                    file,
-                    "mechanics",
-                    "modes and anti-resonances",
-                    &e.to_string(),
-                )
-            })?;
-        Ok(())
+        check_range(file, "sensor.noise_rms_nm", s.noise_rms_nm, 0.0, 1e6)
     }
 
     /// The timing of ideal sensing: the same stage with its loop fast enough to stand for the
