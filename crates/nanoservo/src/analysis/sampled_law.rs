@@ -35,7 +35,8 @@
 //! shifts the plant moves and the controller stays designed for the nominal stage.
 
 use crate::control::smc::{
-    self, DisturbanceChoice, core_design_model, observer_matrices, observer_tuning, stage_design,
+    self, DesignSpec, DisturbanceChoice, ObserverMatrices, core_design_model, observer_matrices,
+    observer_tuning, stage_design,
 };
 use crate::control::{ControllerKind, Params, fotsmc::ReachingLawChoice};
 use crate::error::{Error, Result, Setting};
@@ -300,37 +301,8 @@ pub fn sampled_loop(
     let a_bar = design.a_bar().to_vec();
     let b0 = design.b0_bar();
     let inv_b = cascade(design.inverse_b_sections());
-    let (reach_gain, reach) = match case.controller {
-        ControllerKind::Fotsmc => {
-            let rp = crate::control::fotsmc::reaching_params(params)?;
-            let filter = match params.proposed.reaching_law {
-                ReachingLawChoice::Integer => StateSpace::gain(1.0),
-                ReachingLawChoice::Fractional => {
-                    let [lo, hi] = params.smc.oustaloup_band_hz;
-                    let o = OustaloupParams::new(-rp.mu1(), lo, hi, params.smc.oustaloup_n, t)
-                        .map_err(crate::control::param_err("D^-mu1"))?;
-                    cascade(o.sections())
-                }
-            };
-            (rp.phi1(), filter)
-        }
-        ControllerKind::Lsmc => (params.lsmc.k_linear, StateSpace::gain(1.0)),
-        other => {
-            return Err(Error::Argument {
-                setting: Setting::Controller,
-                value: other.name().into(),
-                reason: "the sampled-loop analysis is for the sliding-mode laws (fotsmc, lsmc)"
-                    .into(),
-            });
-        }
-    };
-    let bw = case.beta_s * ws;
-    let mut c = vec![0.0; n];
-    let mut binom = 1.0;
-    for (i, ci) in c.iter_mut().enumerate() {
-        *ci = binom * bw.powi(i as i32);
-        binom = binom * (n - 1 - i) as f64 / (i + 1) as f64;
-    }
+    let (reach_gain, reach) = reaching_law(params, case.controller, t)?;
+    let c = surface_coefficients(n, case.beta_s * ws);
     let gain = c[n - 1];
     // the plant, shifted
     let plant_stage = if case.mode1_shift_pct != 0.0 {
@@ -343,13 +315,84 @@ pub fn sampled_loop(
         context: "sampled-loop plant".into(),
         source,
     })?;
+    let Sensing {
+        exact,
+        obs,
+        obs_predict,
+        plant_delay,
+    } = sensing(params, stage, case, &spec, &plant_c, ws)?;
+    let np = plant.ss.order();
+    let at = StateLayout::new(
+        np,
+        delay,
+        obs.as_ref().map_or(0, |o| o.phi.nrows()),
+        reach.order(),
+        inv_b.order(),
+    );
+    let step = LoopStep {
+        n,
+        ws,
+        a_bar,
+        b0,
+        inv_b,
+        reach_gain,
+        reach,
+        c,
+        gain,
+        plant: plant.ss,
+        exact,
+        obs,
+        obs_predict,
+        plant_delay,
+        disturbance: params.smc.disturbance_estimate,
+        at,
+    };
+    let dim = step.at.dim;
+    let mut m = DMatrix::zeros(dim, dim);
+    for j in 0..dim {
+        let mut e = DVector::zeros(dim);
+        e[j] = 1.0;
+        m.set_column(j, &step.step(&e));
+    }
+    let mut position = DMatrix::zeros(1, dim);
+    position
+        .view_mut((0, 0), (1, np))
+        .copy_from(&step.plant.c.rows(0, 1));
+    Ok(SampledLoop {
+        matrix: m,
+        position,
+        plant_states: np,
+    })
+}
+
+/// What the law reads of the plant: exact states or the observer (with its prediction over
+/// the delay when compensated), and the samples between the command and the plant.
+struct Sensing {
+    exact: Option<Readout>,
+    obs: Option<ObserverMatrices>,
+    obs_predict: Option<DMatrix<f64>>,
+    plant_delay: usize,
+}
+
+/// The sensing of `case`: the exact-states readout of `plant_c` or the observer designed for
+/// `spec`; the observer's disturbance estimate needs the observer.
+fn sensing(
+    params: &Params,
+    stage: &StageConfig,
+    case: &SampledLaw,
+    spec: &DesignSpec,
+    plant_c: &StateSpace,
+    ws: f64,
+) -> Result<Sensing> {
+    let (n, t) = (case.order, stage.sample_period_s());
+    let delay = stage.timing.computational_delay_samples as usize;
     let exact = match case.sensing {
-        LawSensing::ExactStates => Some(readout(&plant_c, n, ws)?),
+        LawSensing::ExactStates => Some(readout(plant_c, n, ws)?),
         LawSensing::Observer => None,
     };
     let obs = match case.sensing {
         LawSensing::Observer => Some(observer_matrices(
-            &spec,
+            spec,
             t,
             delay,
             &observer_tuning(stage, &params.smc),
@@ -378,37 +421,154 @@ pub fn sampled_loop(
         }
         m
     });
-    // state layout
-    let np = plant.ss.order();
-    let line = delay.max(1);
-    let dim_o = obs.as_ref().map_or(0, |o| o.phi.nrows());
-    let (nr, nb) = (reach.order(), inv_b.order());
-    let i_line = np;
-    let i_obs = i_line + line;
-    let i_v1 = i_obs + dim_o;
-    let (i_v2, i_p) = (i_v1 + 1, i_v1 + 2);
-    let i_r = i_p + 1;
-    let i_b = i_r + nr;
-    let dim = i_b + nb;
-    let dot = |row: &DMatrix<f64>, x: &DVector<f64>, from: usize| -> f64 {
-        (0..row.ncols()).map(|j| row[(0, j)] * x[from + j]).sum()
-    };
-    let step = |x: &DVector<f64>| -> DVector<f64> {
-        let mut out = DVector::zeros(dim);
-        let xp = x.rows(0, np).into_owned();
-        let y_meas = (plant.ss.c.rows(1, 1) * &xp)[(0, 0)];
+    Ok(Sensing {
+        exact,
+        obs,
+        obs_predict,
+        plant_delay,
+    })
+}
+
+/// The reaching law's linear part: its gain and the filter on `s` (the proposed law's
+/// `φ1 D^-μ1` as Oustaloup sections, or 1 for the integer-order law; the LSMC's `k_linear`).
+fn reaching_law(params: &Params, controller: ControllerKind, t: f64) -> Result<(f64, StateSpace)> {
+    match controller {
+        ControllerKind::Fotsmc => {
+            let rp = crate::control::fotsmc::reaching_params(params)?;
+            let filter = match params.proposed.reaching_law {
+                ReachingLawChoice::Integer => StateSpace::gain(1.0),
+                ReachingLawChoice::Fractional => {
+                    let [lo, hi] = params.smc.oustaloup_band_hz;
+                    let o = OustaloupParams::new(-rp.mu1(), lo, hi, params.smc.oustaloup_n, t)
+                        .map_err(crate::control::param_err("D^-mu1"))?;
+                    cascade(o.sections())
+                }
+            };
+            Ok((rp.phi1(), filter))
+        }
+        ControllerKind::Lsmc => Ok((params.lsmc.k_linear, StateSpace::gain(1.0))),
+        other => Err(Error::Argument {
+            setting: Setting::Controller,
+            value: other.name().into(),
+            reason: "the sampled-loop analysis is for the sliding-mode laws (fotsmc, lsmc)".into(),
+        }),
+    }
+}
+
+/// The surface's coefficients `c_i = binom(n-1, i) bw^i`, `i = 0..n` (`bw = β ω_s`).
+fn surface_coefficients(n: usize, bw: f64) -> Vec<f64> {
+    let mut c = vec![0.0; n];
+    let mut binom = 1.0;
+    for (i, ci) in c.iter_mut().enumerate() {
+        *ci = binom * bw.powi(i as i32);
+        binom = binom * (n - 1 - i) as f64 / (i + 1) as f64;
+    }
+    c
+}
+
+/// Where each part of the closed loop's stacked state starts: plant, input line, observer,
+/// `V̄(t-T)`, `V̄(t-2T)`, the TDE's `P(t-T)`, reaching filter, `1/B`.
+#[derive(Clone, Copy)]
+struct StateLayout {
+    /// Input line length (at least 1).
+    line: usize,
+    dim_o: usize,
+    nr: usize,
+    nb: usize,
+    i_line: usize,
+    i_obs: usize,
+    i_v1: usize,
+    i_v2: usize,
+    i_p: usize,
+    i_r: usize,
+    i_b: usize,
+    /// Dimension of the stacked state.
+    dim: usize,
+}
+
+impl StateLayout {
+    /// The layout for `np` plant states, `delay` samples of input line, `dim_o` observer
+    /// states, `nr` reaching-filter and `nb` `1/B` states.
+    fn new(np: usize, delay: usize, dim_o: usize, nr: usize, nb: usize) -> Self {
+        let line = delay.max(1);
+        let i_line = np;
+        let i_obs = i_line + line;
+        let i_v1 = i_obs + dim_o;
+        let (i_v2, i_p) = (i_v1 + 1, i_v1 + 2);
+        let i_r = i_p + 1;
+        let i_b = i_r + nr;
+        let dim = i_b + nb;
+        StateLayout {
+            line,
+            dim_o,
+            nr,
+            nb,
+            i_line,
+            i_obs,
+            i_v1,
+            i_v2,
+            i_p,
+            i_r,
+            i_b,
+            dim,
+        }
+    }
+}
+
+/// One step of the linearised sampled loop: the law as the core runs it, the input line and
+/// the held plant.
+struct LoopStep {
+    /// Design order.
+    n: usize,
+    /// Time scale `ω_s`.
+    ws: f64,
+    a_bar: Vec<f64>,
+    b0: f64,
+    /// `1/B` as a state-space model.
+    inv_b: StateSpace,
+    reach_gain: f64,
+    /// The reaching law's filter on `s`.
+    reach: StateSpace,
+    /// Surface coefficients and the last one.
+    c: Vec<f64>,
+    gain: f64,
+    /// The held plant (outputs: position, measured position).
+    plant: StateSpace,
+    exact: Option<Readout>,
+    obs: Option<ObserverMatrices>,
+    obs_predict: Option<DMatrix<f64>>,
+    /// Samples between the command and the plant.
+    plant_delay: usize,
+    disturbance: DisturbanceChoice,
+    at: StateLayout,
+}
+
+impl LoopStep {
+    /// `Σ ā_k y_k`.
+    fn sum_a(&self, y: &[f64]) -> f64 {
+        self.a_bar.iter().zip(y).map(|(a, v)| a * v).sum()
+    }
+
+    /// The law's `ȳ^(0..=n)` at the instant and as the control uses them (predicted over the
+    /// delay), and the observer's corrected state (empty with exact states).
+    fn states(&self, x: &DVector<f64>, y_meas: f64) -> (Vec<f64>, Vec<f64>, DVector<f64>) {
+        let n = self.n;
+        let (i_line, i_obs, dim_o) = (self.at.i_line, self.at.i_obs, self.at.dim_o);
+        let dot = |row: &DMatrix<f64>, x: &DVector<f64>, from: usize| -> f64 {
+            (0..row.ncols()).map(|j| row[(0, j)] * x[from + j]).sum()
+        };
         let mut now = vec![0.0; n + 1];
         let mut ctl = vec![0.0; n + 1];
         let mut z_c = DVector::zeros(dim_o);
-        if let Some(r) = &exact {
+        if let Some(r) = &self.exact {
             // the input in force at the instant (the core's convention)
-            let u_force = x[i_line + plant_delay.max(1) - 1];
+            let u_force = x[i_line + self.plant_delay.max(1) - 1];
             for k in 0..=n {
                 now[k] = dot(&r.rows[k], x, 0) + r.input[k] * u_force;
             }
             ctl.clone_from(&now);
         }
-        if let (Some(o), Some(op)) = (&obs, &obs_predict) {
+        if let (Some(o), Some(op)) = (&self.obs, &self.obs_predict) {
             let z = x.rows(i_obs, dim_o).into_owned();
             let innov = y_meas - (&o.c * &z)[(0, 0)];
             z_c = &z + &o.gain * innov;
@@ -417,61 +577,72 @@ pub fn sampled_loop(
                 ctl[k] = (op.rows(k, 1) * &z_c)[(0, 0)];
             }
         }
-        let sum_a = |y: &[f64]| -> f64 { a_bar.iter().zip(y).map(|(a, v)| a * v).sum() };
-        let p_now = now[n] + sum_a(&now);
-        let delta = match (params.smc.disturbance_estimate, &obs) {
+        (now, ctl, z_c)
+    }
+
+    /// The next stacked state from `x`.
+    fn step(&self, x: &DVector<f64>) -> DVector<f64> {
+        let n = self.n;
+        let StateLayout {
+            line,
+            dim_o,
+            nr,
+            nb,
+            i_line,
+            i_obs,
+            i_v1,
+            i_v2,
+            i_p,
+            i_r,
+            i_b,
+            dim,
+        } = self.at;
+        let np = self.plant.order();
+        let (reach, inv_b, plant) = (&self.reach, &self.inv_b, &self.plant);
+        let mut out = DVector::zeros(dim);
+        let xp = x.rows(0, np).into_owned();
+        let y_meas = (plant.c.rows(1, 1) * &xp)[(0, 0)];
+        let (now, ctl, z_c) = self.states(x, y_meas);
+        let p_now = now[n] + self.sum_a(&now);
+        let delta = match (self.disturbance, &self.obs) {
             (DisturbanceChoice::Observer, Some(o)) => (&o.disturbance * &z_c)[(0, 0)],
             (DisturbanceChoice::Off, _) => 0.0,
             _ => x[i_v2] - x[i_p],
         };
+        let c = &self.c;
         let s: f64 = (0..n).map(|i| c[i] * ctl[i]).sum();
         let k_rest: f64 = (0..n - 1).map(|i| c[i] * ctl[i + 1]).sum();
         let xi = x.rows(i_r, nr).into_owned();
         let filtered = (&reach.c * &xi)[(0, 0)] + reach.d[(0, 0)] * s;
         out.rows_mut(i_r, nr)
             .copy_from(&(&reach.a * &xi + &reach.b * s));
-        let rate = -reach_gain * filtered;
-        let en = (rate / ws - k_rest) / gain;
-        let v_bar = en + sum_a(&ctl) + delta;
+        let rate = -self.reach_gain * filtered;
+        let en = (rate / self.ws - k_rest) / self.gain;
+        let v_bar = en + self.sum_a(&ctl) + delta;
         let beta = x.rows(i_b, nb).into_owned();
-        let v = ((&inv_b.c * &beta)[(0, 0)] + inv_b.d[(0, 0)] * v_bar) / b0;
+        let v = ((&inv_b.c * &beta)[(0, 0)] + inv_b.d[(0, 0)] * v_bar) / self.b0;
         out.rows_mut(i_b, nb)
             .copy_from(&(&inv_b.a * &beta + &inv_b.b * v_bar));
-        if let Some(o) = &obs {
+        if let Some(o) = &self.obs {
             out.rows_mut(i_obs, dim_o)
                 .copy_from(&(&o.phi * &z_c + &o.gamma * v_bar));
         }
         out[i_v1] = v_bar;
         out[i_v2] = x[i_v1];
         out[i_p] = p_now;
-        let u_applied = if plant_delay == 0 {
+        let u_applied = if self.plant_delay == 0 {
             v
         } else {
-            x[i_line + plant_delay - 1]
+            x[i_line + self.plant_delay - 1]
         };
         out.rows_mut(0, np)
-            .copy_from(&(&plant.ss.a * &xp + &plant.ss.b * u_applied));
+            .copy_from(&(&plant.a * &xp + &plant.b * u_applied));
         out[i_line] = v;
         for j in 1..line {
             out[i_line + j] = x[i_line + j - 1];
         }
         out
-    };
-    let mut m = DMatrix::zeros(dim, dim);
-    for j in 0..dim {
-        let mut e = DVector::zeros(dim);
-        e[j] = 1.0;
-        m.set_column(j, &step(&e));
     }
-    let mut position = DMatrix::zeros(1, dim);
-    position
-        .view_mut((0, 0), (1, np))
-        .copy_from(&plant.ss.c.rows(0, 1));
-    Ok(SampledLoop {
-        matrix: m,
-        position,
-        plant_states: np,
-    })
 }
 
 /// The printed order-10 law (`β` as printed) and the shipped measured-sensing design (order
