@@ -554,42 +554,77 @@ fn dlog_factor(s: C64, r: C64) -> C64 {
     }
 }
 
-/// Levenberg-Marquardt on all roots of the factored model (the gain eliminated by least
-/// squares, Kaufman's Jacobian), with the damping penalty: minimises the true weighted error
-/// `Σ w² |G - H|²` locally, poles stable by construction.
-fn polish(data: &Data, start: &Factored, iterations: usize) -> Factored {
-    let mut layout = Vec::new();
-    let mut theta = Vec::new();
-    for (roots, stable) in [(&start.poles, true), (&start.zeros, false)] {
-        for r in roots.iter() {
-            let (x, pair) = match *r {
-                Pole::Real(x) => (C64::new(x, 0.0), false),
-                Pole::Pair(x) => (x, true),
-            };
-            layout.push(RootParam { pair, stable });
-            theta.push(if stable {
-                (-x.re).max(1e-12).ln()
-            } else {
-                x.re
-            });
-            if pair {
-                theta.push(x.im.max(1e-12).ln());
+/// The parameters of a polish: one [`RootParam`] per root (poles first, then zeros), and what
+/// the damping penalty needs.
+struct Polish<'d, 'a> {
+    data: &'d Data<'a>,
+    layout: Vec<RootParam>,
+    n_poles: usize,
+    /// Smallest `|Re|` of poles and complex zeros.
+    floor: f64,
+    /// Indices of the pole pairs (one penalty row each).
+    pairs: Vec<usize>,
+    /// Starting misfit per pole pair.
+    per_pair: f64,
+    /// First Jacobian column of each root.
+    col_of: Vec<usize>,
+}
+
+impl<'d, 'a> Polish<'d, 'a> {
+    /// The parameterisation of `start` and its parameters `θ`.
+    fn new(data: &'d Data<'a>, start: &Factored) -> (Self, Vec<f64>) {
+        let mut layout = Vec::new();
+        let mut theta = Vec::new();
+        for (roots, stable) in [(&start.poles, true), (&start.zeros, false)] {
+            for r in roots.iter() {
+                let (x, pair) = match *r {
+                    Pole::Real(x) => (C64::new(x, 0.0), false),
+                    Pole::Pair(x) => (x, true),
+                };
+                layout.push(RootParam { pair, stable });
+                theta.push(if stable {
+                    (-x.re).max(1e-12).ln()
+                } else {
+                    x.re
+                });
+                if pair {
+                    theta.push(x.im.max(1e-12).ln());
+                }
             }
         }
+        let n_poles = start.poles.len();
+        let pairs: Vec<usize> = (0..n_poles).filter(|&j| layout[j].pair).collect();
+        let per_pair = start.sse.max(1e-300) / pairs.len().max(1) as f64;
+        let mut col_of = vec![0; layout.len()];
+        let mut c = 0;
+        for (j, rp) in layout.iter().enumerate() {
+            col_of[j] = c;
+            c += rp.width();
+        }
+        let polish = Polish {
+            data,
+            layout,
+            n_poles,
+            floor: data.min_re,
+            pairs,
+            per_pair,
+            col_of,
+        };
+        (polish, theta)
     }
-    let n_poles = start.poles.len();
-    let floor = data.min_re;
-    let roots_of = |t: &[f64]| -> (Vec<Pole>, Vec<Pole>, Vec<(f64, f64)>) {
+
+    /// Poles, zeros and each root's `(d Re/dθ_re, d Im/dθ_im)` at `t`.
+    fn roots_of(&self, t: &[f64]) -> (Vec<Pole>, Vec<Pole>, Vec<(f64, f64)>) {
         let (mut poles, mut zeros, mut derivs) = (vec![], vec![], vec![]);
         let mut i = 0;
-        for (j, rp) in layout.iter().enumerate() {
-            let (r, dre, dim) = rp.eval(&t[i..i + rp.width()], floor);
+        for (j, rp) in self.layout.iter().enumerate() {
+            let (r, dre, dim) = rp.eval(&t[i..i + rp.width()], self.floor);
             let root = if rp.pair {
                 Pole::Pair(r)
             } else {
                 Pole::Real(r.re)
             };
-            if j < n_poles {
+            if j < self.n_poles {
                 poles.push(root);
             } else {
                 zeros.push(root);
@@ -598,27 +633,46 @@ fn polish(data: &Data, start: &Factored, iterations: usize) -> Factored {
             i += rp.width();
         }
         (poles, zeros, derivs)
-    };
-    let k = data.s.len();
-    let pairs: Vec<usize> = (0..n_poles).filter(|&j| layout[j].pair).collect();
-    let per_pair = start.sse.max(1e-300) / pairs.len().max(1) as f64;
-    let p = theta.len();
-    // residuals and Jacobian at θ
-    let evaluate = |t: &[f64], jac: Option<&mut DMatrix<f64>>| -> (DVector<f64>, f64) {
-        let (poles, zeros, derivs) = roots_of(t);
-        let (gain, sse) = data.gain_and_sse(&poles, &zeros);
-        let mut r = DVector::zeros(2 * k + pairs.len());
-        let mut jac = jac;
-        for i in 0..k {
+    }
+
+    /// Rows of the residual vector (and of the Jacobian, if asked for).
+    fn rows(&self) -> usize {
+        2 * self.data.s.len() + self.pairs.len()
+    }
+
+    /// Residuals at `t` (and the Jacobian into `jac`): the weighted misfit, then the damping
+    /// penalty.
+    fn evaluate(&self, t: &[f64], mut jac: Option<&mut DMatrix<f64>>) -> DVector<f64> {
+        let (poles, zeros, derivs) = self.roots_of(t);
+        let (gain, _) = self.data.gain_and_sse(&poles, &zeros);
+        let mut r = DVector::zeros(self.rows());
+        self.misfit_rows(&poles, &zeros, &derivs, gain, &mut r, jac.as_deref_mut());
+        self.penalty_rows(&poles, &zeros, &derivs, &mut r, jac);
+        r
+    }
+
+    /// The weighted misfit `w (G - H)` at each point (real and imaginary rows), and its
+    /// Jacobian (Kaufman's: the gain held).
+    fn misfit_rows(
+        &self,
+        poles: &[Pole],
+        zeros: &[Pole],
+        derivs: &[(f64, f64)],
+        gain: f64,
+        r: &mut DVector<f64>,
+        mut jac: Option<&mut DMatrix<f64>>,
+    ) {
+        let (data, n_poles) = (self.data, self.n_poles);
+        for i in 0..data.s.len() {
             let s = data.s[i];
-            let g = shape(&poles, &zeros, s) * gain;
+            let g = shape(poles, zeros, s) * gain;
             let e = (g - data.h[i]) * data.weight[i];
             r[2 * i] = e.re;
             r[2 * i + 1] = e.im;
             if let Some(jm) = jac.as_deref_mut() {
                 let wg = g * data.weight[i];
                 let mut col = 0;
-                for (j, rp) in layout.iter().enumerate() {
+                for (j, rp) in self.layout.iter().enumerate() {
                     let root = if j < n_poles {
                         &poles[j]
                     } else {
@@ -649,14 +703,20 @@ fn polish(data: &Data, start: &Factored, iterations: usize) -> Factored {
                 }
             }
         }
-        // damping penalty on pole pairs
-        let mut col_of = vec![0; layout.len()];
-        let mut c = 0;
-        for (j, rp) in layout.iter().enumerate() {
-            col_of[j] = c;
-            c += rp.width();
-        }
-        for (q, &j) in pairs.iter().enumerate() {
+    }
+
+    /// The damping penalty on pole pairs below [`DAMPING_REFERENCE`] (heavier beside a zero
+    /// pair or beyond the band), and its Jacobian.
+    fn penalty_rows(
+        &self,
+        poles: &[Pole],
+        zeros: &[Pole],
+        derivs: &[(f64, f64)],
+        r: &mut DVector<f64>,
+        mut jac: Option<&mut DMatrix<f64>>,
+    ) {
+        let (k, col_of) = (self.data.s.len(), &self.col_of);
+        for (q, &j) in self.pairs.iter().enumerate() {
             let Pole::Pair(x) = poles[j] else { continue };
             let zeta = -x.re / x.norm();
             let row = 2 * k + q;
@@ -672,7 +732,7 @@ fn polish(data: &Data, start: &Factored, iterations: usize) -> Factored {
             // beyond the band (scaled |p| from 1.5 to 2 and up) the damping is as weakly
             // determined as beside a zero
             let beyond = ((x.norm() - 1.5) / 0.5).clamp(0.0, 1.0);
-            let eps = (per_pair
+            let eps = (self.per_pair
                 * (DAMPING_PENALTY
                     + OVERLAP_DAMPING_PENALTY * ((-overlap * overlap).exp() + beyond).min(1.0)))
             .sqrt();
@@ -692,10 +752,17 @@ fn polish(data: &Data, start: &Factored, iterations: usize) -> Factored {
                 jm[(row, col_of[j] + 1)] = 0.0;
             }
         }
-        (r, sse)
-    };
-    let mut jac = DMatrix::zeros(2 * k + pairs.len(), p);
-    let (mut r, _) = evaluate(&theta, Some(&mut jac));
+    }
+}
+
+/// Levenberg-Marquardt on all roots of the factored model (the gain eliminated by least
+/// squares, Kaufman's Jacobian), with the damping penalty: minimises the true weighted error
+/// `Σ w² |G - H|²` locally, poles stable by construction.
+fn polish(data: &Data, start: &Factored, iterations: usize) -> Factored {
+    let (pol, mut theta) = Polish::new(data, start);
+    let p = theta.len();
+    let mut jac = DMatrix::zeros(pol.rows(), p);
+    let mut r = pol.evaluate(&theta, Some(&mut jac));
     let mut cost = r.norm_squared();
     let mut mu = 1e-3;
     for _ in 0..iterations {
@@ -712,15 +779,14 @@ fn polish(data: &Data, start: &Factored, iterations: usize) -> Factored {
                 continue;
             };
             let cand: Vec<f64> = theta.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
-            let (rc, _) = evaluate(&cand, None);
+            let rc = pol.evaluate(&cand, None);
             let cc = rc.norm_squared();
             if cc.is_finite() && cc < cost {
                 improved = (cost - cc) > 1e-10 * cost;
                 theta = cand;
                 cost = cc;
                 mu = (mu / 3.0).max(1e-15);
-                let (rn, _) = evaluate(&theta, Some(&mut jac));
-                r = rn;
+                r = pol.evaluate(&theta, Some(&mut jac));
                 break;
             }
             mu *= 10.0;
@@ -729,7 +795,7 @@ fn polish(data: &Data, start: &Factored, iterations: usize) -> Factored {
             break;
         }
     }
-    let (poles, zeros, _) = roots_of(&theta);
+    let (poles, zeros, _) = pol.roots_of(&theta);
     let (gain, sse) = data.gain_and_sse(&poles, &zeros);
     Factored {
         poles,
@@ -782,33 +848,53 @@ pub fn fit(
 
     // one vector-fitting run and polish (on the decimated points) per starting pole set; the
     // best is polished again on all points
-    let run = |start: Vec<Pole>| -> Result<(Factored, usize), FitError> {
-        let mut poles = start;
-        let mut best: Option<Factored> = None;
-        let mut iterations = 0;
-        for _ in 0..settings.iterations {
-            iterations += 1;
-            let next = sub.relocate(&poles, relax_scale)?;
-            let change = pole_change(&poles, &next);
-            poles = next;
-            if let Some(c) = sub.factored(&poles, m) {
-                if best.as_ref().is_none_or(|b| c.sse < b.sse) {
-                    best = Some(c);
-                }
-            }
-            if change < 1e-10 {
-                break;
-            }
-        }
-        let start = best.ok_or_else(|| {
-            FitError::Numerical("no iterate gave a model with the requested zeros".into())
-        })?;
-        Ok((polished(&sub, start), iterations))
-    };
     let runs: Vec<Result<(Factored, usize), FitError>> = StartingPoles::ALL
         .par_iter()
-        .map(|&how| run(starting_poles(how, n, w_lo)))
+        .map(|&how| {
+            let start = starting_poles(how, n, w_lo);
+            relocate_and_polish(&sub, start, settings, relax_scale)
+        })
         .collect();
+    let (start, iterations) = best_run(runs)?;
+    let fin = polished(&data, start);
+    Ok(unscaled(&fin, ws, n, m, iterations))
+}
+
+/// One vector-fitting run from `start` on `sub`: the pole relocations (until they settle or
+/// for the iterations of `settings`), the factored iterate of least error, polished; and the
+/// iterations run.
+fn relocate_and_polish(
+    sub: &Data,
+    start: Vec<Pole>,
+    settings: VectorFitSettings,
+    relax_scale: f64,
+) -> Result<(Factored, usize), FitError> {
+    let m = settings.zeros;
+    let mut poles = start;
+    let mut best: Option<Factored> = None;
+    let mut iterations = 0;
+    for _ in 0..settings.iterations {
+        iterations += 1;
+        let next = sub.relocate(&poles, relax_scale)?;
+        let change = pole_change(&poles, &next);
+        poles = next;
+        if let Some(c) = sub.factored(&poles, m) {
+            if best.as_ref().is_none_or(|b| c.sse < b.sse) {
+                best = Some(c);
+            }
+        }
+        if change < 1e-10 {
+            break;
+        }
+    }
+    let start = best.ok_or_else(|| {
+        FitError::Numerical("no iterate gave a model with the requested zeros".into())
+    })?;
+    Ok((polished(sub, start), iterations))
+}
+
+/// The run of least error (the first of equals), or the last failure if every run failed.
+fn best_run(runs: Vec<Result<(Factored, usize), FitError>>) -> Result<(Factored, usize), FitError> {
     let mut winner: Option<(Factored, usize)> = None;
     let mut failure = None;
     for r in runs {
@@ -821,13 +907,11 @@ pub fn fit(
             Err(e) => failure = Some(e),
         }
     }
-    let (start, iterations) = match (winner, failure) {
-        (Some(f), _) => f,
-        (None, Some(e)) => return Err(e),
+    match (winner, failure) {
+        (Some(f), _) => Ok(f),
+        (None, Some(e)) => Err(e),
         (None, None) => unreachable!("at least one start"),
-    };
-    let fin = polished(&data, start);
-    Ok(unscaled(&fin, ws, n, m, iterations))
+    }
 }
 
 /// Check the data of a fit and put it in scaled frequency (`s/ω_s`, `ω_s` the top of the band).
@@ -995,39 +1079,110 @@ fn zeros_of(poles: &[Pole], c: &DVector<f64>, m: usize) -> Result<Vec<C64>, FitE
         return Ok(vec![]);
     }
     let sigma0 = 1.0;
-    let pf_poles = all_poles(poles);
-    let mut residues = Vec::with_capacity(pf_poles.len());
-    let mut i = 0;
-    for p in poles {
-        match *p {
-            Pole::Real(_) => {
-                residues.push(C64::new(c[i], 0.0));
-                i += 1;
-            }
-            Pole::Pair(_) => {
-                let rr = C64::new(c[i], c[i + 1]);
-                residues.push(rr);
-                residues.push(rr.conj());
-                i += 2;
-            }
-        }
-    }
-    let f = |x: C64| -> (C64, C64) {
-        let (mut v, mut dv) = (C64::new(0.0, 0.0), C64::new(0.0, 0.0));
-        for (p, rr) in pf_poles.iter().zip(&residues) {
-            let inv = 1.0 / (x - p);
-            v += rr * inv;
-            dv -= rr * inv * inv;
-        }
-        (v, dv)
-    };
-    let d = f(C64::new(sigma0, 0.0)).0.re;
+    let f = PartialFractions::new(poles, c);
+    let d = f.eval(C64::new(sigma0, 0.0)).0.re;
     if !(d.is_finite() && d != 0.0) {
         return Err(FitError::Numerical(
             "zero of the model on the real axis at the shift".into(),
         ));
     }
-    // real block form of diag(b) and of the residues ρ in the transformed variable
+    let (tp, tc) = shifted_inverse(poles, c, sigma0);
+    let (a, bv) = realisation(&tp);
+    let cv = DVector::from_vec(tc);
+    let zmat = &a - &bv * cv.transpose() / d;
+    let eig = zmat.complex_eigenvalues();
+    let picked = largest_units(eig.iter().copied(), m)?;
+    let mut out = Vec::with_capacity(m);
+    for l in picked {
+        if l.norm() == 0.0 {
+            return Err(FitError::Numerical(
+                "a requested zero is at infinity".into(),
+            ));
+        }
+        let real = l.im == 0.0;
+        let z0 = C64::new(sigma0, 0.0) + 1.0 / l;
+        let z = f.newton(if real { C64::new(z0.re, 0.0) } else { z0 }, real);
+        if real {
+            out.push(z);
+        } else {
+            let zz = C64::new(z.re, z.im.abs());
+            out.push(zz);
+            out.push(zz.conj());
+        }
+    }
+    Ok(out)
+}
+
+/// `f(s) = Σ r_i/(s - p_i)` over all poles (conjugates listed).
+struct PartialFractions {
+    poles: Vec<C64>,
+    residues: Vec<C64>,
+}
+
+impl PartialFractions {
+    /// The sum of the real basis of `poles` with coefficients `c`.
+    fn new(poles: &[Pole], c: &DVector<f64>) -> Self {
+        let pf_poles = all_poles(poles);
+        let mut residues = Vec::with_capacity(pf_poles.len());
+        let mut i = 0;
+        for p in poles {
+            match *p {
+                Pole::Real(_) => {
+                    residues.push(C64::new(c[i], 0.0));
+                    i += 1;
+                }
+                Pole::Pair(_) => {
+                    let rr = C64::new(c[i], c[i + 1]);
+                    residues.push(rr);
+                    residues.push(rr.conj());
+                    i += 2;
+                }
+            }
+        }
+        PartialFractions {
+            poles: pf_poles,
+            residues,
+        }
+    }
+
+    /// `f(x)` and `f'(x)`.
+    fn eval(&self, x: C64) -> (C64, C64) {
+        let (mut v, mut dv) = (C64::new(0.0, 0.0), C64::new(0.0, 0.0));
+        for (p, rr) in self.poles.iter().zip(&self.residues) {
+            let inv = 1.0 / (x - p);
+            v += rr * inv;
+            dv -= rr * inv * inv;
+        }
+        (v, dv)
+    }
+
+    /// Up to 8 Newton steps from `z` that decrease `|f|` (on the real axis if `real`).
+    fn newton(&self, mut z: C64, real: bool) -> C64 {
+        let mut fz = self.eval(z).0.norm();
+        for _ in 0..8 {
+            let (v, dv) = self.eval(z);
+            if dv.norm() == 0.0 {
+                break;
+            }
+            let mut cand = z - v / dv;
+            if real {
+                cand.im = 0.0;
+            }
+            let fc = self.eval(cand).0.norm();
+            if !(fc < fz && cand.re.is_finite() && cand.im.is_finite()) {
+                break;
+            }
+            z = cand;
+            fz = fc;
+        }
+        z
+    }
+}
+
+/// The real block form of `diag(b)` and of the residues `ρ` in the variable
+/// `λ = 1/(s - σ0)`: `b_i = 1/(p_i - σ0)`, `ρ_i = -r_i b_i²`, pairs by their `Im > 0`
+/// representative.
+fn shifted_inverse(poles: &[Pole], c: &DVector<f64>, sigma0: f64) -> (Vec<Pole>, Vec<f64>) {
     let mut tp = Vec::with_capacity(poles.len());
     let mut tc = Vec::with_capacity(c.len());
     let mut i = 0;
@@ -1056,12 +1211,13 @@ fn zeros_of(poles: &[Pole], c: &DVector<f64>, m: usize) -> Result<Vec<C64>, FitE
             }
         }
     }
-    let (a, bv) = realisation(&tp);
-    let cv = DVector::from_vec(tc);
-    let zmat = &a - &bv * cv.transpose() / d;
-    let eig = zmat.complex_eigenvalues();
-    // units: real eigenvalues and pair representatives, largest modulus first
-    let mut units: Vec<C64> = eig.iter().copied().filter(|l| l.im >= 0.0).collect();
+    (tp, tc)
+}
+
+/// Of eigenvalues (conjugate-closed), real ones and pair representatives of largest modulus
+/// first, as many as make `m` roots.
+fn largest_units(eig: impl Iterator<Item = C64>, m: usize) -> Result<Vec<C64>, FitError> {
+    let mut units: Vec<C64> = eig.filter(|l| l.im >= 0.0).collect();
     units.sort_by(|x, y| y.norm().total_cmp(&x.norm()));
     let mut picked = Vec::with_capacity(m);
     let mut count = 0;
@@ -1078,40 +1234,5 @@ fn zeros_of(poles: &[Pole], c: &DVector<f64>, m: usize) -> Result<Vec<C64>, FitE
     if count != m {
         return Err(FitError::Numerical(format!("found {count} of {m} zeros")));
     }
-    let mut out = Vec::with_capacity(m);
-    for l in picked {
-        if l.norm() == 0.0 {
-            return Err(FitError::Numerical(
-                "a requested zero is at infinity".into(),
-            ));
-        }
-        let real = l.im == 0.0;
-        let z0 = C64::new(sigma0, 0.0) + 1.0 / l;
-        let mut z = if real { C64::new(z0.re, 0.0) } else { z0 };
-        let mut fz = f(z).0.norm();
-        for _ in 0..8 {
-            let (v, dv) = f(z);
-            if dv.norm() == 0.0 {
-                break;
-            }
-            let mut cand = z - v / dv;
-            if real {
-                cand.im = 0.0;
-            }
-            let fc = f(cand).0.norm();
-            if !(fc < fz && cand.re.is_finite() && cand.im.is_finite()) {
-                break;
-            }
-            z = cand;
-            fz = fc;
-        }
-        if real {
-            out.push(z);
-        } else {
-            let zz = C64::new(z.re, z.im.abs());
-            out.push(zz);
-            out.push(zz.conj());
-        }
-    }
-    Ok(out)
+    Ok(picked)
 }
