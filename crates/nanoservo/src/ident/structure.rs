@@ -157,6 +157,164 @@ fn ladder(poles: Option<usize>, zeros: Option<usize>) -> Vec<Vec<(usize, usize)>
     levels.into_iter().filter(|l| !l.is_empty()).collect()
 }
 
+/// Fitted structures: what was tried and its fit on the decimated bins.
+type Done = Vec<(Tried, Option<VectorFit>)>;
+
+/// The fits of the selection: on every `step`-th bin of the estimate.
+struct Scan<'a> {
+    est: &'a FrfEstimate,
+    sample_rate_hz: f64,
+    s: &'a LinearSettings,
+    step: usize,
+}
+
+impl Scan<'_> {
+    /// Enough decimated bins to determine `n` poles.
+    fn usable(&self, n: usize) -> bool {
+        self.est.freq_hz.len() / self.step >= 2 * n + 2
+    }
+
+    /// Fit `(poles, zeros, delay)` on the decimated bins; errors name `origin`.
+    fn fit_on_decimated(
+        &self,
+        (poles, zeros, delay): (usize, usize, u32),
+        origin: &str,
+    ) -> Result<VectorFit> {
+        fit_structure(
+            self.est,
+            self.sample_rate_hz,
+            (poles, zeros, delay),
+            self.step,
+            self.s.iterations,
+        )
+        .map_err(|e| Error::Record {
+            file: origin.to_string(),
+            line: None,
+            message: format!("fitting {poles} poles and {zeros} zeros: {e}"),
+        })
+    }
+
+    /// Fit each `(poles, zeros, delay)` of `jobs` (in parallel, results in order).
+    fn run(&self, jobs: Vec<(usize, usize, u32)>) -> Done {
+        let (est, sample_rate_hz, step) = (self.est, self.sample_rate_hz, self.step);
+        let (fmin, fmax) = (self.s.fmin_hz, self.s.fmax_hz);
+        jobs.par_iter()
+            .map(|&(n, m, d)| {
+                let fit =
+                    fit_structure(est, sample_rate_hz, (n, m, d), step, self.s.iterations).ok();
+                let tried = Tried {
+                    poles: n,
+                    zeros: m,
+                    delay_samples: d,
+                    weighted_sse: fit.as_ref().map(|f| f.weighted_sse),
+                    median_rel_error: fit
+                        .as_ref()
+                        .map(|f| median_rel_error(est, sample_rate_hz, f, d, step)),
+                    clean: fit.as_ref().is_some_and(|f| clean(f, fmin, fmax)),
+                };
+                (tried, fit)
+            })
+            .collect()
+    }
+}
+
+/// The smallest weighted error of `done`.
+fn best_sse(done: &[(Tried, Option<VectorFit>)]) -> f64 {
+    done.iter()
+        .filter_map(|(t, _)| t.weighted_sse)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Of the indices `range` of `done`, the one of least weighted error among those `keep`s (the
+/// first of equals).
+fn least_sse(
+    done: &[(Tried, Option<VectorFit>)],
+    range: std::ops::Range<usize>,
+    keep: impl Fn(&Tried) -> bool,
+) -> Option<usize> {
+    range.filter(|&i| keep(&done[i].0)).min_by(|&a, &b| {
+        let e = |i: usize| done[i].0.weighted_sse.unwrap_or(f64::INFINITY);
+        e(a).total_cmp(&e(b))
+    })
+}
+
+/// The generous reference structure of step 1: the orders given, else [`REFERENCE_ORDER`].
+fn reference_structure(s: &LinearSettings) -> (usize, usize) {
+    let n = s
+        .poles
+        .unwrap_or(REFERENCE_ORDER.0.max(s.zeros.map_or(0, |m| m + 2)));
+    let m = s
+        .zeros
+        .unwrap_or(REFERENCE_ORDER.1.min(n.saturating_sub(2)));
+    (n, m.min(n - 1))
+}
+
+/// Step 1: the reference structure fitted at every delay (if the bins allow), its best
+/// weighted error and its best median relative error (at least the estimate's own noise).
+fn reference_fits(scan: &Scan, delays: &[u32], reference: (usize, usize)) -> (Done, f64, f64) {
+    let mut done: Done = Vec::new();
+    if scan.usable(reference.0) {
+        done.extend(
+            scan.run(
+                delays
+                    .iter()
+                    .map(|&d| (reference.0, reference.1, d))
+                    .collect(),
+            ),
+        );
+    }
+    let reference_best = best_sse(&done);
+    // the typical bin, not only the weighted sum: a structure may meet the sum while missing
+    // most bins by several times the best's error (the sum is dominated by a few heavy bins)
+    let noise = median(&scan.est.rel_std);
+    let reference_median = done
+        .iter()
+        .filter_map(|(t, _)| t.median_rel_error)
+        .fold(f64::INFINITY, f64::min)
+        .max(noise);
+    (done, reference_best, reference_median)
+}
+
+/// Step 2: the ladder's levels fitted at every delay into `done` until a clean fit within
+/// the threshold (and within [`MEDIAN_TOLERANCE`] of `reference_median`); that fit, if any,
+/// and the last threshold.
+fn climb_ladder(
+    scan: &Scan,
+    delays: &[u32],
+    orders: (Option<usize>, Option<usize>),
+    reference_best: f64,
+    reference_median: f64,
+    done: &mut Done,
+) -> (Option<usize>, f64) {
+    let median_ok = |t: &Tried| {
+        t.median_rel_error
+            .is_some_and(|e| e <= (1.0 + MEDIAN_TOLERANCE) * reference_median)
+    };
+    let mut chosen: Option<usize> = None;
+    let mut threshold = (1.0 + ORDER_TOLERANCE) * reference_best;
+    for level in ladder(orders.0, orders.1) {
+        let jobs: Vec<(usize, usize, u32)> = level
+            .iter()
+            .filter(|(n, _)| scan.usable(*n))
+            .flat_map(|&(n, m)| delays.iter().map(move |&d| (n, m, d)))
+            .collect();
+        if jobs.is_empty() {
+            continue;
+        }
+        let first = done.len();
+        done.extend(scan.run(jobs));
+        // (a level that fits better than the reference, stuck in a poor optimum, sets it)
+        threshold = (1.0 + ORDER_TOLERANCE) * reference_best.min(best_sse(&done[first..]));
+        chosen = least_sse(done, first..done.len(), |t| {
+            t.clean && median_ok(t) && t.weighted_sse.is_some_and(|e| e <= threshold)
+        });
+        if chosen.is_some() {
+            break;
+        }
+    }
+    (chosen, threshold)
+}
+
 /// Choose poles, zeros and delay (see the module docs).
 ///
 /// # Errors
@@ -173,105 +331,34 @@ pub fn select(
     };
     let bins = est.freq_hz.len();
     let step = bins.div_ceil(SCAN_POINTS).max(1);
-    let usable = |n: usize| bins / step >= 2 * n + 2;
-    let (fmin, fmax) = (s.fmin_hz, s.fmax_hz);
-    let run = |jobs: Vec<(usize, usize, u32)>| -> Vec<(Tried, Option<VectorFit>)> {
-        jobs.par_iter()
-            .map(|&(n, m, d)| {
-                let fit = fit_structure(est, sample_rate_hz, (n, m, d), step, s.iterations).ok();
-                let tried = Tried {
-                    poles: n,
-                    zeros: m,
-                    delay_samples: d,
-                    weighted_sse: fit.as_ref().map(|f| f.weighted_sse),
-                    median_rel_error: fit
-                        .as_ref()
-                        .map(|f| median_rel_error(est, sample_rate_hz, f, d, step)),
-                    clean: fit.as_ref().is_some_and(|f| clean(f, fmin, fmax)),
-                };
-                (tried, fit)
-            })
-            .collect()
+    let scan = Scan {
+        est,
+        sample_rate_hz,
+        s,
+        step,
     };
     // step 1: the generous reference structure at every delay
-    let reference = {
-        let n = s
-            .poles
-            .unwrap_or(REFERENCE_ORDER.0.max(s.zeros.map_or(0, |m| m + 2)));
-        let m = s
-            .zeros
-            .unwrap_or(REFERENCE_ORDER.1.min(n.saturating_sub(2)));
-        (n, m.min(n - 1))
-    };
-    let mut done: Vec<(Tried, Option<VectorFit>)> = Vec::new();
-    if usable(reference.0) {
-        done.extend(run(delays
-            .iter()
-            .map(|&d| (reference.0, reference.1, d))
-            .collect()));
-    }
-    let best = |done: &[(Tried, Option<VectorFit>)]| {
-        done.iter()
-            .filter_map(|(t, _)| t.weighted_sse)
-            .fold(f64::INFINITY, f64::min)
-    };
-    let reference_best = best(&done);
-    // the typical bin, not only the weighted sum: a structure may meet the sum while missing
-    // most bins by several times the best's error (the sum is dominated by a few heavy bins)
-    let noise = median(&est.rel_std);
-    let reference_median = done
-        .iter()
-        .filter_map(|(t, _)| t.median_rel_error)
-        .fold(f64::INFINITY, f64::min)
-        .max(noise);
-    let median_ok = |t: &Tried| {
-        t.median_rel_error
-            .is_some_and(|e| e <= (1.0 + MEDIAN_TOLERANCE) * reference_median)
-    };
+    let reference = reference_structure(s);
+    let (mut done, reference_best, reference_median) = reference_fits(&scan, &delays, reference);
     // step 2: the ladder, free in the orders the settings leave open; with both given, free
     // in both (it finds the delay)
     let both_given = s.poles.is_some() && s.zeros.is_some();
-    let (lp, lz) = if both_given {
+    let orders = if both_given {
         (None, None)
     } else {
         (s.poles, s.zeros)
     };
-    let mut chosen: Option<usize> = None;
-    let mut threshold = (1.0 + ORDER_TOLERANCE) * reference_best;
-    for level in ladder(lp, lz) {
-        let jobs: Vec<(usize, usize, u32)> = level
-            .iter()
-            .filter(|(n, _)| usable(*n))
-            .flat_map(|&(n, m)| delays.iter().map(move |&d| (n, m, d)))
-            .collect();
-        if jobs.is_empty() {
-            continue;
-        }
-        let first = done.len();
-        done.extend(run(jobs));
-        // (a level that fits better than the reference, stuck in a poor optimum, sets it)
-        threshold = (1.0 + ORDER_TOLERANCE) * reference_best.min(best(&done[first..]));
-        chosen = (first..done.len())
-            .filter(|&i| done[i].0.clean && median_ok(&done[i].0))
-            .filter(|&i| done[i].0.weighted_sse.is_some_and(|e| e <= threshold))
-            .min_by(|&a, &b| {
-                let e = |i: usize| done[i].0.weighted_sse.unwrap_or(f64::INFINITY);
-                e(a).total_cmp(&e(b))
-            });
-        if chosen.is_some() {
-            break;
-        }
-    }
+    let (chosen, threshold) = climb_ladder(
+        &scan,
+        &delays,
+        orders,
+        reference_best,
+        reference_median,
+        &mut done,
+    );
     let converged = chosen.is_some();
     // not converged: the best fit of all
-    let pick = chosen.or_else(|| {
-        (0..done.len())
-            .filter(|&i| done[i].0.weighted_sse.is_some())
-            .min_by(|&a, &b| {
-                let e = |i: usize| done[i].0.weighted_sse.unwrap_or(f64::INFINITY);
-                e(a).total_cmp(&e(b))
-            })
-    });
+    let pick = chosen.or_else(|| least_sse(&done, 0..done.len(), |t| t.weighted_sse.is_some()));
     let Some(pick) = pick else {
         return Err(Error::Record {
             file: origin.to_string(),
@@ -283,44 +370,17 @@ pub fn select(
         });
     };
     let parsimonious = chosen.map(|i| (done[i].0.poles, done[i].0.zeros));
-    let mut delay = done[pick].0.delay_samples;
     let (mut poles, mut zeros) = (done[pick].0.poles, done[pick].0.zeros);
-    let mut start = done[pick].1.clone();
-    if both_given {
+    let (delay, start) = if both_given {
         // the given orders at the delay the ladder found
-        let (n, m) = reference;
-        delay = if converged {
-            delay
-        } else {
-            done.iter()
-                .filter(|(t, _)| (t.poles, t.zeros) == (n, m))
-                .min_by(|a, b| {
-                    let e = |t: &Tried| t.weighted_sse.unwrap_or(f64::INFINITY);
-                    e(&a.0).total_cmp(&e(&b.0))
-                })
-                .map_or(delay, |t| t.0.delay_samples)
-        };
-        poles = n;
-        zeros = m;
-        start = done
-            .iter()
-            .find(|(t, _)| (t.poles, t.zeros, t.delay_samples) == (n, m, delay))
-            .and_then(|(_, f)| f.clone());
-    }
+        (poles, zeros) = reference;
+        given_orders_at(&done, reference, converged, done[pick].0.delay_samples)
+    } else {
+        (done[pick].0.delay_samples, done[pick].1.clone())
+    };
     let start = match start {
         Some(f) => f,
-        None => fit_structure(
-            est,
-            sample_rate_hz,
-            (poles, zeros, delay),
-            step,
-            s.iterations,
-        )
-        .map_err(|e| Error::Record {
-            file: origin.to_string(),
-            line: None,
-            message: format!("fitting {poles} poles and {zeros} zeros: {e}"),
-        })?,
+        None => scan.fit_on_decimated((poles, zeros, delay), origin)?,
     };
     Ok(Selection {
         poles,
@@ -332,4 +392,30 @@ pub fn select(
         converged,
         parsimonious,
     })
+}
+
+/// With both orders given: the delay (the ladder's if it converged, else the given orders'
+/// best) and the given orders' fit at it, if done.
+fn given_orders_at(
+    done: &[(Tried, Option<VectorFit>)],
+    (n, m): (usize, usize),
+    converged: bool,
+    delay: u32,
+) -> (u32, Option<VectorFit>) {
+    let delay = if converged {
+        delay
+    } else {
+        done.iter()
+            .filter(|(t, _)| (t.poles, t.zeros) == (n, m))
+            .min_by(|a, b| {
+                let e = |t: &Tried| t.weighted_sse.unwrap_or(f64::INFINITY);
+                e(&a.0).total_cmp(&e(&b.0))
+            })
+            .map_or(delay, |t| t.0.delay_samples)
+    };
+    let start = done
+        .iter()
+        .find(|(t, _)| (t.poles, t.zeros, t.delay_samples) == (n, m, delay))
+        .and_then(|(_, f)| f.clone());
+    (delay, start)
 }
