@@ -244,18 +244,8 @@ pub fn simulate<P: Plant + ?Sized, C: Controller + ?Sized>(
     let start = (f64::from(spec.warmup_periods) * per_period).round() as u64;
     let total = (periods * per_period).round() as u64;
     let clip_limit = (ADC_CLIP_RUN_LIMIT_S / dt).ceil() as u64;
-    let mut acc = ErrorAccumulator::new();
-    let mut acc_true = ErrorAccumulator::new();
-    let (mut u_sum, mut u_min, mut u_max, mut sat_window) =
-        (0.0, f64::INFINITY, f64::NEG_INFINITY, 0u64);
-    let (lo, hi) = plant.command_range_v();
-    let mut trace = spec.record.then(|| {
-        let mut tr = Trace::default();
-        for v in [&mut tr.t, &mut tr.y_ref, &mut tr.y, &mut tr.e, &mut tr.u] {
-            v.reserve(total as usize);
-        }
-        tr
-    });
+    let mut window = Window::new(plant.command_range_v());
+    let mut trace = spec.record.then(|| Trace::with_capacity(total as usize));
     let mut rbuf = [0.0; REFERENCE_DERIVATIVES];
     let mut rahead = [0.0; REFERENCE_DERIVATIVES];
     let mut dbuf = [0.0; REFERENCE_DERIVATIVES];
@@ -278,47 +268,13 @@ pub fn simulate<P: Plant + ?Sized, C: Controller + ?Sized>(
             derivatives,
         });
         probe(t, controller);
-        if let Some(f) = controller.fault() {
-            return Err(Error::Diverged {
-                t_s: t,
-                reason: format!("controller fault: {f}"),
-            });
-        }
-        if !u.is_finite() {
-            return Err(Error::Diverged {
-                t_s: t,
-                reason: format!("the controller returned a non-finite command ({u})"),
-            });
-        }
+        check_command(&*controller, u, t)?;
         if k >= start {
-            acc.push(rbuf[0], y_meas);
-            acc_true.push(rbuf[0], plant.position_m());
-            u_sum += u;
-            u_min = u_min.min(u);
-            u_max = u_max.max(u);
-            sat_window += u64::from(u <= lo || u >= hi);
-            let range = 2.0 * spec.amplitude_m;
-            if (y_meas - rbuf[0]).abs() > range {
-                return Err(Error::Diverged {
-                    t_s: t,
-                    reason: format!(
-                        "tracking lost: |error| = {:.3} um exceeds the reference range {:.3} um",
-                        (y_meas - rbuf[0]).abs() * 1e6,
-                        range * 1e6
-                    ),
-                });
-            }
+            window.push(rbuf[0], y_meas, plant.position_m(), u);
+            check_tracking(y_meas - rbuf[0], spec.amplitude_m, t)?;
         }
         if let Some(tr) = trace.as_mut() {
-            tr.t.push(t);
-            tr.y_ref.push(rbuf[0]);
-            tr.y.push(y_meas);
-            tr.e.push(y_meas - rbuf[0]);
-            tr.u.push(u);
-            tr.y_v.push(y_v);
-            if let Some(d) = derivatives {
-                tr.derivatives.push(d.to_vec());
-            }
+            tr.push(t, rbuf[0], y_meas, u, y_v, derivatives);
         }
         plant.step(u);
         if plant.faults().adc_clipped_run >= clip_limit || !plant.is_finite() {
@@ -329,30 +285,143 @@ pub fn simulate<P: Plant + ?Sized, C: Controller + ?Sized>(
             });
         }
     }
-    let window = total - start;
-    if sat_window as f64 > SATURATION_LIMIT * window as f64 {
-        return Err(Error::Diverged {
-            t_s: total as f64 * dt,
-            reason: format!(
-                "the command was at its limits ({lo} V / {hi} V) in {:.0} % of the metrics window",
-                100.0 * sat_window as f64 / window as f64
-            ),
-        });
-    }
-    let fin = |a: &ErrorAccumulator| {
-        a.finish().ok_or(Error::Diverged {
-            t_s: total as f64 * dt,
-            reason: "no finite metrics (empty window or non-finite error)".into(),
-        })
-    };
+    let (metrics, metrics_true, u_mean_v, u_pp_v) =
+        window.finish(total - start, total as f64 * dt)?;
     Ok(RunOutcome {
-        metrics: fin(&acc)?,
-        metrics_true: fin(&acc_true)?,
+        metrics,
+        metrics_true,
         faults: plant.faults(),
         samples: total,
         y0_m: y0,
-        u_mean_v: u_sum / window as f64,
-        u_pp_v: u_max - u_min,
+        u_mean_v,
+        u_pp_v,
         trace,
     })
+}
+
+/// A controller fault or a non-finite command `u` at `t` is a divergence.
+fn check_command<C: Controller + ?Sized>(controller: &C, u: f64, t: f64) -> Result<()> {
+    if let Some(f) = controller.fault() {
+        return Err(Error::Diverged {
+            t_s: t,
+            reason: format!("controller fault: {f}"),
+        });
+    }
+    if !u.is_finite() {
+        return Err(Error::Diverged {
+            t_s: t,
+            reason: format!("the controller returned a non-finite command ({u})"),
+        });
+    }
+    Ok(())
+}
+
+/// A tracking error `e` at `t` beyond the reference's range (twice the amplitude) is a
+/// divergence.
+fn check_tracking(e: f64, amplitude_m: f64, t: f64) -> Result<()> {
+    let range = 2.0 * amplitude_m;
+    if e.abs() > range {
+        return Err(Error::Diverged {
+            t_s: t,
+            reason: format!(
+                "tracking lost: |error| = {:.3} um exceeds the reference range {:.3} um",
+                e.abs() * 1e6,
+                range * 1e6
+            ),
+        });
+    }
+    Ok(())
+}
+
+impl Trace {
+    /// An empty trace with room for `samples` in its main series.
+    fn with_capacity(samples: usize) -> Self {
+        let mut tr = Trace::default();
+        for v in [&mut tr.t, &mut tr.y_ref, &mut tr.y, &mut tr.e, &mut tr.u] {
+            v.reserve(samples);
+        }
+        tr
+    }
+
+    /// One sample.
+    fn push(&mut self, t: f64, r: f64, y: f64, u: f64, y_v: f64, derivatives: Option<&[f64]>) {
+        self.t.push(t);
+        self.y_ref.push(r);
+        self.y.push(y);
+        self.e.push(y - r);
+        self.u.push(u);
+        self.y_v.push(y_v);
+        if let Some(d) = derivatives {
+            self.derivatives.push(d.to_vec());
+        }
+    }
+}
+
+/// What the metrics window accumulates: the errors (measured and true) and the command's
+/// mean, range and samples at its limits.
+struct Window {
+    acc: ErrorAccumulator,
+    acc_true: ErrorAccumulator,
+    u_sum: f64,
+    u_min: f64,
+    u_max: f64,
+    /// Samples with the command at its limits.
+    saturated: u64,
+    /// The command's limits (V).
+    lo: f64,
+    hi: f64,
+}
+
+impl Window {
+    /// An empty window for a command range `(lo, hi)`.
+    fn new((lo, hi): (f64, f64)) -> Self {
+        Window {
+            acc: ErrorAccumulator::new(),
+            acc_true: ErrorAccumulator::new(),
+            u_sum: 0.0,
+            u_min: f64::INFINITY,
+            u_max: f64::NEG_INFINITY,
+            saturated: 0,
+            lo,
+            hi,
+        }
+    }
+
+    /// One sample: reference `r`, measured and true positions, command `u`.
+    fn push(&mut self, r: f64, y_meas: f64, y_true: f64, u: f64) {
+        self.acc.push(r, y_meas);
+        self.acc_true.push(r, y_true);
+        self.u_sum += u;
+        self.u_min = self.u_min.min(u);
+        self.u_max = self.u_max.max(u);
+        self.saturated += u64::from(u <= self.lo || u >= self.hi);
+    }
+
+    /// The metrics (measured, true), the mean command and its peak-to-peak over `window`
+    /// samples; a command at its limits in more than [`SATURATION_LIMIT`] of them, or no
+    /// finite metrics, is a divergence at `t_end`.
+    fn finish(self, window: u64, t_end: f64) -> Result<(ErrorMetrics, ErrorMetrics, f64, f64)> {
+        let (lo, hi, sat_window) = (self.lo, self.hi, self.saturated);
+        if sat_window as f64 > SATURATION_LIMIT * window as f64 {
+            return Err(Error::Diverged {
+                t_s: t_end,
+                reason: format!(
+                    "the command was at its limits ({lo} V / {hi} V) in {:.0} % of the metrics window",
+                    100.0 * sat_window as f64 / window as f64
+                ),
+            });
+        }
+        let fin = |a: &ErrorAccumulator| {
+            a.finish().ok_or(Error::Diverged {
+                t_s: t_end,
+                reason: "no finite metrics (empty window or non-finite error)".into(),
+            })
+        };
+        Ok((
+            fin(&self.acc)?,
+            fin(&self.acc_true)?,
+            self.u_sum / window as f64,
+            self.u_max - self.u_min,
+        ))
+    }
 }
