@@ -252,58 +252,12 @@ pub fn identify_hysteresis(
     origin: &str,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<HysteresisModel> {
-    let n = record.len();
     let (u_min, u_max) = min_max(&record.u);
     let (y_min, y_max) = min_max(&record.y);
     let (u_range, y_range) = (u_max - u_min, y_max - y_min);
     let keep = kept_indices(&record.u, MAX_POINTS);
-    let turning = turning_points(&record.u).len();
-    if n < 16 || !(u_range > 0.0 && y_range > 0.0) || turning < 2 {
-        return Err(Error::Record {
-            file: origin.to_string(),
-            line: None,
-            message: format!(
-                "a hysteresis record needs an input that reverses at least twice and an output \
-                 that follows: {n} samples, {turning} reversals, input range {u_range} V, \
-                 output range {y_range} V"
-            ),
-        });
-    }
-    let mut findings = super::checks::clipping_findings(record);
-    if let Some(q) = super::checks::quantum(&record.y) {
-        let steps = y_range / q;
-        let msg = format!(
-            "excitation: the output spans {steps:.0} quantisation steps ({} V of {} V each)",
-            crate::error::sig(y_range),
-            crate::error::sig(q)
-        );
-        if steps < 10.0 {
-            findings.push(Finding::unusable(
-                msg,
-                "cycles of larger amplitude, the largest approaching the command range",
-            ));
-        } else if steps < 100.0 {
-            findings.push(Finding::warning(msg));
-        }
-    }
-    if turning < 4 {
-        findings.push(Finding::warning(format!(
-            "cycles: the input reverses {turning} times: one loop does not show how the element \
-             returns; record at least two periods at each of several amplitudes"
-        )));
-    }
-    super::checks::verdict(&findings, origin)?;
-    let u_k: Vec<f64> = keep.iter().map(|&i| record.u[i]).collect();
-    let y_k: Vec<f64> = keep.iter().map(|&i| record.y[i]).collect();
-    let u_mean = u_k.iter().sum::<f64>() / u_k.len() as f64;
-    let y_mean = y_k.iter().sum::<f64>() / y_k.len() as f64;
-    let data = Loop {
-        u: u_k.iter().map(|v| v - u_mean).collect(),
-        y: y_k.iter().map(|v| v - y_mean).collect(),
-        u_mean,
-        y_mean,
-        y_ss: y_k.iter().map(|v| (v - y_mean).powi(2)).sum(),
-    };
+    let mut findings = record_findings(record, u_range, y_range, origin)?;
+    let data = Loop::of_record(record, &keep);
     let infeasible = 10.0 * data.y_ss;
     let cost = |x: &[f64]| -> f64 {
         let Some((p, h0)) = Loop::unit_params(x, u_range) else {
@@ -325,23 +279,7 @@ pub fn identify_hysteresis(
         },
         progress,
     );
-    let fail = |why: &str| Error::Record {
-        file: origin.to_string(),
-        line: None,
-        message: format!("Bouc-Wen identification failed: {why}"),
-    };
-    let (unit, h0_unit) =
-        Loop::unit_params(&de.best, u_range).ok_or_else(|| fail("no admissible candidate"))?;
-    let s = data
-        .inner(unit, h0_unit)
-        .filter(|s| s.d > 0.0 && s.alpha1 > 0.0)
-        .ok_or_else(|| {
-            fail(
-                "no candidate with d > 0 and alpha1 > 0 (is the output increasing with the input?)",
-            )
-        })?;
-    let params = BoucWenParams::new(s.d, s.alpha1, unit.alpha2(), unit.alpha3())
-        .map_err(|e| fail(&e.to_string()))?;
+    let (h0_unit, s, params) = data.element(&de.best, u_range, origin)?;
     let mut model = HysteresisModel {
         params,
         // y = y_mean + c + d (u - u_mean) - α1 ĥ
@@ -379,6 +317,100 @@ pub fn identify_hysteresis(
     }
     model.warnings = super::checks::verdict(&findings, origin)?;
     Ok(model)
+}
+
+/// Checks of a hysteresis record before the search: enough samples and reversals (else an
+/// error), clipping, the output's span in quantisation steps, the number of reversals; an
+/// unusable finding is an error.
+fn record_findings(
+    record: &Record,
+    u_range: f64,
+    y_range: f64,
+    origin: &str,
+) -> Result<Vec<Finding>> {
+    let n = record.len();
+    let turning = turning_points(&record.u).len();
+    if n < 16 || !(u_range > 0.0 && y_range > 0.0) || turning < 2 {
+        return Err(Error::Record {
+            file: origin.to_string(),
+            line: None,
+            message: format!(
+                "a hysteresis record needs an input that reverses at least twice and an output \
+                 that follows: {n} samples, {turning} reversals, input range {u_range} V, \
+                 output range {y_range} V"
+            ),
+        });
+    }
+    let mut findings = super::checks::clipping_findings(record);
+    if let Some(q) = super::checks::quantum(&record.y) {
+        let steps = y_range / q;
+        let msg = format!(
+            "excitation: the output spans {steps:.0} quantisation steps ({} V of {} V each)",
+            crate::error::sig(y_range),
+            crate::error::sig(q)
+        );
+        if steps < 10.0 {
+            findings.push(Finding::unusable(
+                msg,
+                "cycles of larger amplitude, the largest approaching the command range",
+            ));
+        } else if steps < 100.0 {
+            findings.push(Finding::warning(msg));
+        }
+    }
+    if turning < 4 {
+        findings.push(Finding::warning(format!(
+            "cycles: the input reverses {turning} times: one loop does not show how the element \
+             returns; record at least two periods at each of several amplitudes"
+        )));
+    }
+    super::checks::verdict(&findings, origin)?;
+    Ok(findings)
+}
+
+impl Loop {
+    /// The samples `keep` of `record`, centred.
+    fn of_record(record: &Record, keep: &[usize]) -> Self {
+        let u_k: Vec<f64> = keep.iter().map(|&i| record.u[i]).collect();
+        let y_k: Vec<f64> = keep.iter().map(|&i| record.y[i]).collect();
+        let u_mean = u_k.iter().sum::<f64>() / u_k.len() as f64;
+        let y_mean = y_k.iter().sum::<f64>() / y_k.len() as f64;
+        Loop {
+            u: u_k.iter().map(|v| v - u_mean).collect(),
+            y: y_k.iter().map(|v| v - y_mean).collect(),
+            u_mean,
+            y_mean,
+            y_ss: y_k.iter().map(|v| (v - y_mean).powi(2)).sum(),
+        }
+    }
+
+    /// The element of the search's best point `best`: the unit-`α1` element's state, the inner
+    /// least squares, and the parameters.
+    fn element(
+        &self,
+        best: &[f64],
+        u_range: f64,
+        origin: &str,
+    ) -> Result<(f64, Inner, BoucWenParams)> {
+        let fail = |why: &str| Error::Record {
+            file: origin.to_string(),
+            line: None,
+            message: format!("Bouc-Wen identification failed: {why}"),
+        };
+        let (unit, h0_unit) =
+            Loop::unit_params(best, u_range).ok_or_else(|| fail("no admissible candidate"))?;
+        let s = self
+            .inner(unit, h0_unit)
+            .filter(|s| s.d > 0.0 && s.alpha1 > 0.0)
+            .ok_or_else(|| {
+                fail(
+                    "no candidate with d > 0 and alpha1 > 0 (is the output increasing with the input?)",
+                )
+            })?;
+        let params = BoucWenParams::new(s.d, s.alpha1, unit.alpha2(), unit.alpha3())
+            .map_err(|e| fail(&e.to_string()))?;
+        Ok((h0_unit, s, params))
+    }
 }
 
 /// RMS loop error (% of the output range) above which the element is unusable.
