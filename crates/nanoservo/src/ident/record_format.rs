@@ -465,22 +465,8 @@ impl RecordFormat {
             cols.pop().expect("3 columns"),
             cols.pop().expect("3 columns"),
         );
-        let (t0, dt, jitter_rms, jitter_max, time) = match self.sample_rate_hz {
-            Some(fs) => (0.0, 1.0 / fs, 0.0, 0.0, None),
-            None => {
-                let t = cols.pop().expect("time column");
-                let tu = &uses[0];
-                let at = |k: usize| {
-                    (
-                        Some(line_of[k]),
-                        format!("column `{}`", tu.name),
-                        format!("line {}", line_of[k]),
-                    )
-                };
-                let (t0, dt, rms, max) = time_grid(&t, &at, origin)?;
-                (t0, dt, rms, max, Some(tu.clone()))
-            }
-        };
+        let (t0, dt, jitter_rms, jitter_max, time) =
+            self.time_axis(&mut cols, &uses, &line_of, origin)?;
         let (command, output) = (uses[uses.len() - 2].clone(), uses[uses.len() - 1].clone());
         check_sample_rate(1.0 / dt, time.as_ref(), origin)?;
         check_converter_range(
@@ -520,6 +506,33 @@ impl RecordFormat {
                 jitter_max,
                 warnings,
             },
+        })
+    }
+
+    /// Start, period and jitter (RMS, largest) of the time column (popped from `cols`), and
+    /// the column; or the given sample rate's.
+    fn time_axis(
+        &self,
+        cols: &mut Vec<Vec<f64>>,
+        uses: &[ColumnUse],
+        line_of: &[usize],
+        origin: &str,
+    ) -> Result<(f64, f64, f64, f64, Option<ColumnUse>)> {
+        Ok(match self.sample_rate_hz {
+            Some(fs) => (0.0, 1.0 / fs, 0.0, 0.0, None),
+            None => {
+                let t = cols.pop().expect("time column");
+                let tu = &uses[0];
+                let at = |k: usize| {
+                    (
+                        Some(line_of[k]),
+                        format!("column `{}`", tu.name),
+                        format!("line {}", line_of[k]),
+                    )
+                };
+                let (t0, dt, rms, max) = time_grid(&t, &at, origin)?;
+                (t0, dt, rms, max, Some(tu.clone()))
+            }
         })
     }
 
