@@ -288,45 +288,7 @@ pub fn estimate_fourier(
         if uf[k].norm_sqr() == 0.0 {
             continue;
         }
-        // local linear H over the window: Y_j ≈ (a + b (j - k)) U_j, least squares
-        let (mut g00, mut g01, mut g11) = (0.0, 0.0, 0.0);
-        let (mut r0, mut r1) = (C64::new(0.0, 0.0), C64::new(0.0, 0.0));
-        let mut syy = 0.0;
-        let mut count = 0;
-        for d in -w..=w {
-            let j = k as isize + d;
-            if j < 1 || j as usize >= bins {
-                continue;
-            }
-            let (u, y) = (uf[j as usize], yf[j as usize]);
-            let x = d as f64;
-            let uu = u.norm_sqr();
-            g00 += uu;
-            g01 += x * uu;
-            g11 += x * x * uu;
-            r0 += u.conj() * y;
-            r1 += u.conj() * y * x;
-            syy += y.norm_sqr();
-            count += 1;
-        }
-        let det = g00 * g11 - g01 * g01;
-        let linear = count >= 3 && det > 1e-12 * g00 * g11;
-        let (a, b) = if linear {
-            ((r0 * g11 - r1 * g01) / det, (r1 * g00 - r0 * g01) / det)
-        } else {
-            (r0 / g00, C64::new(0.0, 0.0))
-        };
-        // residual energy Σ|Y - (a + b x) U|² = Σ|Y|² - Re(conj(a) r0 + conj(b) r1)
-        let explained = (a.conj() * r0 + b.conj() * r1).re;
-        let c = if syy > 0.0 {
-            (explained / syy).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        // standard deviation of `a`: residual variance per bin times [(Φ^H Φ)^-1]_00
-        let unknowns = if linear { 2 } else { 1 };
-        let sigma2 = (syy - explained).max(0.0) / (count - unknowns).max(1) as f64;
-        let var_a = sigma2 * if linear { g11 / det } else { 1.0 / g00 };
+        let (a, c, var_a) = local_fit(&uf, &yf, k, w);
         freq_hz.push(k as f64 * df);
         h.push(yf[k] / uf[k]);
         h_smooth.push(a);
@@ -350,6 +312,52 @@ pub fn estimate_fourier(
     })
 }
 
+/// The local linear fit of `H` over the Daniell window of half-width `w` about bin `k`
+/// (`Y_j ≈ (a + b (j - k)) U_j`, least squares): `a`, the coherence, and the variance of `a`.
+fn local_fit(uf: &[C64], yf: &[C64], k: usize, w: isize) -> (C64, f64, f64) {
+    let bins = uf.len();
+    // local linear H over the window: Y_j ≈ (a + b (j - k)) U_j, least squares
+    let (mut g00, mut g01, mut g11) = (0.0, 0.0, 0.0);
+    let (mut r0, mut r1) = (C64::new(0.0, 0.0), C64::new(0.0, 0.0));
+    let mut syy = 0.0;
+    let mut count = 0;
+    for d in -w..=w {
+        let j = k as isize + d;
+        if j < 1 || j as usize >= bins {
+            continue;
+        }
+        let (u, y) = (uf[j as usize], yf[j as usize]);
+        let x = d as f64;
+        let uu = u.norm_sqr();
+        g00 += uu;
+        g01 += x * uu;
+        g11 += x * x * uu;
+        r0 += u.conj() * y;
+        r1 += u.conj() * y * x;
+        syy += y.norm_sqr();
+        count += 1;
+    }
+    let det = g00 * g11 - g01 * g01;
+    let linear = count >= 3 && det > 1e-12 * g00 * g11;
+    let (a, b) = if linear {
+        ((r0 * g11 - r1 * g01) / det, (r1 * g00 - r0 * g01) / det)
+    } else {
+        (r0 / g00, C64::new(0.0, 0.0))
+    };
+    // residual energy Σ|Y - (a + b x) U|² = Σ|Y|² - Re(conj(a) r0 + conj(b) r1)
+    let explained = (a.conj() * r0 + b.conj() * r1).re;
+    let c = if syy > 0.0 {
+        (explained / syy).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    // standard deviation of `a`: residual variance per bin times [(Φ^H Φ)^-1]_00
+    let unknowns = if linear { 2 } else { 1 };
+    let sigma2 = (syy - explained).max(0.0) / (count - unknowns).max(1) as f64;
+    let var_a = sigma2 * if linear { g11 / det } else { 1.0 / g00 };
+    (a, c, var_a)
+}
+
 /// Welch H1 and coherence of `record` on the bins in `[fmin_hz, fmax_hz]`.
 pub fn estimate_welch(
     record: &Record,
@@ -367,35 +375,8 @@ pub fn estimate_welch(
             reason: format!("needs a record of at least that many samples (have {n})"),
         });
     }
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    let (mu, my) = (mean(&record.u), mean(&record.y));
-    let window: Vec<f64> = (0..l)
-        .map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / l as f64).cos())
-        .collect();
-    let mut planner = RealFftPlanner::<f64>::new();
-    let fft = planner.plan_fft_forward(l);
+    let (suu, syy, suy) = welch_spectra(record, settings)?;
     let bins = l / 2 + 1;
-    let (mut suu, mut syy) = (vec![0.0; bins], vec![0.0; bins]);
-    let mut suy = vec![C64::new(0.0, 0.0); bins];
-    let mut buf = fft.make_input_vec();
-    let (mut spec_u, mut spec_y) = (fft.make_output_vec(), fft.make_output_vec());
-    for m in 0..segments {
-        let start = settings.segment_start(m, n);
-        for (sig, mu_sig, spec) in [(&record.u, mu, &mut spec_u), (&record.y, my, &mut spec_y)] {
-            detrended_windowed(&sig[start..start + l], mu_sig, &window, &mut buf);
-            fft.process(&mut buf, spec).map_err(|e| Error::Argument {
-                setting: Setting::SegmentLength,
-                value: l.to_string(),
-                reason: e.to_string(),
-            })?;
-        }
-        for k in 0..bins {
-            let (a, b) = (spec_u[k], spec_y[k]);
-            suu[k] += a.norm_sqr();
-            syy[k] += b.norm_sqr();
-            suy[k] += a.conj() * b;
-        }
-    }
     let df = record.sample_rate_hz() / l as f64;
     let (mut freq_hz, mut h, mut coherence, mut input_power) = (vec![], vec![], vec![], vec![]);
     for k in 0..bins {
@@ -437,6 +418,47 @@ pub fn estimate_welch(
         segments,
         resolution_hz: df,
     })
+}
+
+/// Welch's averaged auto- and cross-spectra `(S_uu, S_yy, S_uy)` of `record`'s segments
+/// (Hann window, each segment's mean and trend removed).
+fn welch_spectra(
+    record: &Record,
+    settings: WelchSettings,
+) -> Result<(Vec<f64>, Vec<f64>, Vec<C64>)> {
+    let n = record.len();
+    let l = settings.segment_len;
+    let segments = settings.segments;
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (mu, my) = (mean(&record.u), mean(&record.y));
+    let window: Vec<f64> = (0..l)
+        .map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / l as f64).cos())
+        .collect();
+    let mut planner = RealFftPlanner::<f64>::new();
+    let fft = planner.plan_fft_forward(l);
+    let bins = l / 2 + 1;
+    let (mut suu, mut syy) = (vec![0.0; bins], vec![0.0; bins]);
+    let mut suy = vec![C64::new(0.0, 0.0); bins];
+    let mut buf = fft.make_input_vec();
+    let (mut spec_u, mut spec_y) = (fft.make_output_vec(), fft.make_output_vec());
+    for m in 0..segments {
+        let start = settings.segment_start(m, n);
+        for (sig, mu_sig, spec) in [(&record.u, mu, &mut spec_u), (&record.y, my, &mut spec_y)] {
+            detrended_windowed(&sig[start..start + l], mu_sig, &window, &mut buf);
+            fft.process(&mut buf, spec).map_err(|e| Error::Argument {
+                setting: Setting::SegmentLength,
+                value: l.to_string(),
+                reason: e.to_string(),
+            })?;
+        }
+        for k in 0..bins {
+            let (a, b) = (spec_u[k], spec_y[k]);
+            suu[k] += a.norm_sqr();
+            syy[k] += b.norm_sqr();
+            suy[k] += a.conj() * b;
+        }
+    }
+    Ok((suu, syy, suy))
 }
 
 /// `out = window * (x - offset - least-squares line)`.
