@@ -94,48 +94,13 @@ pub fn fit_estimate(
         });
     }
     let sel = structure::select(est, sample_rate_hz, s, origin)?;
-    let (poles, zeros, delay) = (sel.poles, sel.zeros, sel.delay_samples);
-    let fresh = fit_structure(est, sample_rate_hz, (poles, zeros, delay), 1, s.iterations);
-    let refined = refine_structure(est, sample_rate_hz, delay, &sel.start);
-    // the polished selection keeps the selection's verdict (no root the data do not
-    // determine); a fresh fit on every bin replaces it only if it is as clean and better
-    let supported = |f: &vector_fit::VectorFit| {
-        Zpk::new(f.zeros.clone(), f.poles.clone(), f.gain)
-            .is_ok_and(|z| structure::unsupported_roots(&z, s.fmin_hz, s.fmax_hz) == 0)
-    };
-    let vf = match (fresh, refined) {
-        (Ok(a), Ok(b)) => {
-            let better = a.weighted_sse < b.weighted_sse;
-            match (supported(&a), supported(&b)) {
-                (true, false) => a,
-                (false, true) => b,
-                _ if better => a,
-                _ => b,
-            }
-        }
-        (Ok(a), Err(_)) | (Err(_), Ok(a)) => a,
-        (Err(e), Err(_)) => {
-            return Err(Error::Record {
-                file: origin.to_string(),
-                line: None,
-                message: format!("fitting {poles} poles and {zeros} zeros: {e}"),
-            });
-        }
-    };
+    let delay = sel.delay_samples;
+    let vf = final_fit(est, sample_rate_hz, s, &sel, origin)?;
     let zpk = Zpk::new(vf.zeros.clone(), vf.poles.clone(), vf.gain).map_err(|e| Error::Lti {
         context: "identified model".into(),
         source: e,
     })?;
-    // against the smoothed estimate, both sides with the record's delay and hold
-    let rel: Vec<f64> = est
-        .freq_hz
-        .iter()
-        .zip(&est.h_smooth)
-        .map(|(&f, hm)| {
-            let model = zpk.freq_response_hz(f) * sampling_factor(f, sample_rate_hz, delay);
-            (model - hm).norm() / hm.norm().max(1e-300)
-        })
-        .collect();
+    let rel = relative_errors(est, &zpk, sample_rate_hz, delay);
     let fit = FitReport {
         median_rel_error: median(&rel),
         max_rel_error: rel.iter().cloned().fold(0.0, f64::max),
@@ -166,6 +131,60 @@ pub fn fit_estimate(
     })
 }
 
+/// The chosen structure fitted on every bin, fresh and polished from the selection's fit:
+/// the polished one unless the fresh one is as clean (no root the data do not determine) and
+/// better, or the only one.
+fn final_fit(
+    est: &FrfEstimate,
+    sample_rate_hz: f64,
+    s: &LinearSettings,
+    sel: &structure::Selection,
+    origin: &str,
+) -> Result<vector_fit::VectorFit> {
+    let (poles, zeros, delay) = (sel.poles, sel.zeros, sel.delay_samples);
+    let fresh = fit_structure(est, sample_rate_hz, (poles, zeros, delay), 1, s.iterations);
+    let refined = refine_structure(est, sample_rate_hz, delay, &sel.start);
+    // the polished selection keeps the selection's verdict (no root the data do not
+    // determine); a fresh fit on every bin replaces it only if it is as clean and better
+    let supported = |f: &vector_fit::VectorFit| {
+        Zpk::new(f.zeros.clone(), f.poles.clone(), f.gain)
+            .is_ok_and(|z| structure::unsupported_roots(&z, s.fmin_hz, s.fmax_hz) == 0)
+    };
+    Ok(match (fresh, refined) {
+        (Ok(a), Ok(b)) => {
+            let better = a.weighted_sse < b.weighted_sse;
+            match (supported(&a), supported(&b)) {
+                (true, false) => a,
+                (false, true) => b,
+                _ if better => a,
+                _ => b,
+            }
+        }
+        (Ok(a), Err(_)) | (Err(_), Ok(a)) => a,
+        (Err(e), Err(_)) => {
+            return Err(Error::Record {
+                file: origin.to_string(),
+                line: None,
+                message: format!("fitting {poles} poles and {zeros} zeros: {e}"),
+            });
+        }
+    })
+}
+
+/// The model's relative error against the smoothed estimate at each bin, both sides with
+/// the record's delay and hold.
+fn relative_errors(est: &FrfEstimate, zpk: &Zpk, sample_rate_hz: f64, delay: u32) -> Vec<f64> {
+    est.freq_hz
+        .iter()
+        .zip(&est.h_smooth)
+        .map(|(&f, hm)| {
+            let model = zpk.freq_response_hz(f) * sampling_factor(f, sample_rate_hz, delay);
+            (model - hm).norm() / hm.norm().max(1e-300)
+        })
+        .collect()
+}
+
+/// The fit report's errors in [`REPORT_BANDS`] log-spaced sub-bands of `[fmin, fmax]`.
 fn band_errors(est: &FrfEstimate, rel: &[f64], fmin: f64, fmax: f64) -> Vec<BandError> {
     let (freq_hz, coherence) = (&est.freq_hz, &est.coherence);
     (0..REPORT_BANDS)
