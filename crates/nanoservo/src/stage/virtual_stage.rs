@@ -17,7 +17,7 @@
 
 use super::config::{Converter, StageConfig};
 use crate::error::{Error, Result, Setting};
-use crate::lti::{StateSpace, foh_blocks};
+use crate::lti::{FohBlocks, StateSpace, foh_blocks};
 use crate::util::rng::Rng;
 use nalgebra::DMatrix;
 use nanoservo_core::bouc_wen::{BoucWen, BoucWenParams};
@@ -133,6 +133,46 @@ pub struct VirtualStage {
     bias_v: f64,
 }
 
+/// The linear part with the amplifier in front, state `[v; x]`: its matrix and the input
+/// columns of the amplifier target and of the hysteresis state `h` (the mechanics `ms` driven
+/// by the free stroke `d v - h`, the amplifier a first-order lag of corner `wa`).
+fn augmented(ms: &StateSpace, d: f64, wa: f64) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+    let nm = ms.order();
+    let n = nm + 1;
+    let mut am = DMatrix::zeros(n, n);
+    am[(0, 0)] = -wa;
+    am.view_mut((1, 0), (nm, 1)).copy_from(&(&ms.b * d));
+    am.view_mut((1, 1), (nm, nm)).copy_from(&ms.a);
+    let mut b_target = DMatrix::zeros(n, 1);
+    b_target[(0, 0)] = wa;
+    let mut b_h = DMatrix::zeros(n, 1);
+    b_h.view_mut((1, 0), (nm, 1)).copy_from(&(-&ms.b));
+    (am, b_target, b_h)
+}
+
+/// The input weights of `h` at the `M + 1` sub-step instants of a sample (FOH blocks `f` of
+/// one sub-step), flattened by instant.
+fn substep_gammas(f: &FohBlocks, m: usize) -> Vec<f64> {
+    let n = f.phi.nrows();
+    // h over M sub-steps: Gamma_j = Phi_h^(M-1-j) G0 [j < M] + Phi_h^(M-j) G1 [j > 0]
+    let mut powers = vec![DMatrix::identity(n, n)];
+    for k in 1..=m {
+        powers.push(&f.phi * &powers[k - 1]);
+    }
+    let mut gamma_h = vec![0.0; (m + 1) * n];
+    for j in 0..=m {
+        let mut g = DMatrix::zeros(n, 1);
+        if j < m {
+            g += &powers[m - 1 - j] * &f.gamma0;
+        }
+        if j > 0 {
+            g += &powers[m - j] * &f.gamma1;
+        }
+        gamma_h[j * n..(j + 1) * n].copy_from_slice(g.as_slice());
+    }
+    gamma_h
+}
+
 impl VirtualStage {
     /// Build the stage; `seed` drives the sensor noise. Starts at rest at 0 V.
     pub fn new(cfg: &StageConfig, seed: u64) -> Result<Self> {
@@ -164,39 +204,15 @@ impl VirtualStage {
                 },
             });
         }
-        let nm = ms.order();
-        let n = nm + 1;
-        let mut am = DMatrix::zeros(n, n);
-        am[(0, 0)] = -wa;
-        am.view_mut((1, 0), (nm, 1))
-            .copy_from(&(&ms.b * params.d()));
-        am.view_mut((1, 1), (nm, nm)).copy_from(&ms.a);
-        let mut b_target = DMatrix::zeros(n, 1);
-        b_target[(0, 0)] = wa;
-        let mut b_h = DMatrix::zeros(n, 1);
-        b_h.view_mut((1, 0), (nm, 1)).copy_from(&(-&ms.b));
+        let n = ms.order() + 1;
+        let (am, b_target, b_h) = augmented(&ms, params.d(), wa);
         let lti = |source| Error::Lti {
             context: "stage discretisation".into(),
             source,
         };
         let zoh_t = foh_blocks(&am, &b_target, t).map_err(lti)?;
         let f = foh_blocks(&am, &b_h, t / m as f64).map_err(lti)?;
-        // h over M sub-steps: Gamma_j = Phi_h^(M-1-j) G0 [j < M] + Phi_h^(M-j) G1 [j > 0]
-        let mut powers = vec![DMatrix::identity(n, n)];
-        for k in 1..=m {
-            powers.push(&f.phi * &powers[k - 1]);
-        }
-        let mut gamma_h = vec![0.0; (m + 1) * n];
-        for j in 0..=m {
-            let mut g = DMatrix::zeros(n, 1);
-            if j < m {
-                g += &powers[m - 1 - j] * &f.gamma0;
-            }
-            if j > 0 {
-                g += &powers[m - j] * &f.gamma1;
-            }
-            gamma_h[j * n..(j + 1) * n].copy_from_slice(g.as_slice());
-        }
+        let gamma_h = substep_gammas(&f, m);
         let flat = |mat: &DMatrix<f64>| {
             (0..n * n)
                 .map(|k| mat[(k / n, k % n)])
