@@ -90,10 +90,50 @@ pub fn minimise_bounded<F>(
 where
     F: Fn(&[f64], f64) -> f64 + Sync,
 {
-    let dim = bounds.len();
     let np = settings.population.max(4);
     let mut rng = Rng::new(settings.seed);
     let finite = |c: f64| if c.is_finite() { c } else { f64::INFINITY };
+    let mut pop = initial_population(bounds, starts, np, &mut rng);
+    let mut costs: Vec<f64> = pop
+        .par_iter()
+        .map(|x| finite(cost(x, f64::INFINITY)))
+        .collect();
+    let mut evaluations = np;
+    progress(0);
+    for g in 1..=settings.generations {
+        let best = best_index(&costs);
+        let f = F_MIN + (F_MAX - F_MIN) * rng.uniform();
+        let trials = trial_vectors(&pop, best, f, bounds, &mut rng);
+        let trial_costs: Vec<f64> = trials
+            .par_iter()
+            .zip(&costs)
+            .map(|(x, &parent)| finite(cost(x, parent)))
+            .collect();
+        evaluations += np;
+        for (i, (t, c)) in trials.into_iter().zip(trial_costs).enumerate() {
+            if c <= costs[i] {
+                pop[i] = t;
+                costs[i] = c;
+            }
+        }
+        progress(g);
+    }
+    let best = best_index(&costs);
+    DeResult {
+        best: pop[best].clone(),
+        cost: costs[best],
+        evaluations,
+    }
+}
+
+/// The initial population: `np` uniform random points in the box, the first replaced by
+/// `starts` (clamped into it).
+fn initial_population(
+    bounds: &[(f64, f64)],
+    starts: &[Vec<f64>],
+    np: usize,
+    rng: &mut Rng,
+) -> Vec<Vec<f64>> {
     let mut pop: Vec<Vec<f64>> = (0..np)
         .map(|_| {
             bounds
@@ -109,73 +149,60 @@ where
             .map(|(&v, &(lo, hi))| v.clamp(lo, hi))
             .collect();
     }
-    let mut costs: Vec<f64> = pop
-        .par_iter()
-        .map(|x| finite(cost(x, f64::INFINITY)))
-        .collect();
-    let mut evaluations = np;
-    progress(0);
-    for g in 1..=settings.generations {
-        let best = (0..np)
-            .min_by(|&a, &b| costs[a].total_cmp(&costs[b]))
-            .unwrap_or(0);
-        let f = F_MIN + (F_MAX - F_MIN) * rng.uniform();
-        let trials: Vec<Vec<f64>> = (0..np)
-            .map(|i| {
-                let r1 = loop {
-                    let r = index(&mut rng, np);
-                    if r != i {
-                        break r;
+    pop
+}
+
+/// The trial of every individual (current-to-best/1/bin with scale `f`; a component beyond
+/// the box is put halfway between the parent and the bound).
+fn trial_vectors(
+    pop: &[Vec<f64>],
+    best: usize,
+    f: f64,
+    bounds: &[(f64, f64)],
+    rng: &mut Rng,
+) -> Vec<Vec<f64>> {
+    let (np, dim) = (pop.len(), bounds.len());
+    (0..np)
+        .map(|i| {
+            let r1 = loop {
+                let r = index(rng, np);
+                if r != i {
+                    break r;
+                }
+            };
+            let r2 = loop {
+                let r = index(rng, np);
+                if r != i && r != r1 {
+                    break r;
+                }
+            };
+            let forced = index(rng, dim);
+            (0..dim)
+                .map(|j| {
+                    let x = pop[i][j];
+                    if j != forced && rng.uniform() > CROSSOVER {
+                        return x;
                     }
-                };
-                let r2 = loop {
-                    let r = index(&mut rng, np);
-                    if r != i && r != r1 {
-                        break r;
+                    let v = x + f * (pop[best][j] - x) + f * (pop[r1][j] - pop[r2][j]);
+                    let (lo, hi) = bounds[j];
+                    if v < lo {
+                        0.5 * (lo + x)
+                    } else if v > hi {
+                        0.5 * (hi + x)
+                    } else {
+                        v
                     }
-                };
-                let forced = index(&mut rng, dim);
-                (0..dim)
-                    .map(|j| {
-                        let x = pop[i][j];
-                        if j != forced && rng.uniform() > CROSSOVER {
-                            return x;
-                        }
-                        let v = x + f * (pop[best][j] - x) + f * (pop[r1][j] - pop[r2][j]);
-                        let (lo, hi) = bounds[j];
-                        if v < lo {
-                            0.5 * (lo + x)
-                        } else if v > hi {
-                            0.5 * (hi + x)
-                        } else {
-                            v
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
-        let trial_costs: Vec<f64> = trials
-            .par_iter()
-            .zip(&costs)
-            .map(|(x, &parent)| finite(cost(x, parent)))
-            .collect();
-        evaluations += np;
-        for (i, (t, c)) in trials.into_iter().zip(trial_costs).enumerate() {
-            if c <= costs[i] {
-                pop[i] = t;
-                costs[i] = c;
-            }
-        }
-        progress(g);
-    }
-    let best = (0..np)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The index of the least cost (the first of equals; 0 if empty).
+fn best_index(costs: &[f64]) -> usize {
+    (0..costs.len())
         .min_by(|&a, &b| costs[a].total_cmp(&costs[b]))
-        .unwrap_or(0);
-    DeResult {
-        best: pop[best].clone(),
-        cost: costs[best],
-        evaluations,
-    }
+        .unwrap_or(0)
 }
 
 #[cfg(test)]
