@@ -17,8 +17,9 @@
 //! `G` maps the held command (amplifier input, V) to the sensor output (V); the sampled-data
 //! plant is `z^-delay_samples ZOH{G}`.
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::lti::{C64, Zpk};
+use crate::util::field_check::FieldCheck;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -110,15 +111,17 @@ impl ModelFile {
     /// Check every value; errors name the field.
     ///
     /// # Errors
-    /// [`Error::Invalid`] naming the first field at fault.
+    /// [`Error::Invalid`](crate::Error::Invalid) naming the first field at fault.
     pub fn validate(&self, file: &str) -> Result<()> {
+        let check = FieldCheck::new(file);
+        self.validate_band(&check)?;
+        self.validate_roots(&check)
+    }
+
+    /// The sample rate, the band below Nyquist and the gain.
+    fn validate_band(&self, check: &FieldCheck) -> Result<()> {
         let show = crate::error::show;
-        let bad = |field: &str, value: String, reason: &str| Error::Invalid {
-            file: file.to_string(),
-            field: field.to_string(),
-            value,
-            reason: reason.to_string(),
-        };
+        let bad = |field: &str, value: String, reason: &str| check.invalid(field, value, reason);
         if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz > 0.0) {
             return Err(bad(
                 "sample_rate_hz",
@@ -144,6 +147,13 @@ impl ModelFile {
         if !(self.gain.is_finite() && self.gain != 0.0) {
             return Err(bad("gain", show(self.gain), "must be finite and non-zero"));
         }
+        Ok(())
+    }
+
+    /// The numbers of poles and zeros, finite roots, stable poles, conjugate pairs.
+    fn validate_roots(&self, check: &FieldCheck) -> Result<()> {
+        let show = crate::error::show;
+        let bad = |field: &str, value: String, reason: &str| check.invalid(field, value, reason);
         if self.poles.is_empty() {
             return Err(bad("poles", "[]".into(), "at least one pole is needed"));
         }
