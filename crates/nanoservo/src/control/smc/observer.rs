@@ -6,7 +6,7 @@
 use super::super::param_err;
 use super::design_model::{DesignSpec, lti_err};
 use crate::error::{Error, Result};
-use crate::lti::{C64, Zpk, kalman_gain, zoh};
+use crate::lti::{C64, StateSpace, Zpk, kalman_gain, zoh};
 use nalgebra::DMatrix;
 use nanoservo_core::smc::observer::{Matrix, ObserverParams};
 
@@ -87,6 +87,83 @@ pub fn observer(
     .map_err(param_err("observer"))
 }
 
+/// The transition and input matrices of the observer's state `[x; δ; input line]`: the model
+/// `(phi_x, gam_x)` driven by the input `delay` samples back less the disturbance `δ`.
+fn augmented_transition(
+    phi_x: &DMatrix<f64>,
+    gam_x: &DMatrix<f64>,
+    n: usize,
+    delay: usize,
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    let line = delay.max(1);
+    let dim = n + 1 + line;
+    let id = n; // disturbance index
+    let mut phi = DMatrix::zeros(dim, dim);
+    let mut gamma = DMatrix::zeros(dim, 1);
+    phi.view_mut((0, 0), (n, n)).copy_from(phi_x);
+    for i in 0..n {
+        phi[(i, id)] = -gam_x[(i, 0)];
+        if delay > 0 {
+            phi[(i, id + delay)] = gam_x[(i, 0)];
+        } else {
+            gamma[(i, 0)] = gam_x[(i, 0)];
+        }
+    }
+    phi[(id, id)] = 1.0;
+    gamma[(id + 1, 0)] = 1.0;
+    for j in 1..line {
+        phi[(id + 1 + j, id + j)] = 1.0;
+    }
+    (phi, gamma)
+}
+
+/// The rows `ȳ^(k) = deriv[k] z`, `k = 0..=n`, of the observer's state (input line of
+/// `line` samples) for the realisation `ss` of `1/A` (order `n`).
+fn derivative_rows(ss: &StateSpace, n: usize, line: usize) -> DMatrix<f64> {
+    let dim = n + 1 + line;
+    let id = n; // disturbance index
+    // derivative rows ȳ^(k) = C Ā^k x (k < n); ȳ^(n) adds C Ā^(n-1) B̄ (V̄ - δ)
+    let mut deriv = DMatrix::zeros(n + 1, dim);
+    let mut row = ss.c.clone();
+    for k in 0..=n {
+        deriv.view_mut((k, 0), (1, n)).copy_from(&row);
+        if k == n - 1 {
+            let h = (&row * &ss.b)[(0, 0)];
+            deriv[(n, id)] = -h;
+            deriv[(n, id + line)] = h;
+        }
+        row = &row * &ss.a;
+    }
+    deriv
+}
+
+/// The observer state's equilibria per unit input and per unit disturbance.
+fn equilibria(
+    phi_x: &DMatrix<f64>,
+    gam_x: &DMatrix<f64>,
+    n: usize,
+    line: usize,
+) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
+    let dim = n + 1 + line;
+    let id = n; // disturbance index
+    let lhs = DMatrix::<f64>::identity(n, n) - phi_x;
+    let x_in = lhs.lu().solve(gam_x).ok_or(Error::Lti {
+        context: "observer equilibrium".into(),
+        source: crate::lti::LtiError::Singular { what: "I - Phi" },
+    })?;
+    let mut rest_in = DMatrix::zeros(dim, 1);
+    let mut rest_d = DMatrix::zeros(dim, 1);
+    for i in 0..n {
+        rest_in[(i, 0)] = x_in[(i, 0)];
+        rest_d[(i, 0)] = -x_in[(i, 0)];
+    }
+    for j in 0..line {
+        rest_in[(id + 1 + j, 0)] = 1.0;
+    }
+    rest_d[(id, 0)] = 1.0;
+    Ok((rest_in, rest_d))
+}
+
 /// The observer's matrices for the all-pole part of `spec` with `delay` samples of input
 /// delay.
 ///
@@ -111,52 +188,11 @@ pub fn observer_matrices(
     let line = delay.max(1);
     let dim = n + 1 + line;
     let id = n; // disturbance index
-    let mut phi = DMatrix::zeros(dim, dim);
-    let mut gamma = DMatrix::zeros(dim, 1);
-    phi.view_mut((0, 0), (n, n)).copy_from(phi_x);
-    for i in 0..n {
-        phi[(i, id)] = -gam_x[(i, 0)];
-        if delay > 0 {
-            phi[(i, id + delay)] = gam_x[(i, 0)];
-        } else {
-            gamma[(i, 0)] = gam_x[(i, 0)];
-        }
-    }
-    phi[(id, id)] = 1.0;
-    gamma[(id + 1, 0)] = 1.0;
-    for j in 1..line {
-        phi[(id + 1 + j, id + j)] = 1.0;
-    }
+    let (phi, gamma) = augmented_transition(phi_x, gam_x, n, delay);
     let mut c = DMatrix::zeros(1, dim);
     c.view_mut((0, 0), (1, n)).copy_from(&ss.c);
-    // derivative rows ȳ^(k) = C Ā^k x (k < n); ȳ^(n) adds C Ā^(n-1) B̄ (V̄ - δ)
-    let mut deriv = DMatrix::zeros(n + 1, dim);
-    let mut row = ss.c.clone();
-    for k in 0..=n {
-        deriv.view_mut((k, 0), (1, n)).copy_from(&row);
-        if k == n - 1 {
-            let h = (&row * &ss.b)[(0, 0)];
-            deriv[(n, id)] = -h;
-            deriv[(n, id + line)] = h;
-        }
-        row = &row * &ss.a;
-    }
-    // equilibria per unit input and per unit disturbance
-    let lhs = DMatrix::<f64>::identity(n, n) - phi_x;
-    let x_in = lhs.lu().solve(gam_x).ok_or(Error::Lti {
-        context: "observer equilibrium".into(),
-        source: crate::lti::LtiError::Singular { what: "I - Phi" },
-    })?;
-    let mut rest_in = DMatrix::zeros(dim, 1);
-    let mut rest_d = DMatrix::zeros(dim, 1);
-    for i in 0..n {
-        rest_in[(i, 0)] = x_in[(i, 0)];
-        rest_d[(i, 0)] = -x_in[(i, 0)];
-    }
-    for j in 0..line {
-        rest_in[(id + 1 + j, 0)] = 1.0;
-    }
-    rest_d[(id, 0)] = 1.0;
+    let deriv = derivative_rows(&ss, n, line);
+    let (rest_in, rest_d) = equilibria(phi_x, gam_x, n, line)?;
     let mut dist = DMatrix::zeros(1, dim);
     dist[(0, id)] = 1.0;
     // Kalman gain, in nanometres (the gain does not depend on the unit)
