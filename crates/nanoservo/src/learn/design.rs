@@ -206,6 +206,98 @@ fn worst_full(q: &Fir<MAX_Q_TAPS>, bins: &[(C64, f64)], n: usize) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The highest Q-filter bandwidth, every 100 Hz from the top of the band down to `2 f0`,
+/// whose exact filter meets [`RHO_TARGET`] on every model (`bins`: [`per_bin`]).
+fn auto_bandwidth(models: &[CheckedModel], bins: &[(C64, f64)], fs: f64, n: usize) -> Result<f64> {
+    let f0 = fs / n as f64;
+    let top = MAX_Q_BANDWIDTH_FRACTION * fs;
+    let mut f = (top / 100.0).floor() * 100.0;
+    while f >= 2.0 * f0 {
+        let q = filters::q_filter(f, fs)?;
+        if worst_full(&q, bins, n) <= RHO_TARGET {
+            return Ok(f);
+        }
+        f -= 100.0;
+    }
+    Err(Error::NoSolution(format!(
+        "no Q-filter bandwidth between {:.0} Hz and {top:.0} Hz keeps |Q (1 - L P_cl)| <= \
+         {RHO_TARGET} on every model ({}); lower the learning gain",
+        2.0 * f0,
+        models
+            .iter()
+            .map(|m| m.label.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    )))
+}
+
+/// The shortest window about the peak of the full-period filter `full` (period `n`) that
+/// contracts within [`TRUNCATION_SLACK`] of it (`full_worst`) and that the learner can hold
+/// (repetitive control looks at most one period ahead), with its convergence; else the
+/// longest it holds.
+fn shortest_window(
+    full: &[f64],
+    full_worst: f64,
+    q: &Fir<MAX_Q_TAPS>,
+    models: &[CheckedModel],
+    (n, start_period, form, f_max_v): (usize, u32, LearnForm, f64),
+) -> Result<(Fir<MAX_PERIOD>, Convergence)> {
+    let mut lengths: Vec<usize> = std::iter::successors(Some(33usize), |l| Some(2 * l - 1))
+        .take_while(|&l| l < n)
+        .collect();
+    lengths.push(n);
+    let mut chosen = None;
+    for &len in &lengths {
+        let l = filters::window_about_peak(full, len)?;
+        if LearnerParams::new(n, start_period, form, *q, &l, f_max_v).is_err() {
+            break;
+        }
+        let conv = check(q, &l, models);
+        let good = conv.max_worst <= full_worst + TRUNCATION_SLACK;
+        chosen = Some((l, conv));
+        if good {
+            break;
+        }
+    }
+    chosen.ok_or_else(|| {
+        Error::NoSolution(format!(
+            "no learning filter of {} taps or more fits the learner for a period of {n} samples",
+            lengths[0]
+        ))
+    })
+}
+
+/// The error for a design that does not contract (`conv.max_worst >= 1`) at the bandwidth
+/// `fq`: with a given bandwidth, the hint of the one that would hold (`auto_pick`).
+fn not_contracting(
+    conv: &Convergence,
+    fq: f64,
+    given: bool,
+    auto_pick: impl Fn() -> Result<f64>,
+) -> Error {
+    let hint = if given {
+        auto_pick().map_or_else(
+            |_| " and no bandwidth would: lower the learning gain".to_string(),
+            |f| format!("; {f:.0} Hz would hold"),
+        )
+    } else {
+        String::new()
+    };
+    Error::Argument {
+        setting: if given {
+            Setting::QBandwidth
+        } else {
+            Setting::LearnGain
+        },
+        value: format!("{fq} Hz"),
+        reason: format!(
+            "the monotone-convergence condition |Q (1 - L P_cl)| < 1 fails: {:.3} at {:.0} Hz \
+             on the model '{}'{hint}",
+            conv.max_worst, conv.worst_hz, conv.worst_model
+        ),
+    }
+}
+
 /// Design for a period of `N = models[0].p.period_samples` samples, learning starting after
 /// `start_period` periods, with gain `gain` and the Q-bandwidth given or (`None`) the
 /// highest that meets [`RHO_TARGET`] on every model; `f_max_v` bounds the feedforward.
@@ -224,30 +316,10 @@ pub fn design(
 ) -> Result<LearnDesign> {
     let nominal = &models[0].p;
     let (n, fs) = (nominal.period_samples, nominal.sample_rate_hz);
-    let f0 = fs / n as f64;
     let bins = per_bin(models, gain);
     // candidates: the given one, or every 100 Hz from the top down to 2 f0
     let top = MAX_Q_BANDWIDTH_FRACTION * fs;
-    let auto_pick = || -> Result<f64> {
-        let mut f = (top / 100.0).floor() * 100.0;
-        while f >= 2.0 * f0 {
-            let q = filters::q_filter(f, fs)?;
-            if worst_full(&q, &bins, n) <= RHO_TARGET {
-                return Ok(f);
-            }
-            f -= 100.0;
-        }
-        Err(Error::NoSolution(format!(
-            "no Q-filter bandwidth between {:.0} Hz and {top:.0} Hz keeps |Q (1 - L P_cl)| <= \
-             {RHO_TARGET} on every model ({}); lower the learning gain",
-            2.0 * f0,
-            models
-                .iter()
-                .map(|m| m.label.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        )))
-    };
+    let auto_pick = || auto_bandwidth(models, &bins, fs, n);
     let (fq, auto) = match q_bandwidth_hz {
         Some(f) if f > top => {
             return Err(Error::Argument {
@@ -270,53 +342,20 @@ pub fn design(
     let l_bins: Vec<C64> = bins.iter().map(|b| b.0).collect();
     let full = filters::inverse_taps(&l_bins, n, &q);
     let full_worst = worst_full(&q, &bins, n);
-    // the shortest window about the peak that contracts within the slack of the full filter
-    // (and that the form can hold: repetitive control looks at most one period ahead)
-    let mut lengths: Vec<usize> = std::iter::successors(Some(33usize), |l| Some(2 * l - 1))
-        .take_while(|&l| l < n)
-        .collect();
-    lengths.push(n);
-    let mut chosen = None;
-    for &len in &lengths {
-        let l = filters::window_about_peak(&full, len)?;
-        if LearnerParams::new(n, start_period, form, q, &l, f_max_v).is_err() {
-            break;
-        }
-        let conv = check(&q, &l, models);
-        let good = conv.max_worst <= full_worst + TRUNCATION_SLACK;
-        chosen = Some((l, conv));
-        if good {
-            break;
-        }
-    }
-    let Some((l, conv)) = chosen else {
-        return Err(Error::NoSolution(format!(
-            "no learning filter of {} taps or more fits the learner for a period of {n} samples",
-            lengths[0]
-        )));
-    };
+    let (l, conv) = shortest_window(
+        &full,
+        full_worst,
+        &q,
+        models,
+        (n, start_period, form, f_max_v),
+    )?;
     if conv.max_worst >= 1.0 {
-        let hint = if q_bandwidth_hz.is_some() {
-            auto_pick().map_or_else(
-                |_| " and no bandwidth would: lower the learning gain".to_string(),
-                |f| format!("; {f:.0} Hz would hold"),
-            )
-        } else {
-            String::new()
-        };
-        return Err(Error::Argument {
-            setting: if q_bandwidth_hz.is_some() {
-                Setting::QBandwidth
-            } else {
-                Setting::LearnGain
-            },
-            value: format!("{fq} Hz"),
-            reason: format!(
-                "the monotone-convergence condition |Q (1 - L P_cl)| < 1 fails: {:.3} at {:.0} Hz \
-                 on the model '{}'{hint}",
-                conv.max_worst, conv.worst_hz, conv.worst_model
-            ),
-        });
+        return Err(not_contracting(
+            &conv,
+            fq,
+            q_bandwidth_hz.is_some(),
+            auto_pick,
+        ));
     }
     let params =
         LearnerParams::new(n, start_period, form, q, &l, f_max_v).map_err(|e| Error::Param {
