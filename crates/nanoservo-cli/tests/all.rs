@@ -21,6 +21,22 @@ mod sim;
 mod smc;
 mod stage;
 
+/// Median of a non-empty slice (0 for an empty one; the mean of the middle two for an even
+/// length).
+pub fn median(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
+}
+
 /// The integration tests' scratch directory: one per process under the system temp dir (each
 /// test uses its own file names in it).
 pub fn scratch_dir() -> std::path::PathBuf {

@@ -2,13 +2,10 @@
 //! differential evolution, model files, and the acceptance figures on the reference stage and
 //! on two other stages (different modes, damping, zeros and Bouc-Wen parameters).
 
+use crate::median;
 use crate::run_cli;
 use nanoservo::analysis::discrete_plant;
 use nanoservo::error::{Error, Setting};
-use nanoservo::ident::frf::{self, Estimator};
-use nanoservo::ident::hysteresis_fit::{element_errors_pct, stage_element_in_record_units};
-use nanoservo::ident::linear_model::{self, DEFAULT_ITERATIONS, median};
-use nanoservo::ident::vector_fit::{self, VectorFitSettings};
 use nanoservo::ident::*;
 use nanoservo::lti::{C64, Zpk};
 use nanoservo::model::{HysteresisFile, ModelFile};
@@ -161,7 +158,7 @@ fn in_band_modes_and_antiresonance_are_recovered() {
 }
 
 /// Median relative error of an estimate against the exact discrete plant, over its bins.
-fn median_rel(e: &frf::FrfEstimate, truth: &nanoservo::lti::Discretised) -> f64 {
+fn median_rel(e: &FrfEstimate, truth: &nanoservo::lti::Discretised) -> f64 {
     let mut r: Vec<f64> = e
         .freq_hz
         .iter()
@@ -190,7 +187,7 @@ fn whole_record_estimate_of_a_linear_stage_is_exact_and_welch_is_biased_at_the_r
     let (rec, faults) = run_chirp(&st, 1, &Chirp::paper()).unwrap();
     assert_eq!(faults.adc_clipped, 0);
     let truth = discrete_plant(&st, st.hysteresis_slopes().1).unwrap();
-    let worst = |e: &frf::FrfEstimate| {
+    let worst = |e: &FrfEstimate| {
         e.freq_hz
             .iter()
             .zip(&e.h)
@@ -200,8 +197,8 @@ fn whole_record_estimate_of_a_linear_stage_is_exact_and_welch_is_biased_at_the_r
             })
             .fold(0.0, f64::max)
     };
-    let fourier = frf::estimate(&rec, Estimator::Fourier, 10.0, 1500.0, "lin").unwrap();
-    let welch = frf::estimate(&rec, Estimator::Welch, 10.0, 1500.0, "lin").unwrap();
+    let fourier = estimate(&rec, Estimator::Fourier, 10.0, 1500.0, "lin").unwrap();
+    let welch = estimate(&rec, Estimator::Welch, 10.0, 1500.0, "lin").unwrap();
     let (ef, ew) = (worst(&fourier), worst(&welch));
     // measured: whole record 9.0e-5 at worst; Welch 1.94 % at worst (the resonance), median
     // 3.4e-4: a wrong cross-spectrum (conjugated: the phase flipped) or window is far off both
@@ -226,7 +223,7 @@ fn vector_fit_recovers_an_exact_rational_model() {
     let w: Vec<f64> = f.iter().map(|x| 2.0 * PI * x).collect();
     let h: Vec<C64> = f.iter().map(|&x| g.freq_response_hz(x)).collect();
     let wt: Vec<f64> = h.iter().map(|v| 1.0 / v.norm()).collect();
-    let fit = vector_fit::fit(
+    let fit = vector_fit(
         &w,
         &h,
         &wt,
@@ -264,7 +261,7 @@ fn vector_fit_enforces_stable_poles_and_the_zero_count() {
     let h: Vec<C64> = f.iter().map(|&x| unstable.freq_response_hz(x)).collect();
     let wt = vec![1.0; f.len()];
     for (n, m) in [(2, 0), (4, 1), (5, 3)] {
-        let fit = vector_fit::fit(
+        let fit = vector_fit(
             &w,
             &h,
             &wt,
@@ -468,7 +465,7 @@ fn bad_orders_and_bands_are_argument_errors() {
             Setting::BandLow,
         ),
     ] {
-        let e = linear_model::check_settings(&s, 20_000.0).unwrap_err();
+        let e = check_settings(&s, 20_000.0).unwrap_err();
         assert!(
             matches!(e, Error::Argument { setting: n, .. } if n == setting),
             "{e}"
@@ -602,7 +599,7 @@ fn cli_chirp_experiment_and_identify_json() {
     let truth = discrete_plant(&st, st.hysteresis_slopes().1).unwrap();
     for f in [10.0, 100.0, 716.0, 1500.0] {
         let t = truth.freq_response_hz(f).unwrap();
-        let m = from_json.freq_response_hz(f) * linear_model::sampling_factor(f, 20_000.0, 1);
+        let m = from_json.freq_response_hz(f) * sampling_factor(f, 20_000.0, 1);
         assert!((m - t).norm() / t.norm() < 0.03, "{f} Hz");
     }
 }
@@ -762,7 +759,7 @@ fn near_cancelling_pole_zero_pairs_are_reported() {
     zeros.push(C64::new(-5000.0, 0.0));
     poles.push(C64::new(-3000.0, 0.0));
     let z = Zpk::new(zeros, poles, 1e9).unwrap();
-    let c = linear_model::cancelling_pairs(&z);
+    let c = cancelling_pairs(&z);
     assert_eq!(c.len(), 1, "{c:?}");
     assert!(
         (c[0].freq_hz - 40.0).abs() < 0.01 && c[0].effect < 0.01,
@@ -894,11 +891,11 @@ fn the_smoothed_estimate_is_the_local_linear_fit() {
     }
     let t: Vec<f64> = (0..n).map(|i| i as f64 / fs).collect();
     let rec = Record::from_samples(&t, &u, &y, "white").unwrap();
-    let est = frf::estimate(&rec, Estimator::Fourier, 20.0, 1000.0, "white").unwrap();
+    let est = estimate(&rec, Estimator::Fourier, 20.0, 1000.0, "white").unwrap();
     let df = fs / n as f64;
-    let w = frf::DANIELL_HALF_WIDTH;
-    // the estimator removes the output's drift below the band first (`frf::output_drift`)
-    let drift = frf::output_drift(&rec, 20.0);
+    let w = DANIELL_HALF_WIDTH;
+    // the estimator removes the output's drift below the band first (`output_drift`)
+    let drift = output_drift(&rec, 20.0);
     let y: Vec<f64> = y.iter().zip(&drift).map(|(y, d)| y - d).collect();
     let (mut raw, mut worst, mut slope_effect) = (0.0f64, 0.0f64, 0.0f64);
     for (i, &f) in est.freq_hz.iter().enumerate().step_by(5) {

@@ -4,13 +4,11 @@
 //! cannot be trusted, the digital twin, and designing from what was given.
 
 use crate::ident::stage_d;
+use crate::median;
 use crate::{run_cli, scratch_dir};
 use nanoservo::analysis::discrete_plant;
 use nanoservo::control::{ControllerKind, DesignSource, LoopBuilder, Params, SensingMode, smc};
 use nanoservo::error::Error;
-use nanoservo::ident::experiment::{LEAD_IN_S, rest_duration_s};
-use nanoservo::ident::frf::Estimator;
-use nanoservo::ident::linear_model::{DEFAULT_ITERATIONS, median, sampling_factor};
 use nanoservo::ident::*;
 use nanoservo::lti::{C64, Zpk};
 use nanoservo::model::{HysteresisFile, ModelFile};
@@ -759,7 +757,7 @@ fn experiment_chirp_no_precondition_records_the_unconditioned_sweep() {
     assert_eq!(code, 0, "{err}");
     assert!(!text.contains("precondition: the sweep once"), "{text}");
     let rec = Record::from_csv_file(&out).unwrap();
-    let (expected, _) = experiment::run_chirp_with(&st, 1, &Chirp::paper(), false).unwrap();
+    let (expected, _) = run_chirp_with(&st, 1, &Chirp::paper(), false).unwrap();
     assert_eq!(rec.len(), expected.len());
     let worst = |a: &[f64], b: &[f64]| {
         a.iter()

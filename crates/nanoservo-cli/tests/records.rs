@@ -4,8 +4,7 @@
 
 use crate::{run_cli, scratch_file};
 use nanoservo::error::{Error, Setting};
-use nanoservo::ident::record_format::Delimiter;
-use nanoservo::ident::{ColumnRef, Record, RecordFormat};
+use nanoservo::ident::{ColumnRef, Delimiter, Record, RecordFormat};
 
 /// A record at 20 kHz whose command and output are distinct smooth signals (no value repeats).
 fn sample_record(n: usize) -> Record {

@@ -381,8 +381,8 @@ fn designing_from_identified_models_costs_little() {
         fmin_hz: 10.0,
         fmax_hz: 1500.0,
         delay: ident::DelaySpec::Samples(1),
-        iterations: ident::linear_model::DEFAULT_ITERATIONS,
-        estimator: ident::frf::Estimator::Auto,
+        iterations: ident::DEFAULT_ITERATIONS,
+        estimator: ident::Estimator::Auto,
     };
     let model = ident::identify(&chirp, &settings, "chirp").unwrap();
     let (hyst, _) = ident::run_hysteresis(&st, 1, &HysteresisCycle::for_stage(&st)).unwrap();

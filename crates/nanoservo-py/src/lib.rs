@@ -17,10 +17,9 @@ use nanoservo::analysis::{EnsemblePlan as Plan, EnsembleSpec};
 use nanoservo::control::{
     ControllerKind, DesignSource, NO_SOURCE, Params as LibParams, SensingMode, Setup,
 };
-use nanoservo::ident::frf::Estimator;
-use nanoservo::ident::linear_model::{self, DEFAULT_ITERATIONS};
 use nanoservo::ident::{
-    self, Chirp, DelaySpec, HysteresisCycle, HysteresisSettings, Record, Sweep,
+    self, Chirp, DEFAULT_ITERATIONS, DelaySpec, Estimator, HysteresisCycle, HysteresisSettings,
+    Record, Sweep,
 };
 use nanoservo::learn::{LearnKind, LearnSpec};
 use nanoservo::model::{HysteresisFile, ModelFile};
@@ -764,7 +763,7 @@ fn identify<'py>(
     };
     let (t, u, y) = (array("t", &t)?, array("u", &u)?, array("y", &y)?);
     let model = detached(py, || {
-        linear_model::check_settings(&settings, f64::INFINITY)?;
+        ident::check_settings(&settings, f64::INFINITY)?;
         let record = Record::from_samples(&t, &u, &y, &origin)?;
         ident::identify(&record, &settings, &origin)
     })?;

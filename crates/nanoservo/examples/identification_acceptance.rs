@@ -7,10 +7,6 @@
 //! `cargo run --release --example identification_acceptance`
 
 use nanoservo::analysis::discrete_plant;
-use nanoservo::ident::experiment::{LEAD_IN_S, rest_duration_s};
-use nanoservo::ident::frf::Estimator;
-use nanoservo::ident::hysteresis_fit::{element_errors_pct, stage_element_in_record_units};
-use nanoservo::ident::linear_model::{DEFAULT_ITERATIONS, median};
 use nanoservo::ident::*;
 use nanoservo::lti::C64;
 use nanoservo::stage::StageConfig;
@@ -18,6 +14,22 @@ use std::f64::consts::PI;
 
 /// (median, max) relative error (%) of the sampled model against the exact discrete plant,
 /// and of `G` against the continuous plant, at the nominal slope, 3000 log-spaced points.
+/// Median of a non-empty slice (0 for an empty one; the mean of the middle two for an even
+/// length).
+fn median(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
+}
+
 fn frf_errors(stage: &StageConfig, m: &IdentifiedModel) -> [(f64, f64); 2] {
     let slope = stage.hysteresis_slopes().1;
     let truth = discrete_plant(stage, slope).unwrap();

@@ -7,10 +7,26 @@
 //! `cargo run --release --example model_vs_stage -- MODEL.toml STAGE.toml`
 
 use nanoservo::analysis::discrete_plant;
-use nanoservo::ident::linear_model::{median, sampling_factor};
+use nanoservo::ident::sampling_factor;
 use nanoservo::model::ModelFile;
 use nanoservo::stage::StageConfig;
 use std::path::Path;
+
+/// Median of a non-empty slice (0 for an empty one; the mean of the middle two for an even
+/// length).
+fn median(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
+}
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();

@@ -4,7 +4,7 @@
 use super::{CliResult, choice};
 use clap::{Args, Subcommand};
 use nanoservo::error::Result;
-use nanoservo::ident::experiment::run_chirp_with;
+use nanoservo::ident::run_chirp_with;
 use nanoservo::ident::{Chirp, HysteresisCycle, Record, Sweep, run_hysteresis};
 use nanoservo::stage::{Faults, StageConfig};
 use std::path::PathBuf;

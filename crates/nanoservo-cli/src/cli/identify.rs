@@ -2,8 +2,7 @@
 
 use super::{CliError, CliResult, choice};
 use clap::Args;
-use nanoservo::ident::frf::Estimator;
-use nanoservo::ident::linear_model::{self, DEFAULT_ITERATIONS};
+use nanoservo::ident::{self, DEFAULT_ITERATIONS, Estimator};
 use nanoservo::ident::{DelaySpec, LinearSettings};
 use nanoservo::lti::C64;
 use std::path::PathBuf;
@@ -80,10 +79,10 @@ pub fn run(a: &IdentifyArgs) -> CliResult {
         estimator: a.estimator,
     };
     // orders first: they do not need the file
-    linear_model::check_settings(&settings, f64::INFINITY)?;
+    ident::check_settings(&settings, f64::INFINITY)?;
     let read = a.record.read()?;
     let origin = a.record.origin();
-    let mut m = linear_model::identify(&read.record, &settings, &origin)?;
+    let mut m = ident::identify(&read.record, &settings, &origin)?;
     // how the record was read comes first
     let mut warnings = read.source.warnings.clone();
     warnings.append(&mut m.warnings);

@@ -189,7 +189,7 @@ impl RecordArgs {
 /// One line saying how a record was read.
 pub fn describe_source(r: &nanoservo::ident::ReadRecord) -> String {
     let s = &r.source;
-    let col = |c: &nanoservo::ident::record_format::ColumnUse, unit: &str| {
+    let col = |c: &nanoservo::ident::ColumnUse, unit: &str| {
         format!(
             "`{}` (column {}) x {} {unit} ({})",
             c.name,

@@ -65,18 +65,17 @@ pub fn compute(stage: &StageConfig) -> Result<Fig1bData> {
         fmin_hz: 10.0,
         fmax_hz: 1500.0,
         delay: DelaySpec::Samples(stage.timing.computational_delay_samples),
-        iterations: ident::linear_model::DEFAULT_ITERATIONS,
-        estimator: ident::frf::Estimator::Auto,
+        iterations: ident::DEFAULT_ITERATIONS,
+        estimator: ident::Estimator::Auto,
     };
-    let est = ident::frf::estimate(
+    let est = ident::estimate(
         &record,
         settings.estimator,
         settings.fmin_hz,
         settings.fmax_hz,
         "chirp",
     )?;
-    let model =
-        ident::linear_model::fit_estimate(&est, record.sample_rate_hz(), &settings, "chirp")?;
+    let model = ident::fit_estimate(&est, record.sample_rate_hz(), &settings, "chirp")?;
     let (_, slope, _) = stage.hysteresis_slopes();
     let truth = nanoservo::analysis::discrete_plant(stage, slope)?;
     let picks = even_picks(&est.freq_hz, &est.h, MEASURED_POINTS);

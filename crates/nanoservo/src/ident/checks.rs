@@ -34,7 +34,7 @@ use std::f64::consts::PI;
 /// How bad a finding is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Severity {
+pub(crate) enum Severity {
     /// The result may be used, with care.
     Warning,
     /// The result must not be used.
@@ -43,7 +43,7 @@ pub enum Severity {
 
 /// One finding.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Finding {
+pub(crate) struct Finding {
     /// How bad.
     pub severity: Severity,
     /// A sentence starting with the check's name.
@@ -73,7 +73,7 @@ impl Finding {
 ///
 /// # Errors
 /// [`Error::Unusable`] naming every unusable finding and what to record instead.
-pub fn verdict(findings: &[Finding], origin: &str) -> Result<Vec<String>, Error> {
+pub(crate) fn verdict(findings: &[Finding], origin: &str) -> Result<Vec<String>, Error> {
     let bad: Vec<&Finding> = findings
         .iter()
         .filter(|f| f.severity == Severity::Unusable)
@@ -98,7 +98,7 @@ pub fn verdict(findings: &[Finding], origin: &str) -> Result<Vec<String>, Error>
 
 /// A column's quantisation step: the step of the grid its values lie on (a converter's code
 /// width), if they lie on one.
-pub fn quantum(v: &[f64]) -> Option<f64> {
+pub(crate) fn quantum(v: &[f64]) -> Option<f64> {
     let mut s: Vec<f64> = v.to_vec();
     s.sort_by(f64::total_cmp);
     s.dedup();
@@ -129,7 +129,7 @@ pub fn quantum(v: &[f64]) -> Option<f64> {
 /// Samples of `v` at its largest or smallest value in runs of two or more entered or left by a
 /// step much larger than the column's fine steps, in two runs at least: a converter clipping
 /// a fast signal (a natural peak is one sample, or reached one code at a time).
-pub fn clipped_samples(v: &[f64]) -> (usize, f64) {
+pub(crate) fn clipped_samples(v: &[f64]) -> (usize, f64) {
     let n = v.len();
     if n < 3 {
         return (0, 0.0);
@@ -175,7 +175,7 @@ pub fn clipped_samples(v: &[f64]) -> (usize, f64) {
 }
 
 /// Clipping of the command and output columns (any record).
-pub fn clipping_findings(record: &Record) -> Vec<Finding> {
+pub(crate) fn clipping_findings(record: &Record) -> Vec<Finding> {
     let mut out = Vec::new();
     let n = record.len().max(1);
     for (what, col, conv) in [("output", &record.y, "ADC"), ("command", &record.u, "DAC")] {
@@ -206,20 +206,20 @@ pub fn clipping_findings(record: &Record) -> Vec<Finding> {
 }
 
 /// Output response in quantisation steps below which the record is unusable.
-pub const MIN_RESPONSE_LSB: f64 = 3.0;
+pub(crate) const MIN_RESPONSE_LSB: f64 = 3.0;
 /// ... and below which it is worth a warning.
-pub const LOW_RESPONSE_LSB: f64 = 30.0;
+pub(crate) const LOW_RESPONSE_LSB: f64 = 30.0;
 /// Response-to-noise ratio (RMS) below which the record is unusable.
-pub const MIN_SNR: f64 = 3.0;
+pub(crate) const MIN_SNR: f64 = 3.0;
 /// ... and below which it is worth a warning.
-pub const LOW_SNR: f64 = 30.0;
+pub(crate) const LOW_SNR: f64 = 30.0;
 /// Drift excursion, as a fraction of the response RMS, worth a warning.
-pub const DRIFT_FRACTION: f64 = 0.05;
+pub(crate) const DRIFT_FRACTION: f64 = 0.05;
 /// Periods of the lowest frequency a record should hold.
-pub const MIN_PERIODS: f64 = 20.0;
+pub(crate) const MIN_PERIODS: f64 = 20.0;
 
 /// Checks of a chirp record before estimating (clipping, excitation, noise, drift, length).
-pub fn record_findings(record: &Record, s: &LinearSettings) -> Vec<Finding> {
+pub(crate) fn record_findings(record: &Record, s: &LinearSettings) -> Vec<Finding> {
     let moves = |v: &[f64]| v.iter().any(|x| *x != v[0]);
     if !moves(&record.u) || !moves(&record.y) {
         return vec![Finding::unusable(
@@ -332,12 +332,12 @@ fn rest_findings(record: &Record, resp_rms: f64, q: Option<f64>) -> Vec<Finding>
 }
 
 /// Mean coherence below which the estimate is unusable.
-pub const MIN_COHERENCE: f64 = 0.5;
+pub(crate) const MIN_COHERENCE: f64 = 0.5;
 /// ... and below which it is worth a warning.
-pub const LOW_COHERENCE: f64 = 0.9;
+pub(crate) const LOW_COHERENCE: f64 = 0.9;
 
 /// Checks of the estimate (coherence over the band, bins the command does not excite).
-pub fn estimate_findings(est: &FrfEstimate, s: &LinearSettings) -> Vec<Finding> {
+pub(crate) fn estimate_findings(est: &FrfEstimate, s: &LinearSettings) -> Vec<Finding> {
     let mut out = Vec::new();
     let n = est.freq_hz.len().max(1);
     let mean = est.coherence.iter().sum::<f64>() / n as f64;
@@ -378,14 +378,18 @@ pub fn estimate_findings(est: &FrfEstimate, s: &LinearSettings) -> Vec<Finding> 
 
 /// A band's median error against the estimate worth a warning (and at least 3 times the
 /// estimate's own noise).
-pub const BAND_MEDIAN_ERROR: f64 = 0.02;
+pub(crate) const BAND_MEDIAN_ERROR: f64 = 0.02;
 /// A band's largest error worth a warning (and at least 5 times the noise at that bin).
-pub const BAND_MAX_ERROR: f64 = 0.10;
+pub(crate) const BAND_MAX_ERROR: f64 = 0.10;
 /// Median error over the band above which the model is unusable.
-pub const UNUSABLE_ERROR: f64 = 0.2;
+pub(crate) const UNUSABLE_ERROR: f64 = 0.2;
 
 /// Checks of the fitted model against the estimate and the data's reach.
-pub fn model_findings(m: &IdentifiedModel, est: &FrfEstimate, s: &LinearSettings) -> Vec<Finding> {
+pub(crate) fn model_findings(
+    m: &IdentifiedModel,
+    est: &FrfEstimate,
+    s: &LinearSettings,
+) -> Vec<Finding> {
     let mut out = Vec::new();
     let rel: Vec<f64> = est
         .freq_hz

@@ -109,7 +109,7 @@ impl Chirp {
 
 /// Longest record an experiment writes (samples; 4e6 is 200 s at 20 kHz, about 100 MB in
 /// memory and 200 MB of CSV).
-pub const MAX_RECORD_SAMPLES: f64 = 4e6;
+pub(crate) const MAX_RECORD_SAMPLES: f64 = 4e6;
 
 fn check_samples(setting: Setting, value: String, samples: f64) -> Result<()> {
     if samples <= MAX_RECORD_SAMPLES {

@@ -13,10 +13,10 @@ use crate::lti::{C64, Zpk};
 use std::f64::consts::PI;
 
 /// Floor of `1 - γ²` in the weights (see the module docs).
-pub const COHERENCE_FLOOR: f64 = 0.01;
+pub(crate) const COHERENCE_FLOOR: f64 = 0.01;
 
 /// The zero-order hold's factor `(1 - e^{-jωT})/(jωT)` at `f_hz`.
-pub fn zoh_factor(f_hz: f64, sample_rate_hz: f64) -> C64 {
+pub(crate) fn zoh_factor(f_hz: f64, sample_rate_hz: f64) -> C64 {
     let x = 2.0 * PI * f_hz / sample_rate_hz;
     if x == 0.0 {
         return C64::new(1.0, 0.0);
@@ -147,7 +147,7 @@ fn weights(freq_hz: &[f64], g: &[C64], coherence: &[f64], df: f64) -> Vec<f64> {
 }
 
 /// Median of a non-empty slice (0 for an empty one).
-pub fn median(v: &[f64]) -> f64 {
+pub(crate) fn median(v: &[f64]) -> f64 {
     if v.is_empty() {
         return 0.0;
     }

@@ -36,16 +36,16 @@ use crate::lti::C64;
 use realfft::RealFftPlanner;
 
 /// Overlap of consecutive segments (fraction of a segment).
-pub const OVERLAP: f64 = 0.5;
+pub(crate) const OVERLAP: f64 = 0.5;
 /// Fewest segments the automatic segment length allows.
-pub const MIN_SEGMENTS: usize = 8;
+pub(crate) const MIN_SEGMENTS: usize = 8;
 /// The lowest frequency of the band must be at least this many bins above DC (the Hann main
 /// lobe is ±2 bins wide).
-pub const MIN_BINS_BELOW_FMIN: f64 = 4.0;
+pub(crate) const MIN_BINS_BELOW_FMIN: f64 = 4.0;
 
 /// Welch settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct WelchSettings {
+pub(crate) struct WelchSettings {
     /// Samples per segment.
     pub segment_len: usize,
     /// Number of segments.
@@ -68,7 +68,12 @@ impl WelchSettings {
     /// resolves `fmin_hz` ([`MIN_BINS_BELOW_FMIN`] bins above DC). The segments are spread
     /// evenly from the first sample to the last, so every sample is used. Errors name the
     /// record's length and what the band needs.
-    pub fn for_record(n: usize, sample_rate_hz: f64, fmin_hz: f64, origin: &str) -> Result<Self> {
+    pub(crate) fn for_record(
+        n: usize,
+        sample_rate_hz: f64,
+        fmin_hz: f64,
+        origin: &str,
+    ) -> Result<Self> {
         // in f64 first: a tiny fmin must give "too short", not a wrapped length
         let need = (MIN_BINS_BELOW_FMIN * sample_rate_hz / fmin_hz).ceil();
         let min_len = if need.is_finite() && need <= n as f64 {
@@ -115,7 +120,7 @@ impl WelchSettings {
 
     /// First sample of segment `m` in a record of `n` samples (evenly spread, the last segment
     /// ending at the last sample).
-    pub fn segment_start(&self, m: usize, n: usize) -> usize {
+    pub(crate) fn segment_start(&self, m: usize, n: usize) -> usize {
         if self.segments <= 1 {
             0
         } else {
@@ -185,13 +190,13 @@ pub struct FrfEstimate {
 
 /// Samples the command must stay at its first (last) value for a record to count as starting
 /// (ending) at rest: 0.5 % of the record, at least 64.
-pub fn rest_samples(n: usize) -> usize {
+pub(crate) fn rest_samples(n: usize) -> usize {
     (n / 200).max(64)
 }
 
 /// The command is held at its first value over the first [`rest_samples`] and at its last
 /// value over the last ones.
-pub fn starts_and_ends_at_rest(record: &Record) -> bool {
+pub(crate) fn starts_and_ends_at_rest(record: &Record) -> bool {
     let n = record.len();
     let m = rest_samples(n);
     if n < 4 * m {
@@ -237,7 +242,7 @@ pub fn estimate(
 }
 
 /// Whole-record estimate of a record that starts and ends at rest (see the module docs).
-pub fn estimate_fourier(
+pub(crate) fn estimate_fourier(
     record: &Record,
     fmin_hz: f64,
     fmax_hz: f64,
@@ -359,7 +364,7 @@ fn local_fit(uf: &[C64], yf: &[C64], k: usize, w: isize) -> (C64, f64, f64) {
 }
 
 /// Welch H1 and coherence of `record` on the bins in `[fmin_hz, fmax_hz]`.
-pub fn estimate_welch(
+pub(crate) fn estimate_welch(
     record: &Record,
     settings: WelchSettings,
     fmin_hz: f64,
@@ -482,7 +487,7 @@ fn detrended_windowed(x: &[f64], offset: f64, window: &[f64], out: &mut [f64]) {
 /// The Gaussian's standard deviation in periods of the band's lowest frequency: its response
 /// there is `exp(-(2π 0.685)²/2) = 1e-4`, so removing the smoothed output changes nothing in
 /// band, while drift slower than a tenth of `fmin` is removed to 90 % and more.
-pub const DRIFT_SIGMA_CYCLES: f64 = 0.685;
+pub(crate) const DRIFT_SIGMA_CYCLES: f64 = 0.685;
 
 /// The output's drift below the band: `y` smoothed by a Gaussian of [`DRIFT_SIGMA_CYCLES`]
 /// periods of `fmin_hz`.
@@ -495,9 +500,9 @@ pub fn output_drift(record: &Record, fmin_hz: f64) -> Vec<f64> {
 
 /// Fraction of the output's drift that moves it significantly (of its response RMS): below,
 /// every bin is trusted.
-pub const DRIFT_TRUST_THRESHOLD: f64 = 0.02;
+pub(crate) const DRIFT_TRUST_THRESHOLD: f64 = 0.02;
 /// Fraction of the whole drift still to go at which a bin keeps half its weight.
-pub const DRIFT_TRUST_HALF: f64 = 0.1;
+pub(crate) const DRIFT_TRUST_HALF: f64 = 0.1;
 
 /// Per DFT bin, how far the output had still to drift when the command swept that frequency:
 /// a bin measured while the hysteresis state was still walking to the centre of its minor loop
@@ -506,7 +511,12 @@ pub const DRIFT_TRUST_HALF: f64 = 0.1;
 /// bins (unique modulo the record's length); with `r_k` the fraction of the drift still to go
 /// then, the bin keeps the weight `1/(1 + (r_k/DRIFT_TRUST_HALF)²)`. `None` when the output
 /// does not drift ([`DRIFT_TRUST_THRESHOLD`]).
-pub fn drift_trust(drift: &[f64], response: &[f64], uf: &[C64], fs: f64) -> Option<Vec<f64>> {
+pub(crate) fn drift_trust(
+    drift: &[f64],
+    response: &[f64],
+    uf: &[C64],
+    fs: f64,
+) -> Option<Vec<f64>> {
     let n = drift.len();
     if n < 2 {
         return None;
@@ -553,7 +563,7 @@ pub fn drift_trust(drift: &[f64], response: &[f64], uf: &[C64], fs: f64) -> Opti
 
 /// Slow drift of `x`: `x` smoothed by a Gaussian of standard deviation `sigma` samples
 /// (FFT convolution, the record extended by its end values so that nothing wraps).
-pub fn gaussian_smooth(x: &[f64], sigma: f64) -> Vec<f64> {
+pub(crate) fn gaussian_smooth(x: &[f64], sigma: f64) -> Vec<f64> {
     let n = x.len();
     if n == 0 {
         return vec![];

@@ -32,11 +32,11 @@ use crate::stage::StageConfig;
 use nanoservo_core::bouc_wen::{BoucWen, BoucWenParams};
 
 /// Most samples a candidate is simulated on.
-pub const MAX_POINTS: usize = 20_000;
+pub(crate) const MAX_POINTS: usize = 20_000;
 /// Default population.
-pub const DEFAULT_POPULATION: usize = 30;
+pub(crate) const DEFAULT_POPULATION: usize = 30;
 /// Default generations (the fixed budget: `population x (generations + 1)` evaluations).
-pub const DEFAULT_GENERATIONS: usize = 100;
+pub(crate) const DEFAULT_GENERATIONS: usize = 100;
 
 /// Settings of a run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -111,7 +111,7 @@ impl HysteresisModel {
 
 /// Indices kept for the candidates' simulations: the ends, every turning point of `u`, and
 /// every `q`-th sample with `q` chosen so that at most about `max_points` remain.
-pub fn kept_indices(u: &[f64], max_points: usize) -> Vec<usize> {
+pub(crate) fn kept_indices(u: &[f64], max_points: usize) -> Vec<usize> {
     let n = u.len();
     if n == 0 {
         return vec![];
@@ -126,7 +126,7 @@ pub fn kept_indices(u: &[f64], max_points: usize) -> Vec<usize> {
 }
 
 /// Indices where `u` reverses direction (the last sample before the reversal).
-pub fn turning_points(u: &[f64]) -> Vec<usize> {
+pub(crate) fn turning_points(u: &[f64]) -> Vec<usize> {
     let mut turning = Vec::new();
     let mut dir = 0.0;
     for k in 1..u.len() {
@@ -414,11 +414,11 @@ impl Loop {
 }
 
 /// RMS loop error (% of the output range) above which the element is unusable.
-pub const UNUSABLE_LOOP_ERROR_PCT: f64 = 5.0;
+pub(crate) const UNUSABLE_LOOP_ERROR_PCT: f64 = 5.0;
 /// A parameter closer than this fraction of its search range to a bound sits on it.
-pub const ON_BOUND: f64 = 1e-3;
+pub(crate) const ON_BOUND: f64 = 1e-3;
 /// Relative standard deviation above which a parameter counts as not determined.
-pub const UNDETERMINED: f64 = 0.1;
+pub(crate) const UNDETERMINED: f64 = 0.1;
 
 /// The search's parameters that ended on a bound of their box.
 fn bound_findings(best: &[f64], bounds: &[(f64, f64)]) -> Vec<Finding> {
@@ -530,7 +530,7 @@ fn determinability_findings(data: &Loop, x: &[f64], u_range: f64, s: Inner) -> V
 }
 
 /// `(α2 + α3) U` below which the record's loops do not bend enough to determine the element.
-pub const MIN_SATURATION_REACH: f64 = 0.3;
+pub(crate) const MIN_SATURATION_REACH: f64 = 0.3;
 
 /// How far `fitted` is from `truth` as elements: both start virgin at 0, are ramped (201
 /// points) to `u[0]` and then driven by `u`; RMS and largest difference of their outputs over
@@ -552,7 +552,7 @@ pub fn element_errors_pct(truth: BoucWenParams, fitted: BoucWenParams, u: &[f64]
 }
 
 /// RMS and largest absolute difference of two equally long sequences.
-pub fn loop_errors(a: &[f64], b: &[f64]) -> (f64, f64) {
+pub(crate) fn loop_errors(a: &[f64], b: &[f64]) -> (f64, f64) {
     let n = a.len().min(b.len()).max(1);
     let (mut ss, mut mx) = (0.0f64, 0.0f64);
     for (x, y) in a.iter().zip(b) {

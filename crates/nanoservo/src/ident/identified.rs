@@ -4,7 +4,7 @@
 use super::fit::sampling_factor;
 use super::frf::Estimator;
 use crate::error::{Error, Result};
-use crate::lti::{C64, Discretised, StateSpace, Zpk, zoh};
+use crate::lti::{C64, CANCELLATION_THRESHOLD, Discretised, StateSpace, Zpk, zoh};
 use crate::model::ModelFile;
 use std::f64::consts::PI;
 
@@ -96,8 +96,6 @@ pub struct CancellingPair {
     pub effect: f64,
 }
 
-pub use crate::lti::CANCELLATION_THRESHOLD;
-
 /// Near-cancelling pole-zero pairs of `zpk` (see [`Zpk::near_cancellations`]).
 pub fn cancelling_pairs(zpk: &Zpk) -> Vec<CancellingPair> {
     zpk.near_cancellations(CANCELLATION_THRESHOLD)
@@ -146,8 +144,8 @@ impl IdentifiedModel {
     /// the record's rate, then the delay's shift register.
     ///
     /// ```
-    /// # use nanoservo::ident::{Chirp, DelaySpec, LinearSettings, identify, run_chirp};
-    /// # use nanoservo::ident::{frf::Estimator, linear_model::DEFAULT_ITERATIONS};
+    /// # use nanoservo::ident::{Chirp, DEFAULT_ITERATIONS, DelaySpec, Estimator, LinearSettings};
+    /// # use nanoservo::ident::{identify, run_chirp};
     /// # use nanoservo::stage::StageConfig;
     /// let chirp = Chirp { duration_s: 2.0, ..Chirp::paper() };
     /// let (record, _) = run_chirp(&StageConfig::reference(), 1, &chirp)?;

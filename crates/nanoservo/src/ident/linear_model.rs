@@ -28,17 +28,12 @@ use super::vector_fit;
 use crate::error::{Error, Result};
 use crate::lti::Zpk;
 
-pub use super::fit::{COHERENCE_FLOOR, median, sampling_factor, zoh_factor};
-pub use super::identified::{
-    BandError, CANCELLATION_THRESHOLD, CancellingPair, FitReport, IdentifiedModel, Tried,
-    cancelling_pairs,
-};
-pub use super::settings::{
-    DEFAULT_ITERATIONS, DelaySpec, LinearSettings, MAX_POLES, check_settings,
-};
+use super::fit::{median, sampling_factor};
+use super::identified::{BandError, FitReport, IdentifiedModel, cancelling_pairs};
+use super::settings::{LinearSettings, check_settings};
 
 /// Sub-bands of the fit report (log-spaced across the band).
-pub const REPORT_BANDS: usize = 4;
+pub(crate) const REPORT_BANDS: usize = 4;
 
 /// Estimate the frequency response of `record` in the band and fit the model, with the
 /// checks of [`super::checks`] before and after (their warnings in

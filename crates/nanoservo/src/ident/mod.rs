@@ -2,22 +2,35 @@
 //! on the virtual stage, records, frequency-response estimation, rational fitting, and
 //! Bouc-Wen identification by differential evolution.
 
-pub mod checks;
-pub mod experiment;
-pub mod fit;
-pub mod frf;
-pub mod hysteresis_fit;
-pub mod identified;
-pub mod linear_model;
-pub mod record;
-pub mod record_format;
-pub mod settings;
-pub mod structure;
-pub mod time_grid;
-pub mod vector_fit;
+mod checks;
+mod experiment;
+mod fit;
+mod frf;
+mod hysteresis_fit;
+mod identified;
+mod linear_model;
+mod record;
+mod record_format;
+mod settings;
+mod structure;
+mod time_grid;
+mod vector_fit;
 
-pub use experiment::{Chirp, HysteresisCycle, Sweep, run_chirp, run_hysteresis, run_open_loop};
-pub use hysteresis_fit::{HysteresisModel, HysteresisSettings, identify_hysteresis};
-pub use linear_model::{DelaySpec, IdentifiedModel, LinearSettings, identify};
+pub use experiment::{
+    Chirp, HysteresisCycle, LEAD_IN_S, Sweep, rest_duration_s, run_chirp, run_chirp_with,
+    run_hysteresis, run_open_loop,
+};
+pub use fit::sampling_factor;
+pub use frf::{DANIELL_HALF_WIDTH, Estimator, FrfEstimate, estimate, output_drift};
+pub use hysteresis_fit::{
+    HysteresisFitReport, HysteresisModel, HysteresisSettings, element_errors_pct,
+    identify_hysteresis, stage_element_in_record_units,
+};
+pub use identified::{
+    BandError, CancellingPair, FitReport, IdentifiedModel, Tried, cancelling_pairs,
+};
+pub use linear_model::{fit_estimate, identify};
 pub use record::Record;
-pub use record_format::{ColumnRef, ReadRecord, RecordFormat, RecordSource};
+pub use record_format::{ColumnRef, ColumnUse, Delimiter, ReadRecord, RecordFormat, RecordSource};
+pub use settings::{DEFAULT_ITERATIONS, DelaySpec, LinearSettings, check_settings};
+pub use vector_fit::{FitError, VectorFit, VectorFitSettings, fit as vector_fit};

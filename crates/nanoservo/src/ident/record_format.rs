@@ -14,7 +14,7 @@
 //!   volts by the scales given, else by the unit the header states (`ms`, `us`, `mV`, `uV`),
 //!   else taken as s and V. A header in length units (`um`, `nm`) needs a scale (the sensor's
 //!   V per unit). Instead of a time column, a sample rate may be given.
-//! - **Timestamps** must increase and lie on a uniform grid within [`JITTER_TOLERANCE`] of a
+//! - **Timestamps** must increase and lie on a uniform grid within [`JITTER_TOLERANCE`](super::time_grid::JITTER_TOLERANCE) of a
 //!   period; the rate is the least-squares slope of time against sample number.
 //! - **Plausibility**: a sample rate outside [`SAMPLE_RATE_RANGE_HZ`] (no control loop runs
 //!   there: time in ms read as s gives 20 Hz) or a command or output beyond
@@ -25,16 +25,16 @@ use super::time_grid::{record_err, time_grid};
 use crate::error::{Error, Result, Setting};
 use std::path::Path;
 
-pub use super::time_grid::{JITTER_TOLERANCE, SAMPLE_RATE_RANGE_HZ, snap_rate};
+use super::time_grid::SAMPLE_RATE_RANGE_HZ;
 
 /// RMS timestamp jitter (fraction of a period) above which a warning says so.
-pub const JITTER_WARNING: f64 = 0.02;
+pub(crate) const JITTER_WARNING: f64 = 0.02;
 /// Largest magnitude of a command or output after scaling (V): no data converter's range
 /// exceeds it (the common ones are ±10 V).
-pub const CONVERTER_RANGE_V: f64 = 30.0;
+pub(crate) const CONVERTER_RANGE_V: f64 = 30.0;
 
 /// Names of a time column (compared in lower case, spaces, `_` and `-` removed).
-pub const TIME_NAMES: &[&str] = &[
+pub(crate) const TIME_NAMES: &[&str] = &[
     "t",
     "time",
     "times",
@@ -46,7 +46,7 @@ pub const TIME_NAMES: &[&str] = &[
     "elapsedtime",
 ];
 /// Names of a command column (the amplifier input).
-pub const COMMAND_NAMES: &[&str] = &[
+pub(crate) const COMMAND_NAMES: &[&str] = &[
     "u",
     "cmd",
     "command",
@@ -62,7 +62,7 @@ pub const COMMAND_NAMES: &[&str] = &[
     "actuator",
 ];
 /// Names of an output column (the sensor).
-pub const OUTPUT_NAMES: &[&str] = &[
+pub(crate) const OUTPUT_NAMES: &[&str] = &[
     "y",
     "sensor",
     "output",
@@ -674,7 +674,7 @@ impl Layout {
             .iter()
             .position(|(_, l)| data_row(&delim.split(l), width, comma_ok))
             .expect("the delimiter was chosen on a numeric row");
-        let pre: Vec<(usize, Vec<String>)> = lines[..first_data]
+        let pre: Vec<SplitLine> = lines[..first_data]
             .iter()
             .map(|(n, l)| (*n, delim.split(l).iter().map(|s| s.to_string()).collect()))
             .collect();
@@ -852,17 +852,17 @@ impl Layout {
     }
 }
 
+/// A line's 1-based number and its fields.
+type SplitLine = (usize, Vec<String>);
+
 /// Header line and units row of the lines before the data: scanning back, a units row right
 /// above the data is taken first; the next line with `width` fields is the header.
-fn header_and_units(
-    pre: &[(usize, Vec<String>)],
-    width: usize,
-) -> (Option<(usize, Vec<String>)>, Option<Vec<String>>) {
+fn header_and_units(pre: &[SplitLine], width: usize) -> (Option<SplitLine>, Option<Vec<String>>) {
     let is_units_row = |f: &[String]| {
         f.iter()
             .all(|x| x.is_empty() || unit_of(x.trim_matches(['[', ']', '(', ')'])).is_some())
     };
-    let mut header: Option<(usize, Vec<String>)> = None;
+    let mut header: Option<SplitLine> = None;
     let mut units_row: Option<Vec<String>> = None;
     for (k, (n, f)) in pre.iter().enumerate().rev() {
         if f.len() != width {

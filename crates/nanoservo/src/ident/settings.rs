@@ -43,7 +43,7 @@ pub struct LinearSettings {
 }
 
 /// Highest model order `identify` fits.
-pub const MAX_POLES: usize = 40;
+pub(crate) const MAX_POLES: usize = 40;
 
 /// Check orders and band against the record's sample rate; errors name the argument.
 pub fn check_settings(s: &LinearSettings, sample_rate_hz: f64) -> Result<()> {

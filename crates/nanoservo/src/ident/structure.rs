@@ -31,30 +31,30 @@ use rayon::prelude::*;
 use std::f64::consts::PI;
 
 /// Most bins the selection's fits use (evenly decimated).
-pub const SCAN_POINTS: usize = 1000;
+pub(crate) const SCAN_POINTS: usize = 1000;
 /// A structure is accepted when its weighted error is within this fraction above the
 /// reference structure's best (1: RMS error within 41 %). The generous reference fits part of
 /// the record's noise: on the reference stage its error is 0.6-0.9 times the simplest clean
 /// fit's, depending on the noise seed, while the next simpler structure is 2.5 (stage B) to 10
 /// (reference) times worse, so the choice does not hinge on the value.
-pub const ORDER_TOLERANCE: f64 = 1.0;
+pub(crate) const ORDER_TOLERANCE: f64 = 1.0;
 /// ... and its median relative error within this fraction above the best median of the
 /// reference structure (or the estimate's own noise, if larger).
-pub const MEDIAN_TOLERANCE: f64 = 0.5;
+pub(crate) const MEDIAN_TOLERANCE: f64 = 0.5;
 /// Most poles `--poles auto` tries.
-pub const MAX_AUTO_POLES: usize = 12;
+pub(crate) const MAX_AUTO_POLES: usize = 12;
 /// Largest relative degree `N - M` tried (the reference stage's chain has 8: amplifier,
 /// mechanics with 10 poles and 4 zeros, sensor; its lag beyond the band is what counts).
-pub const MAX_RELATIVE_DEGREE: usize = 6;
+pub(crate) const MAX_RELATIVE_DEGREE: usize = 6;
 /// A root farther than this times the band's top acts in band as a constant: the data do not
 /// determine it.
-pub const FAR_ROOT_FACTOR: f64 = 100.0;
+pub(crate) const FAR_ROOT_FACTOR: f64 = 100.0;
 /// The generous structure of step 1 when the orders are open (the paper's 10th-order model).
-pub const REFERENCE_ORDER: (usize, usize) = (10, 4);
+pub(crate) const REFERENCE_ORDER: (usize, usize) = (10, 4);
 
 /// The chosen structure.
 #[derive(Clone, Debug)]
-pub struct Selection {
+pub(crate) struct Selection {
     /// Poles.
     pub poles: usize,
     /// Zeros.
@@ -76,7 +76,7 @@ pub struct Selection {
 
 impl Selection {
     /// Per delay, the smallest weighted error of any structure fitted with it.
-    pub fn delay_candidates(&self) -> Vec<(u32, f64)> {
+    pub(crate) fn delay_candidates(&self) -> Vec<(u32, f64)> {
         let mut out: Vec<(u32, f64)> = Vec::new();
         for t in &self.tried {
             let Some(e) = t.weighted_sse else { continue };
@@ -91,7 +91,7 @@ impl Selection {
 }
 
 /// Roots of `zpk` farther than [`FAR_ROOT_FACTOR`] times `fmax_hz`.
-pub fn far_roots(zpk: &Zpk, fmax_hz: f64) -> Vec<C64> {
+pub(crate) fn far_roots(zpk: &Zpk, fmax_hz: f64) -> Vec<C64> {
     let limit = FAR_ROOT_FACTOR * 2.0 * PI * fmax_hz;
     zpk.poles()
         .iter()
@@ -104,7 +104,7 @@ pub fn far_roots(zpk: &Zpk, fmax_hz: f64) -> Vec<C64> {
 /// Roots the data do not determine or that stand for something else: near-cancelling pairs,
 /// far roots, roots below the band (its tail is all the data see), right-half-plane zeros
 /// beyond the band (indistinguishable there from a delay).
-pub fn unsupported_roots(zpk: &Zpk, fmin_hz: f64, fmax_hz: f64) -> usize {
+pub(crate) fn unsupported_roots(zpk: &Zpk, fmin_hz: f64, fmax_hz: f64) -> usize {
     let (w_lo, w_hi) = (2.0 * PI * fmin_hz, 2.0 * PI * fmax_hz);
     let below = zpk
         .poles()
@@ -319,7 +319,7 @@ fn climb_ladder(
 ///
 /// # Errors
 /// No structure could be fitted at all.
-pub fn select(
+pub(crate) fn select(
     est: &FrfEstimate,
     sample_rate_hz: f64,
     s: &LinearSettings,

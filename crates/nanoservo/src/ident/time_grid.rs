@@ -6,10 +6,10 @@ use crate::error::{Error, Result};
 
 /// Largest deviation of a time stamp from the least-squares uniform grid, as a fraction of
 /// the sample period: a quarter period keeps every sample in its own slot of the grid.
-pub const JITTER_TOLERANCE: f64 = 0.25;
+pub(crate) const JITTER_TOLERANCE: f64 = 0.25;
 
 /// Sample rates a record may have (Hz): the loop rates a stage file accepts.
-pub const SAMPLE_RATE_RANGE_HZ: (f64, f64) = (100.0, 1.0e7);
+pub(crate) const SAMPLE_RATE_RANGE_HZ: (f64, f64) = (100.0, 1.0e7);
 
 /// An [`Error::Record`] of `file` (at `line`, when known).
 pub(super) fn record_err(file: &str, line: Option<usize>, message: String) -> Error {
@@ -28,7 +28,7 @@ fn snap_period(dt: f64) -> f64 {
 }
 
 /// A rate within 1e-9 of a rate of nine significant digits is that rate.
-pub fn snap_rate(fs: f64) -> f64 {
+pub(crate) fn snap_rate(fs: f64) -> f64 {
     if !(fs.is_finite() && fs > 0.0) {
         return fs;
     }

@@ -139,7 +139,7 @@ fn realisation(poles: &[Pole]) -> (DMatrix<f64>, DVector<f64>) {
 /// Largest pole modulus in scaled frequency (`MAX_POLE_RADIUS` times the top of the band).
 /// A pole beyond it acts in band as a constant; letting it run off makes the fit
 /// ill-conditioned, so relocated poles are pulled back onto this circle.
-pub const MAX_POLE_RADIUS: f64 = 50.0;
+pub(crate) const MAX_POLE_RADIUS: f64 = 50.0;
 
 /// Eigenvalues of a real matrix as real poles and pair representatives: unstable ones
 /// reflected, those beyond [`MAX_POLE_RADIUS`] pulled back, none left on the imaginary axis.
@@ -481,14 +481,14 @@ fn representatives(roots: &[C64]) -> Vec<Pole> {
 const MAX_ROOT_RADIUS: f64 = 1e3;
 
 /// Damping below which a pole pair is penalised in the polish ([`DAMPING_PENALTY`]).
-pub const DAMPING_REFERENCE: f64 = 0.05;
+pub(crate) const DAMPING_REFERENCE: f64 = 0.05;
 
 /// Weight of the damping penalty relative to the starting misfit, for an isolated pole pair.
 /// A pole far outside the band has a damping the data do not determine: without the penalty
 /// the polish drifts it onto the stability boundary (an undamped spike where no data are). At
 /// `1e-4` of the misfit the penalty decides only such flat directions; it moves a pole the
 /// data do determine (a resonance) by far less than the data's noise.
-pub const DAMPING_PENALTY: f64 = 1e-4;
+pub(crate) const DAMPING_PENALTY: f64 = 1e-4;
 
 /// Weight of the damping penalty for a pole pair that a zero pair overlaps (`|p - z|` below
 /// `|Re p|`, blended smoothly as `exp(-(|p - z|/|Re p|)²)`) or that lies beyond the band
@@ -499,7 +499,7 @@ pub const DAMPING_PENALTY: f64 = 1e-4;
 /// damped just above Nyquist (bad in a design model). At `1e-2` of the misfit the penalty
 /// outweighs fitting the noise of a few bins; an in-band resonance without a zero beside it
 /// only feels [`DAMPING_PENALTY`].
-pub const OVERLAP_DAMPING_PENALTY: f64 = 1e-2;
+pub(crate) const OVERLAP_DAMPING_PENALTY: f64 = 1e-2;
 
 /// One root of the polish: its kind, and how its real and imaginary parts follow its
 /// parameters (`θ_re`, `θ_im`).
@@ -960,7 +960,7 @@ fn scaled_data<'a>(
 ///
 /// # Errors
 /// The data are unusable (see [`fit`]) or the roots do not match the orders of `settings`.
-pub fn refine(
+pub(crate) fn refine(
     omega: &[f64],
     h: &[C64],
     weight: &[f64],
@@ -1047,10 +1047,10 @@ fn polished(data: &Data, start: Factored) -> Factored {
 
 /// Most frequency points the relocations and the first polish use (evenly decimated); the
 /// final polish uses all.
-pub const VF_POINTS: usize = 3000;
+pub(crate) const VF_POINTS: usize = 3000;
 
 /// Levenberg-Marquardt iterations of the final polish (at most).
-pub const POLISH_ITERATIONS: usize = 60;
+pub(crate) const POLISH_ITERATIONS: usize = 60;
 
 /// Largest relative move of a pole between iterations (poles matched by nearest distance).
 fn pole_change(old: &[Pole], new: &[Pole]) -> f64 {
