@@ -1,7 +1,7 @@
 //! Ensembles of stages: the draws, the statistics, the command.
 
 use crate::{run_cli, run_cli_env};
-use nanoservo::analysis::ensemble::{EnsembleSpec, draw_stage, draw_stages, quantile};
+use nanoservo::analysis::{EnsembleSpec, draw_stage, draw_stages, quantile};
 use nanoservo::control::ControllerKind;
 use nanoservo::stage::StageConfig;
 

@@ -22,7 +22,7 @@ use super::protocol::{
     ROBUST_SEED, ROBUST_SPREAD_PCT, SEED, SHOWCASE_FREQ_HZ, TUNE_BUDGET,
 };
 use crate::fingerprint::fingerprint;
-use nanoservo::analysis::ensemble::{EnsembleSpec, EnsembleStats, SampleOutcome, run_ensemble};
+use nanoservo::analysis::{EnsembleSpec, EnsembleStats, SampleOutcome, run_ensemble};
 use nanoservo::control::{ControllerKind, Params, SensingMode, Setup};
 use nanoservo::error::{Error, Result};
 use nanoservo::io as file_io;
@@ -851,9 +851,9 @@ pub fn recheck(
             continue;
         };
         let spec = EnsembleSpec::new(p.ensemble.samples, r.spread_pct, p.ensemble.seed);
-        let design = nanoservo::analysis::ensemble::NominalDesign::new(kind, params, stage)?;
+        let design = nanoservo::analysis::NominalDesign::new(kind, params, stage)?;
         for spot in &r.spot {
-            let drawn = nanoservo::analysis::ensemble::draw_stage(stage, &spec, spot.index)?;
+            let drawn = nanoservo::analysis::draw_stage(stage, &spec, spot.index)?;
             let o = design.run_on(&drawn, p.ensemble.freq_hz)?;
             let same = match (o.max_pct, spot.max_pct, o.rms_pct, spot.rms_pct) {
                 (Some(a), Some(b), Some(c), Some(d)) => close(a, b) && close(c, d),

@@ -113,7 +113,7 @@ struct SampledEvidence {
 }
 
 fn sampled_evidence(params: &Params, stage: &StageConfig) -> Result<SampledEvidence> {
-    let cases = analysis::sampled_law::standard_cases(params, stage, &INCREMENTS_SIGNED_PCT);
+    let cases = analysis::standard_cases(params, stage, &INCREMENTS_SIGNED_PCT);
     let sampled = cases
         .par_iter()
         .map(|(law, c)| Ok((*law, analysis::sampled_law(params, stage, c)?)))

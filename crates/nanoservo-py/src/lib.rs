@@ -12,8 +12,7 @@
 //! and tests on machines without Python.
 #![cfg(feature = "python")]
 
-use nanoservo::analysis::ensemble::SampleOutcome;
-use nanoservo::analysis::{EnsemblePlan as Plan, EnsembleSpec};
+use nanoservo::analysis::{EnsemblePlan as Plan, EnsembleSpec, SampleOutcome};
 use nanoservo::control::{
     ControllerKind, DesignSource, NO_SOURCE, Params as LibParams, SensingMode, Setup,
 };

@@ -46,7 +46,7 @@ pub fn run(a: &AnalyzeArgs) -> CliResult {
         .resolve(&a.setup, &stage, &a.setup.stage_name())?
         .params;
     let report = analysis::stability_report(&params, &stage, a.delta_bar, SHOWCASE_FREQ_HZ)?;
-    let cases = analysis::sampled_law::standard_cases(&params, &stage, &INCREMENTS_SIGNED_PCT);
+    let cases = analysis::standard_cases(&params, &stage, &INCREMENTS_SIGNED_PCT);
     let mut sampled = Vec::new();
     for (law, case) in &cases {
         sampled.push((*law, analysis::sampled_law(&params, &stage, case)?));

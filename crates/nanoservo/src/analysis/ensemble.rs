@@ -45,10 +45,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Largest spread (%): beyond it the draws can leave the physical ranges (negative hysteresis
 /// coefficients, crossing modes).
-pub const MAX_SPREAD_PCT: f64 = 40.0;
+pub(crate) const MAX_SPREAD_PCT: f64 = 40.0;
 
 /// Largest ensemble.
-pub const MAX_SAMPLES: usize = 100_000;
+pub(crate) const MAX_SAMPLES: usize = 100_000;
 
 /// How an ensemble is drawn.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -317,7 +317,7 @@ impl NominalDesign {
     ///
     /// # Errors
     /// The controller cannot be built for the nominal stage and models.
-    pub fn with_source(
+    pub(crate) fn with_source(
         kind: ControllerKind,
         params: &Params,
         nominal: &StageConfig,

@@ -71,7 +71,10 @@ fn lti_error(source: crate::lti::LtiError) -> Error {
 ///
 /// # Errors
 /// The plant is not strictly proper.
-pub fn closed_loop_spectral_radius(plant: &Discretised, controller: &StateSpace) -> Result<f64> {
+pub(crate) fn closed_loop_spectral_radius(
+    plant: &Discretised,
+    controller: &StateSpace,
+) -> Result<f64> {
     let acl = StateSpace::negative_feedback_matrix(&plant.ss, controller).map_err(lti_error)?;
     Ok(acl
         .complex_eigenvalues()
@@ -161,7 +164,7 @@ fn bisect(mut lo: f64, mut hi: f64, g: impl Fn(f64) -> Result<f64>) -> Result<f6
 /// The stage's sampled plant at the three hysteresis slopes (lowest, at `h = 0`, highest `d`),
 /// discretised once, for checking many controllers on the same stage (tuning).
 #[derive(Clone, Debug)]
-pub struct SlopePlants {
+pub(crate) struct SlopePlants {
     /// `(slope m/V, plant)`, lowest slope first.
     plants: [(f64, Discretised); 3],
 }
@@ -171,7 +174,7 @@ impl SlopePlants {
     ///
     /// # Errors
     /// A discretisation fails.
-    pub fn new(stage: &StageConfig) -> Result<Self> {
+    pub(crate) fn new(stage: &StageConfig) -> Result<Self> {
         let (lo, mid, hi) = stage.hysteresis_slopes();
         Ok(Self {
             plants: [
@@ -186,14 +189,14 @@ impl SlopePlants {
     ///
     /// # Errors
     /// The plant is not strictly proper.
-    pub fn spectral_radii(&self, controller: &StateSpace) -> Result<[f64; 3]> {
+    pub(crate) fn spectral_radii(&self, controller: &StateSpace) -> Result<[f64; 3]> {
         let r = |i: usize| closed_loop_spectral_radius(&self.plants[i].1, controller);
         Ok([r(0)?, r(1)?, r(2)?])
     }
 
     /// Every closed-loop pole inside the unit circle at every slope: the stability test of
     /// [`LoopReport::stable`] without the margin sweep.
-    pub fn stable(&self, controller: &StateSpace) -> bool {
+    pub(crate) fn stable(&self, controller: &StateSpace) -> bool {
         self.spectral_radii(controller)
             .is_ok_and(|r| r.iter().all(|&rho| rho < 1.0))
     }
@@ -202,7 +205,7 @@ impl SlopePlants {
     ///
     /// # Errors
     /// The loop cannot be evaluated on the unit circle.
-    pub fn reports(&self, controller: &StateSpace) -> Result<[LoopReport; 3]> {
+    pub(crate) fn reports(&self, controller: &StateSpace) -> Result<[LoopReport; 3]> {
         let r = |i: usize| analyse_plant(&self.plants[i].1, controller, self.plants[i].0);
         Ok([r(0)?, r(1)?, r(2)?])
     }
@@ -213,7 +216,7 @@ impl SlopePlants {
 ///
 /// # Errors
 /// The stage cannot be discretised.
-pub fn stable_over_hysteresis(stage: &StageConfig, controller: &StateSpace) -> Result<bool> {
+pub(crate) fn stable_over_hysteresis(stage: &StageConfig, controller: &StateSpace) -> Result<bool> {
     Ok(SlopePlants::new(stage)?.stable(controller))
 }
 
@@ -221,7 +224,7 @@ pub fn stable_over_hysteresis(stage: &StageConfig, controller: &StateSpace) -> R
 ///
 /// # Errors
 /// A discretisation fails or the loop cannot be evaluated on the unit circle.
-pub fn analyse_over_hysteresis(
+pub(crate) fn analyse_over_hysteresis(
     stage: &StageConfig,
     controller: &StateSpace,
 ) -> Result<[LoopReport; 3]> {

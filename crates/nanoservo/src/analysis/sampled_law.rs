@@ -647,7 +647,7 @@ impl LoopStep {
 
 /// The printed order-10 law (`β` as printed) and the shipped measured-sensing design (order
 /// `smc.measured_order`, `smc.measured_beta`), as `(name, order, β)`.
-pub fn law_designs(params: &Params) -> [(&'static str, usize, f64); 2] {
+pub(crate) fn law_designs(params: &Params) -> [(&'static str, usize, f64); 2] {
     [
         (
             "printed",
