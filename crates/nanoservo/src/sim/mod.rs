@@ -9,20 +9,16 @@
 //! - [`Plant`]: what the simulator drives ([`VirtualStage`](crate::stage::VirtualStage) is
 //!   one); [`StagePlant`] builds a fresh one per run from a stage description.
 //! - [`simulate`]: one run of a plant and a controller; [`RunSpec`] says what to track.
-//! - [`reference`](mod@reference): the waveforms.
+//! - [`Shape`] and [`ReferenceConfig`]: the waveforms.
 //!
 //! Controllers are built and paired with their plant one layer up (the controllers' module,
 //! which builds closed loops).
 
 mod plant;
-pub mod reference;
+pub(crate) mod reference;
 mod run;
 
 pub use plant::{Plant, StagePlant};
-pub use reference::{
-    AnyReference, MAX_PERIODS, REFERENCE_DERIVATIVES, ROUNDING, ReferenceConfig, Shape,
-};
-pub use run::{
-    MAX_BATCH_SAMPLES, MAX_RUN_SAMPLES, RunOutcome, RunSpec, Trace, check_batch, check_run,
-    operating_point, reference_clock, run_samples, simulate,
-};
+pub use reference::{REFERENCE_DERIVATIVES, ReferenceConfig, Shape};
+pub use run::{RunOutcome, RunSpec, Trace, check_run, run_samples, simulate};
+pub(crate) use run::{check_batch, operating_point, reference_clock};

@@ -2,7 +2,7 @@
 
 use crate::error::{Error, Result, Setting};
 use crate::util::field_check::FieldCheck;
-pub use nanoservo_core::reference::AnyReference;
+use nanoservo_core::reference::AnyReference;
 use nanoservo_core::reference::{RoundedTriangle, Sine, Triangle};
 use serde::{Deserialize, Serialize};
 
@@ -54,7 +54,7 @@ impl ReferenceConfig {
 pub use nanoservo_core::reference::REFERENCE_DERIVATIVES;
 
 /// Fraction of each half period spent turning for [`Shape::Rounded`].
-pub const ROUNDING: f64 = 0.2;
+pub(crate) const ROUNDING: f64 = 0.2;
 
 /// Reference waveform.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
@@ -83,7 +83,12 @@ impl Shape {
 ///
 /// # Errors
 /// The core refuses the frequency or amplitude (non-finite or not positive).
-pub fn wave(shape: Shape, offset_m: f64, amplitude_m: f64, freq_hz: f64) -> Result<AnyReference> {
+pub(crate) fn wave(
+    shape: Shape,
+    offset_m: f64,
+    amplitude_m: f64,
+    freq_hz: f64,
+) -> Result<AnyReference> {
     let bad = |e: nanoservo_core::ParamError| Error::Argument {
         setting: Setting::Reference,
         value: format!(

@@ -95,13 +95,13 @@ pub struct RunOutcome {
 /// 1 MHz, about 15 s of computing for the costliest controller (the order-10 law, 0.7 M
 /// samples/s), so that no accepted run approaches a minute; beyond it a frequency is an
 /// error, not a hang. (1e8 was accepted before, and took minutes.)
-pub const MAX_RUN_SAMPLES: u64 = 10_000_000;
+pub(crate) const MAX_RUN_SAMPLES: u64 = 10_000_000;
 
 /// Most samples one batch of runs simulates (a tuning's evaluations over its stages and
 /// frequencies, an ensemble): about ten minutes of computing on two cores, 15 times the
 /// paper protocol's robust tuning (240 evaluations x 20 stages at 25, 50 and 100 Hz,
 /// 6.7e7 samples). Beyond it a request is an error naming what to lower.
-pub const MAX_BATCH_SAMPLES: f64 = 1e9;
+pub(crate) const MAX_BATCH_SAMPLES: f64 = 1e9;
 
 /// Samples one run of `spec` simulates at `sample_rate_hz` (warm-up and metrics window).
 pub fn run_samples(sample_rate_hz: f64, spec: &RunSpec) -> f64 {
@@ -114,7 +114,7 @@ pub fn run_samples(sample_rate_hz: f64, spec: &RunSpec) -> f64 {
 ///
 /// # Errors
 /// [`Error::Argument`] of `setting` when the batch is too large.
-pub fn check_batch(setting: Setting, value: String, what: &str, samples: f64) -> Result<()> {
+pub(crate) fn check_batch(setting: Setting, value: String, what: &str, samples: f64) -> Result<()> {
     if samples.is_finite() && samples <= MAX_BATCH_SAMPLES {
         return Ok(());
     }
@@ -184,7 +184,7 @@ pub fn check_run(sample_rate_hz: f64, spec: &RunSpec) -> Result<()> {
 /// The loop's start: `plant` put at rest with its bias command held since long before, and
 /// the operating point a controller resets to there (the noise-free sensor position, the
 /// bias).
-pub fn operating_point<P: Plant + ?Sized>(plant: &mut P) -> OperatingPoint {
+pub(crate) fn operating_point<P: Plant + ?Sized>(plant: &mut P) -> OperatingPoint {
     let bias = plant.bias_v();
     plant.settle(bias);
     OperatingPoint {
@@ -197,7 +197,7 @@ pub fn operating_point<P: Plant + ?Sized>(plant: &mut P) -> OperatingPoint {
 ///
 /// # Errors
 /// The core refuses the reference (see [`super::reference::wave`]).
-pub fn reference_clock<P: Plant + ?Sized>(
+pub(crate) fn reference_clock<P: Plant + ?Sized>(
     plant: &P,
     spec: &RunSpec,
     y0_m: f64,
