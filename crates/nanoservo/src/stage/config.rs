@@ -214,9 +214,6 @@ fn corner_rad_s(bandwidth_hz: f64) -> Option<f64> {
 }
 
 impl StageConfig {
-    /// Loop rate of ideal sensing (Hz), see [`StageConfig::idealised_timing`].
-    pub const IDEAL_SENSING_RATE_HZ: f64 = 1.0e6;
-
     /// The embedded example stage `name` (`"stage_b"`, `"stage_c"`, `"stage_d"`), if there is
     /// one.
     pub fn example(name: &str) -> Option<Self> {

@@ -30,11 +30,11 @@ use std::fmt::Write as _;
 /// A model band that stops below this multiple of the first mode is flagged: the loop's
 /// crossover and the first mode's roll-off, where a mode the chirp did not reach acts on the
 /// loop, lie within it.
-pub const BAND_OVER_FIRST_MODE: f64 = 2.0;
+pub(crate) const BAND_OVER_FIRST_MODE: f64 = 2.0;
 
 /// A model known to `top_hz` stops short of [`BAND_OVER_FIRST_MODE`] times its first mode
 /// `first_hz` (to a relative 1e-9, so that a chirp to exactly twice the mode is enough).
-pub fn band_short_of_first_mode(top_hz: f64, first_hz: f64) -> bool {
+pub(crate) fn band_short_of_first_mode(top_hz: f64, first_hz: f64) -> bool {
     top_hz < BAND_OVER_FIRST_MODE * first_hz * (1.0 - 1e-9)
 }
 
