@@ -583,7 +583,7 @@ impl HysteresisModel {
             u0_v: m.u0_v,
             h0_v: m.h0_v,
             warnings: m.warnings.clone(),
-            fit: Some(crate::model::hysteresis_file::LoopFitSummary {
+            fit: Some(crate::model::LoopFitSummary {
                 rms_error_pct: m.fit.rms_error_pct,
                 max_error_pct: m.fit.max_error_pct,
                 record: record.to_string(),

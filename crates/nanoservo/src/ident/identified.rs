@@ -200,11 +200,11 @@ impl IdentifiedModel {
             fmin_hz: m.fmin_hz,
             fmax_hz: m.fmax_hz,
             gain: m.zpk.gain(),
-            poles: crate::model::model_file::pairs(m.zpk.poles()),
-            zeros: crate::model::model_file::pairs(m.zpk.zeros()),
+            poles: crate::model::pairs(m.zpk.poles()),
+            zeros: crate::model::pairs(m.zpk.zeros()),
             warnings: m.warnings.clone(),
             output_noise_rms_v: m.output_noise_rms_v,
-            fit: Some(crate::model::model_file::FitSummary {
+            fit: Some(crate::model::FitSummary {
                 median_rel_error: m.fit.median_rel_error,
                 max_rel_error: m.fit.max_rel_error,
                 record: record.to_string(),

@@ -33,7 +33,7 @@ pub struct LoopFitSummary {
 
 /// Largest bound of the hysteretic state `alpha1/(alpha2 + alpha3)` a file may give (record
 /// units, V): a thousand times a ±10 V sensor's range.
-pub const MAX_H_BOUND_V: f64 = 1e4;
+pub(crate) const MAX_H_BOUND_V: f64 = 1e4;
 
 /// The file's contents.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

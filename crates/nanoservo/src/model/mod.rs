@@ -2,8 +2,9 @@
 //! element (by `identify-hysteresis`). They are data, written by the identification and read
 //! by the controller designs, so they sit below both.
 
-pub mod hysteresis_file;
-pub mod model_file;
+mod hysteresis_file;
+mod model_file;
 
-pub use hysteresis_file::HysteresisFile;
-pub use model_file::ModelFile;
+pub use hysteresis_file::{HysteresisFile, LoopFitSummary};
+pub(crate) use model_file::pairs;
+pub use model_file::{FitSummary, ModelFile};

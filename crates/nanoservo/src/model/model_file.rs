@@ -25,7 +25,7 @@ use std::path::Path;
 
 /// Most poles a model file may give (`identify` fits at most 40; a file written by other
 /// tools may have a few more, not thousands).
-pub const MAX_POLES: usize = 64;
+pub(crate) const MAX_POLES: usize = 64;
 
 /// Fit figures stored beside the model (informational).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -69,7 +69,7 @@ pub struct ModelFile {
 }
 
 /// Roots as `[re, im]` pairs, the file's layout.
-pub fn pairs(roots: &[C64]) -> Vec<[f64; 2]> {
+pub(crate) fn pairs(roots: &[C64]) -> Vec<[f64; 2]> {
     roots.iter().map(|r| [r.re, r.im]).collect()
 }
 
