@@ -14,15 +14,15 @@ use crate::util::rng::Rng;
 use rayon::prelude::*;
 
 /// Lower end of the dithered mutation factor.
-pub const F_MIN: f64 = 0.5;
+pub(crate) const F_MIN: f64 = 0.5;
 /// Upper end of the dithered mutation factor.
-pub const F_MAX: f64 = 0.9;
+pub(crate) const F_MAX: f64 = 0.9;
 /// Crossover probability.
-pub const CROSSOVER: f64 = 0.9;
+pub(crate) const CROSSOVER: f64 = 0.9;
 
 /// Population and budget.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct DeSettings {
+pub(crate) struct DeSettings {
     /// Individuals (>= 4).
     pub population: usize,
     /// Generations after the initial population.
@@ -33,7 +33,7 @@ pub struct DeSettings {
 
 /// Result of a run.
 #[derive(Clone, Debug, PartialEq)]
-pub struct DeResult {
+pub(crate) struct DeResult {
     /// Best point found.
     pub best: Vec<f64>,
     /// Its cost.
@@ -48,7 +48,7 @@ fn index(rng: &mut Rng, n: usize) -> usize {
 
 /// Minimise `cost` over the box `bounds` (`(lo, hi)` per coordinate). Non-finite costs count
 /// as infinite. `progress(g)` is called after generation `g` (`0` = initial population).
-pub fn minimise<F>(
+pub(crate) fn minimise<F>(
     bounds: &[(f64, f64)],
     cost: F,
     settings: DeSettings,
@@ -62,7 +62,7 @@ where
 
 /// [`minimise`] with `starts` (clamped into the box) replacing the first individuals of the
 /// random initial population, so a known good point is never lost.
-pub fn minimise_from<F>(
+pub(crate) fn minimise_from<F>(
     bounds: &[(f64, f64)],
     starts: &[Vec<f64>],
     cost: F,
@@ -80,7 +80,7 @@ where
 /// most that, so `cost` may stop as soon as it knows it exceeds the bound and return anything
 /// above it (the initial population gets an infinite bound). The search, its random stream
 /// and its result are exactly those of [`minimise_from`] with the exact cost.
-pub fn minimise_bounded<F>(
+pub(crate) fn minimise_bounded<F>(
     bounds: &[(f64, f64)],
     starts: &[Vec<f64>],
     cost: F,

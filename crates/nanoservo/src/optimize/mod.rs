@@ -1,6 +1,6 @@
 //! Numerical search behind one interface ([`Optimizer`]), for identification and tuning.
 
-pub mod differential_evolution;
+pub(crate) mod differential_evolution;
 
 use differential_evolution::DeSettings;
 
@@ -46,9 +46,10 @@ pub trait Optimizer {
     ) -> Optimum;
 }
 
-/// Differential evolution, current-to-best/1/bin (see [`differential_evolution`]), population
-/// `max(8, 5 x dimension)` (at most half the budget), generations from the budget, so that
-/// the evaluations never exceed a budget of 16 or more.
+/// Differential evolution (Storn & Price), current-to-best/1/bin:
+/// `v = x_i + F (x_best - x_i) + F (x_r1 - x_r2)`, binomial crossover, seeded and parallel
+/// over each generation. Population `max(8, 5 x dimension)` (at most half the budget),
+/// generations from the budget, so that the evaluations never exceed a budget of 16 or more.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct DifferentialEvolution {
     /// Random stream seed.
