@@ -39,7 +39,7 @@ fn steps(c: &mut Criterion) {
 /// 50 Hz: 400 samples per period, the full-period learning filter) on a synthetic error.
 fn learner(c: &mut Criterion) {
     use nanoservo::control::DesignSource;
-    use nanoservo::learn::{self, design};
+    use nanoservo::learn;
     use nanoservo_core::learn::{LearnForm, Learner};
     let params = Params::paper();
     let stage = StageConfig::reference();
@@ -59,7 +59,7 @@ fn learner(c: &mut Criterion) {
         ("ilc", LearnForm::Ilc { iterations: 0 }),
         ("rc", LearnForm::Rc),
     ] {
-        let d = design::design(&models, form, 0, 0.5, None, 10.0).expect("design");
+        let d = learn::design(&models, form, 0, 0.5, None, 10.0).expect("design");
         let mut l = Box::new(Learner::new(d.params));
         let mut k = 0u64;
         g.throughput(Throughput::Elements(1000));

@@ -8,7 +8,7 @@ use nanoservo::analysis::discrete_plant;
 use nanoservo::control::{
     ControllerKind, DesignSource, LoopBuilder, Params, SensingMode, output_limits,
 };
-use nanoservo::learn::{self, LearnKind, LearnSpec, design, process_sensitivity};
+use nanoservo::learn::{self, LearnKind, LearnSpec, process_sensitivity};
 use nanoservo::lti::C64;
 use nanoservo::sim::{self, RunSpec};
 use nanoservo::stage::StageConfig;
@@ -66,7 +66,7 @@ fn linear_plant_converges_at_the_analytic_contraction() {
     .unwrap();
     assert_eq!((models.len(), src), (1, learn::ModelSource::Analytic));
     let form = LearnForm::Ilc { iterations: 0 };
-    let d = design::design(&models, form, 6, 0.3, Some(1500.0), 10.0).unwrap();
+    let d = learn::design(&models, form, 6, 0.3, Some(1500.0), 10.0).unwrap();
     let lp = LoopBuilder::new(ControllerKind::Pid, &p, &st)
         .build()
         .unwrap();
@@ -350,7 +350,7 @@ fn learned_steps_do_not_allocate() {
     ] {
         let (models, _) =
             learn::models(kind, &p, &st, &DesignSource::default(), &spec, n, 0.0).unwrap();
-        let d = design::design(&models, form, 1, 0.5, None, 10.0).unwrap();
+        let d = learn::design(&models, form, 1, 0.5, None, 10.0).unwrap();
         let lp = LoopBuilder::new(kind, &p, &st).build().unwrap();
         let mut c = Box::new(Learned::new(
             lp.controller.clone(),
@@ -395,7 +395,7 @@ fn learned_loop_holds_and_latches_on_a_bad_sample() {
         0.0,
     )
     .unwrap();
-    let d = design::design(
+    let d = learn::design(
         &models,
         LearnForm::Ilc { iterations: 0 },
         0,
@@ -526,7 +526,7 @@ fn cli_reports_learning_and_refuses_what_cannot_hold() {
 /// 1e-3 past its transition (half the bandwidth wide, or what 255 taps allow).
 #[test]
 fn q_filter_is_what_it_says() {
-    use nanoservo::learn::filters::{q_filter, zero_phase_response};
+    use nanoservo::learn::{q_filter, zero_phase_response};
     for (fc, fs) in [(6000.0, 20_000.0), (1500.0, 20_000.0), (300.0, 20_000.0)] {
         let q = q_filter(fc, fs).unwrap();
         let at = |f: f64| zero_phase_response(&q, 2.0 * PI * f / fs);

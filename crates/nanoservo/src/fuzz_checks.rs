@@ -258,7 +258,7 @@ pub fn learned_pid() -> &'static Learned<AnyController> {
         let (models, _) = crate::learn::models(kind, &p, &st, &source, &spec, 200, 0.0)
             .expect("the learning models of the paper's PID");
         let form = nanoservo_core::learn::LearnForm::Ilc { iterations: 2 };
-        let d = crate::learn::design::design(&models, form, 1, 0.5, None, 10.0)
+        let d = crate::learn::design(&models, form, 1, 0.5, None, 10.0)
             .expect("a learner for the paper's PID");
         let lp = LoopBuilder::new(kind, &p, &st)
             .build()

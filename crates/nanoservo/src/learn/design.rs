@@ -23,7 +23,7 @@ pub const RHO_TARGET: f64 = 0.95;
 
 /// Highest automatic Q-bandwidth, as a fraction of the loop rate (the filter needs room for
 /// its transition below Nyquist).
-pub const MAX_Q_BANDWIDTH_FRACTION: f64 = 0.3;
+pub(crate) const MAX_Q_BANDWIDTH_FRACTION: f64 = 0.3;
 
 /// One model the design is checked on.
 #[derive(Clone, Debug)]
@@ -83,7 +83,7 @@ pub struct LearnDesign {
 /// nominal model alone, sets how hard the bin is learned. The problem is convex in `ℓ` and
 /// its solution lies in the inverses' bounding box: nested golden-section searches on the
 /// real and imaginary parts find it.
-pub fn robust_inverse(ps: &[C64]) -> (C64, f64) {
+pub(crate) fn robust_inverse(ps: &[C64]) -> (C64, f64) {
     let worst = |l: C64| ps.iter().map(|&p| (1.0 - l * p).norm()).fold(0.0, f64::max);
     if ps.len() == 1 {
         return (1.0 / ps[0], 0.0);
@@ -135,7 +135,11 @@ fn rho(q: f64, l: C64, p: C64) -> f64 {
 }
 
 /// Check a realised `Q` and `L` on the set.
-pub fn check(q: &Fir<MAX_Q_TAPS>, l: &Fir<MAX_PERIOD>, models: &[CheckedModel]) -> Convergence {
+pub(crate) fn check(
+    q: &Fir<MAX_Q_TAPS>,
+    l: &Fir<MAX_PERIOD>,
+    models: &[CheckedModel],
+) -> Convergence {
     let nominal = &models[0].p;
     let n = nominal.period_samples;
     let bins = nominal.values.len();

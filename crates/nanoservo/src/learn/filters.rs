@@ -17,10 +17,10 @@ use nanoservo_core::learn::{Fir, MAX_PERIOD, MAX_Q_TAPS};
 use std::f64::consts::PI;
 
 /// Where `Q` is taken as passing nothing.
-pub const Q_FLOOR: f64 = 1e-4;
+pub(crate) const Q_FLOOR: f64 = 1e-4;
 
 /// A shortened learning filter may contract this much less than the full one.
-pub const TRUNCATION_SLACK: f64 = 0.01;
+pub(crate) const TRUNCATION_SLACK: f64 = 0.01;
 
 /// The zero-phase Q-filter with `Q(bandwidth) = 1/2` at `sample_rate_hz`: Blackman-windowed
 /// sinc, transition about half the bandwidth wide (at most [`MAX_Q_TAPS`] taps).
@@ -81,12 +81,12 @@ pub fn zero_phase_response(q: &Fir<MAX_Q_TAPS>, omega: f64) -> f64 {
 }
 
 /// Real response of a zero-phase filter at bin `m` of `n`.
-pub fn q_at(q: &Fir<MAX_Q_TAPS>, m: usize, n: usize) -> f64 {
+pub(crate) fn q_at(q: &Fir<MAX_Q_TAPS>, m: usize, n: usize) -> f64 {
     zero_phase_response(q, 2.0 * PI * m as f64 / n as f64)
 }
 
 /// Response of any FIR at bin `m` of `n`.
-pub fn fir_at<const C: usize>(f: &Fir<C>, m: usize, n: usize) -> C64 {
+pub(crate) fn fir_at<const C: usize>(f: &Fir<C>, m: usize, n: usize) -> C64 {
     let (re, im) = f.response(2.0 * PI * m as f64 / n as f64);
     C64::new(re, im)
 }
@@ -94,7 +94,7 @@ pub fn fir_at<const C: usize>(f: &Fir<C>, m: usize, n: usize) -> C64 {
 /// The full-period learning filter from its value at each bin, `l[m - 1]` at bin `m`
 /// (zeroed where `Q` passes nothing, and at DC), as `N` circular taps `c_n`, `n = 0..N`
 /// (offset 0).
-pub fn inverse_taps(l: &[C64], n: usize, q: &Fir<MAX_Q_TAPS>) -> Vec<f64> {
+pub(crate) fn inverse_taps(l: &[C64], n: usize, q: &Fir<MAX_Q_TAPS>) -> Vec<f64> {
     let mut spec = vec![C64::new(0.0, 0.0); n];
     for m in 1..n.div_ceil(2) {
         let Some(&lm) = l.get(m - 1) else { break };
@@ -131,7 +131,7 @@ pub fn inverse_taps(l: &[C64], n: usize, q: &Fir<MAX_Q_TAPS>) -> Vec<f64> {
 ///
 /// # Errors
 /// More taps than the core holds.
-pub fn window_about_peak(c: &[f64], len: usize) -> Result<Fir<MAX_PERIOD>> {
+pub(crate) fn window_about_peak(c: &[f64], len: usize) -> Result<Fir<MAX_PERIOD>> {
     let n = c.len();
     let peak = (0..n)
         .max_by(|&a, &b| c[a].abs().total_cmp(&c[b].abs()))

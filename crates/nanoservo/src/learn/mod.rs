@@ -4,11 +4,12 @@
 //!
 //! 1. [`process_sensitivity`]: the closed loop as the learner sees it, `P_cl`, at the bins of
 //!    the period: analytic for the linear controllers, identified on a twin for the others.
-//! 2. [`filters`] and [`design`]: a zero-phase Q-filter and the learning filter, the model's
-//!    inverse over the band the Q-filter passes (at each bin the minimax inverse over a set of
-//!    models: nominal, hysteresis extremes, first mode ±5 and ±10 %; `γ / P_cl` for one), the
-//!    convergence condition `|Q (1 - L P_cl)| < 1` checked on the set, the Q-bandwidth chosen
-//!    as the highest that keeps [`RHO_TARGET`], refusal with the reason when it cannot hold.
+//! 2. [`q_filter`] and [`design`](fn@design): a zero-phase Q-filter and the learning filter,
+//!    the model's inverse over the band the Q-filter passes (at each bin the minimax inverse
+//!    over a set of models: nominal, hysteresis extremes, first mode ±5 and ±10 %; `γ / P_cl`
+//!    for one), the convergence condition `|Q (1 - L P_cl)| < 1` checked on the set, the
+//!    Q-bandwidth chosen as the highest that keeps [`RHO_TARGET`], refusal with the reason when
+//!    it cannot hold.
 //! 3. [`run`](fn@run): the loop with the learner, error per iteration and after the last.
 //!
 //! ```
@@ -37,13 +38,13 @@
 //! [`nanoservo_core::deploy::LearnedDeployment`], and
 //! [`crate::export::learned_vectors`] records the run [`run`](fn@run) simulates.
 
-pub mod design;
-pub mod filters;
+mod design;
+mod filters;
 pub mod process_sensitivity;
 mod run;
 
-pub use design::{CheckedModel, Convergence, LearnDesign, RHO_TARGET};
-pub use process_sensitivity::ProcessSensitivity;
+pub use design::{CheckedModel, Convergence, LearnDesign, RHO_TARGET, design};
+pub use filters::{q_filter, zero_phase_response};
 pub use run::{
     IterationStats, LearnOutcome, LearnedLoop, ModelSource, design_loop, models, period_samples,
     run,
@@ -90,7 +91,7 @@ pub struct LearnSpec {
 }
 
 /// Most iterations of one run.
-pub const MAX_ITERATIONS: u32 = 5000;
+pub(crate) const MAX_ITERATIONS: u32 = 5000;
 
 impl LearnSpec {
     /// `kind` with 30 iterations, gain 0.5, automatic Q-bandwidth, ±10 % first-mode

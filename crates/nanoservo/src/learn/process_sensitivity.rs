@@ -48,7 +48,7 @@ impl ProcessSensitivity {
 }
 
 /// Bins `1..=m_max` of a period of `n` samples up to `f_top_hz` (and below Nyquist).
-pub fn bins_up_to(n: usize, sample_rate_hz: f64, f_top_hz: f64) -> usize {
+pub(crate) fn bins_up_to(n: usize, sample_rate_hz: f64, f_top_hz: f64) -> usize {
     let m = (f_top_hz * n as f64 / sample_rate_hz).floor() as usize;
     m.min((n - 1) / 2)
 }
@@ -90,7 +90,7 @@ pub fn analytic(
 /// The twin the simulated identification runs on: `stage` without sensor noise and with
 /// 24-bit converters, so that a sine of a millivolt is measured cleanly and two runs differ
 /// only by what the sine caused.
-pub fn identification_twin(stage: &StageConfig) -> StageConfig {
+pub(crate) fn identification_twin(stage: &StageConfig) -> StageConfig {
     let mut t = stage.clone();
     t.sensor.noise_rms_nm = 0.0;
     t.dac.bits = 24;
