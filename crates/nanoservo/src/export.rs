@@ -209,7 +209,7 @@ fn record<C: Controller + ?Sized>(
 /// The CSV of `v`: header `k,y_v,u_v` (then `d0,...,dn`, the derivatives in m/s^k, under ideal
 /// sensing), one row per step from the reset, every number in the shortest form that reads
 /// back to the same double.
-pub fn vectors_csv(v: &Vectors) -> String {
+fn vectors_csv(v: &Vectors) -> String {
     let mut s = String::with_capacity(48 * v.len());
     s.push_str("k,y_v,u_v");
     let n = v.derivatives.first().map_or(0, Vec::len);
@@ -237,7 +237,7 @@ pub fn write_vectors(path: &Path, v: &Vectors) -> Result<()> {
     write_text(path, &vectors_csv(v))
 }
 
-/// Reads a vectors CSV (as [`vectors_csv`] writes it).
+/// Reads a vectors CSV (as [`write_vectors`] writes it).
 ///
 /// # Errors
 /// The file cannot be read, the header is not `k,y_v,u_v[,d0,...]`, or a row has the wrong

@@ -15,7 +15,8 @@ mod zpk;
 
 pub use discretise::{Discretised, FohBlocks, foh_blocks, zoh};
 pub use modal::Modal;
-pub use riccati::{dare_doubling, kalman_gain};
+pub use riccati::dare_doubling;
+pub(crate) use riccati::kalman_gain;
 pub use section::Section;
 pub use state_space::StateSpace;
 pub use zpk::{CANCELLATION_THRESHOLD, Zpk};

@@ -49,7 +49,7 @@ pub fn dare_doubling(
 
 /// Steady-state Kalman filter for `x+ = Φ x + w`, `y = c x + v` (`cov w = Q`, `var v = r`):
 /// the a-priori covariance `P` and the current-estimator gain `L = P c^T / (c P c^T + r)`.
-pub fn kalman_gain(
+pub(crate) fn kalman_gain(
     phi: &DMatrix<f64>,
     c: &DMatrix<f64>,
     q: &DMatrix<f64>,
