@@ -297,11 +297,11 @@ pub struct Ensemble {
 #[derive(Clone, Debug)]
 pub struct NominalDesign {
     /// The loop as designed (its plant is replaced per stage).
-    pub lp: ClosedLoop,
+    lp: ClosedLoop,
     /// Its parameters.
-    pub params: Params,
+    params: Params,
     /// Its linear feedback `K(z)`, if it has one (the stability check on each stage).
-    pub feedback: Option<StateSpace>,
+    feedback: Option<StateSpace>,
 }
 
 impl NominalDesign {
