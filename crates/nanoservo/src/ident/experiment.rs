@@ -263,7 +263,9 @@ pub const LEAD_IN_S: f64 = 0.25;
 /// 3. record: [`LEAD_IN_S`] at the bias, the sweep, [`rest_duration_s`] at the bias.
 ///
 /// The record starts and ends at rest, so its whole-record Fourier transform relates `u` and
-/// `y` exactly for the linear part (see [`super::frf::estimate_fourier`]).
+/// `y` exactly for the linear part (the whole-record estimator, [`Estimator::Fourier`]).
+///
+/// [`Estimator::Fourier`]: super::Estimator::Fourier
 pub fn run_chirp(stage: &StageConfig, seed: u64, chirp: &Chirp) -> Result<(Record, Faults)> {
     run_chirp_with(stage, seed, chirp, true)
 }

@@ -175,8 +175,9 @@ pub struct FrfEstimate {
     /// Power of the command per bin (`|U_k|²`, or the Welch auto-spectrum), for the check that
     /// the command excites the whole band.
     pub input_power: Vec<f64>,
-    /// How far each bin can be trusted to show the settled plant (1: fully; see
-    /// [`drift_trust`]), a factor of the fit's weights.
+    /// How far each bin can be trusted to show the settled plant (1: fully; 0 where the
+    /// output's drift below the band stands out against the response there), a factor of the
+    /// fit's weights.
     pub trust: Vec<f64>,
     /// Estimator used (`Welch` or `Fourier`).
     pub estimator: Estimator,
@@ -489,8 +490,8 @@ fn detrended_windowed(x: &[f64], offset: f64, window: &[f64], out: &mut [f64]) {
 /// band, while drift slower than a tenth of `fmin` is removed to 90 % and more.
 pub(crate) const DRIFT_SIGMA_CYCLES: f64 = 0.685;
 
-/// The output's drift below the band: `y` smoothed by a Gaussian of [`DRIFT_SIGMA_CYCLES`]
-/// periods of `fmin_hz`.
+/// The output's drift below the band: `y` smoothed by a Gaussian of 0.685 periods of
+/// `fmin_hz` (its response at `fmin_hz` is 1e-4).
 pub fn output_drift(record: &Record, fmin_hz: f64) -> Vec<f64> {
     gaussian_smooth(
         &record.y,

@@ -96,8 +96,8 @@ pub struct HysteresisModel {
     pub h0_v: f64,
     /// Fit quality.
     pub fit: HysteresisFitReport,
-    /// What makes the element less trustworthy ([`super::checks`]), each a sentence starting
-    /// with the check's name.
+    /// What makes the element less trustworthy (the identification's checks), each a sentence
+    /// starting with the check's name.
     pub warnings: Vec<String>,
 }
 

@@ -123,8 +123,8 @@ pub struct IdentifiedModel {
     pub fmax_hz: f64,
     /// Fit quality.
     pub fit: FitReport,
-    /// What makes the model less trustworthy ([`super::checks`]), each a sentence starting
-    /// with the check's name.
+    /// What makes the model less trustworthy (the identification's checks), each a sentence
+    /// starting with the check's name.
     pub warnings: Vec<String>,
     /// RMS of the output over the record's leading rest (V): sensor noise and quantisation,
     /// when the record starts at rest.

@@ -36,7 +36,8 @@ use super::settings::{LinearSettings, check_settings};
 pub(crate) const REPORT_BANDS: usize = 4;
 
 /// Estimate the frequency response of `record` in the band and fit the model, with the
-/// checks of [`super::checks`] before and after (their warnings in
+/// identification's checks (clipping, excitation, coherence, drift, record length; the fit's
+/// error and the roots the data do not determine) before and after (their warnings in
 /// [`IdentifiedModel::warnings`]). `origin` names the record in errors.
 ///
 /// # Errors
@@ -63,7 +64,7 @@ pub fn identify(record: &Record, s: &LinearSettings, origin: &str) -> Result<Ide
 }
 
 /// Fit a model to an H1 estimate (see [`identify`]): the structure (orders and delay) the
-/// settings leave open is chosen by [`structure::select`], then the chosen structure is
+/// settings leave open is chosen by parsimony (see the module docs), then the chosen structure is
 /// fitted on every bin (fresh, and polished from the selection's fit; the better is kept).
 ///
 /// # Errors

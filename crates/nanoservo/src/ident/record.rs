@@ -55,7 +55,7 @@ impl Record {
     /// # Errors
     /// [`Error::Record`]: arrays of different lengths, fewer than two samples, a value that is
     /// not finite, time that does not increase or is not uniformly sampled, a sample rate
-    /// outside [`SAMPLE_RATE_RANGE_HZ`].
+    /// outside 100 Hz to 10 MHz.
     ///
     /// ```
     /// use nanoservo::ident::Record;

@@ -105,8 +105,9 @@ const SETTLE_PERIODS: u32 = 2;
 /// Bins per simulated run (the runs go in parallel).
 const BINS_PER_RUN: usize = 24;
 
-/// `P_cl` identified by simulating `lp` (built on an [`identification_twin`]) tracking `spec`,
-/// at bins `1..=m_max` of the period (`spec`'s period in samples of `lp`'s loop, `n`).
+/// `P_cl` identified by simulating `lp` (built on a noise-free, 24-bit twin of its stage)
+/// tracking `spec`, at bins `1..=m_max` of the period (`spec`'s period in samples of `lp`'s
+/// loop, `n`).
 ///
 /// # Errors
 /// A run diverges, or `n` is not the period of `spec` at the loop's rate.

@@ -64,7 +64,7 @@ pub enum Shape {
     Triangle,
     /// A sine.
     Sine,
-    /// A triangle with rounded turn-arounds ([`ROUNDING`] of each half period).
+    /// A triangle with rounded turn-arounds (20 % of each half period).
     Rounded,
 }
 

@@ -137,7 +137,7 @@ const SATURATION_LIMIT: f64 = 0.25;
 
 /// Check a run against the loop's sampling rate before simulating it: frequency and amplitude
 /// finite and positive, the frequency below a quarter of the sampling rate, a metrics window,
-/// and at most [`MAX_RUN_SAMPLES`] samples.
+/// and at most 10 million samples.
 ///
 /// # Errors
 /// [`Error::Argument`] naming the setting at fault.

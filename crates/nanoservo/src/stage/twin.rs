@@ -30,7 +30,7 @@ use std::fmt::Write as _;
 /// A model band that stops below this multiple of the first mode is flagged: the loop's
 /// crossover and the first mode's roll-off, where a mode the chirp did not reach acts on the
 /// loop, lie within it.
-pub(crate) const BAND_OVER_FIRST_MODE: f64 = 2.0;
+pub const BAND_OVER_FIRST_MODE: f64 = 2.0;
 
 /// A model known to `top_hz` stops short of [`BAND_OVER_FIRST_MODE`] times its first mode
 /// `first_hz` (to a relative 1e-9, so that a chirp to exactly twice the mode is enough).
