@@ -45,10 +45,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Largest spread (%): beyond it the draws can leave the physical ranges (negative hysteresis
 /// coefficients, crossing modes).
-pub const MAX_SPREAD_PCT: f64 = 40.0;
+pub(crate) const MAX_SPREAD_PCT: f64 = 40.0;
 
 /// Largest ensemble.
-pub const MAX_SAMPLES: usize = 100_000;
+pub(crate) const MAX_SAMPLES: usize = 100_000;
 
 /// How an ensemble is drawn.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -297,11 +297,11 @@ pub struct Ensemble {
 #[derive(Clone, Debug)]
 pub struct NominalDesign {
     /// The loop as designed (its plant is replaced per stage).
-    pub lp: ClosedLoop,
+    lp: ClosedLoop,
     /// Its parameters.
-    pub params: Params,
+    params: Params,
     /// Its linear feedback `K(z)`, if it has one (the stability check on each stage).
-    pub feedback: Option<StateSpace>,
+    feedback: Option<StateSpace>,
 }
 
 impl NominalDesign {
@@ -317,7 +317,7 @@ impl NominalDesign {
     ///
     /// # Errors
     /// The controller cannot be built for the nominal stage and models.
-    pub fn with_source(
+    pub(crate) fn with_source(
         kind: ControllerKind,
         params: &Params,
         nominal: &StageConfig,

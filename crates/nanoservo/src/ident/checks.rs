@@ -34,7 +34,7 @@ use std::f64::consts::PI;
 /// How bad a finding is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Severity {
+pub(crate) enum Severity {
     /// The result may be used, with care.
     Warning,
     /// The result must not be used.
@@ -43,7 +43,7 @@ pub enum Severity {
 
 /// One finding.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Finding {
+pub(crate) struct Finding {
     /// How bad.
     pub severity: Severity,
     /// A sentence starting with the check's name.
@@ -73,7 +73,7 @@ impl Finding {
 ///
 /// # Errors
 /// [`Error::Unusable`] naming every unusable finding and what to record instead.
-pub fn verdict(findings: &[Finding], origin: &str) -> Result<Vec<String>, Error> {
+pub(crate) fn verdict(findings: &[Finding], origin: &str) -> Result<Vec<String>, Error> {
     let bad: Vec<&Finding> = findings
         .iter()
         .filter(|f| f.severity == Severity::Unusable)
@@ -98,7 +98,7 @@ pub fn verdict(findings: &[Finding], origin: &str) -> Result<Vec<String>, Error>
 
 /// A column's quantisation step: the step of the grid its values lie on (a converter's code
 /// width), if they lie on one.
-pub fn quantum(v: &[f64]) -> Option<f64> {
+pub(crate) fn quantum(v: &[f64]) -> Option<f64> {
     let mut s: Vec<f64> = v.to_vec();
     s.sort_by(f64::total_cmp);
     s.dedup();
@@ -129,7 +129,7 @@ pub fn quantum(v: &[f64]) -> Option<f64> {
 /// Samples of `v` at its largest or smallest value in runs of two or more entered or left by a
 /// step much larger than the column's fine steps, in two runs at least: a converter clipping
 /// a fast signal (a natural peak is one sample, or reached one code at a time).
-pub fn clipped_samples(v: &[f64]) -> (usize, f64) {
+pub(crate) fn clipped_samples(v: &[f64]) -> (usize, f64) {
     let n = v.len();
     if n < 3 {
         return (0, 0.0);
@@ -175,7 +175,7 @@ pub fn clipped_samples(v: &[f64]) -> (usize, f64) {
 }
 
 /// Clipping of the command and output columns (any record).
-pub fn clipping_findings(record: &Record) -> Vec<Finding> {
+pub(crate) fn clipping_findings(record: &Record) -> Vec<Finding> {
     let mut out = Vec::new();
     let n = record.len().max(1);
     for (what, col, conv) in [("output", &record.y, "ADC"), ("command", &record.u, "DAC")] {
@@ -206,20 +206,20 @@ pub fn clipping_findings(record: &Record) -> Vec<Finding> {
 }
 
 /// Output response in quantisation steps below which the record is unusable.
-pub const MIN_RESPONSE_LSB: f64 = 3.0;
+pub(crate) const MIN_RESPONSE_LSB: f64 = 3.0;
 /// ... and below which it is worth a warning.
-pub const LOW_RESPONSE_LSB: f64 = 30.0;
+pub(crate) const LOW_RESPONSE_LSB: f64 = 30.0;
 /// Response-to-noise ratio (RMS) below which the record is unusable.
-pub const MIN_SNR: f64 = 3.0;
+pub(crate) const MIN_SNR: f64 = 3.0;
 /// ... and below which it is worth a warning.
-pub const LOW_SNR: f64 = 30.0;
+pub(crate) const LOW_SNR: f64 = 30.0;
 /// Drift excursion, as a fraction of the response RMS, worth a warning.
-pub const DRIFT_FRACTION: f64 = 0.05;
+pub(crate) const DRIFT_FRACTION: f64 = 0.05;
 /// Periods of the lowest frequency a record should hold.
-pub const MIN_PERIODS: f64 = 20.0;
+pub(crate) const MIN_PERIODS: f64 = 20.0;
 
 /// Checks of a chirp record before estimating (clipping, excitation, noise, drift, length).
-pub fn record_findings(record: &Record, s: &LinearSettings) -> Vec<Finding> {
+pub(crate) fn record_findings(record: &Record, s: &LinearSettings) -> Vec<Finding> {
     let moves = |v: &[f64]| v.iter().any(|x| *x != v[0]);
     if !moves(&record.u) || !moves(&record.y) {
         return vec![Finding::unusable(
@@ -235,71 +235,16 @@ pub fn record_findings(record: &Record, s: &LinearSettings) -> Vec<Finding> {
         )];
     }
     let mut out = clipping_findings(record);
-    let n = record.len();
     let drift = output_drift(record, s.fmin_hz);
     let resp: Vec<f64> = record.y.iter().zip(&drift).map(|(y, d)| y - d).collect();
-    let rms = |v: &[f64]| {
-        let m = v.iter().sum::<f64>() / v.len().max(1) as f64;
-        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len().max(1) as f64).sqrt()
-    };
     // the response while the command moves
     let resp_rms = rms(&resp);
     let q = quantum(&record.y);
     if let Some(q) = q {
-        let lsb = resp_rms / q;
-        let msg = format!(
-            "excitation: the output's response is {lsb:.1} quantisation steps RMS ({} V, step {} \
-             V): SNR at most {:.0} dB",
-            crate::error::sig(resp_rms),
-            crate::error::sig(q),
-            20.0 * (lsb * 12f64.sqrt()).log10()
-        );
-        if lsb < MIN_RESPONSE_LSB {
-            out.push(Finding::unusable(
-                msg,
-                "a larger excitation amplitude, so that the output's response spans at least \
-                 100 codes of the ADC",
-            ));
-        } else if lsb < LOW_RESPONSE_LSB {
-            out.push(Finding::warning(msg));
-        }
+        out.extend(response_lsb_finding(resp_rms, q));
     }
-    // noise at rest
     if starts_and_ends_at_rest(record) {
-        let m = rest_samples(n);
-        let noise = rms(&record.y[..m]).max(q.map_or(0.0, |q| q / 12f64.sqrt()));
-        if noise > 0.0 {
-            let snr = resp_rms / noise;
-            let msg = format!(
-                "excitation: SNR {:.1} dB (response {} V RMS against {} V of noise at rest)",
-                20.0 * snr.log10(),
-                crate::error::sig(resp_rms),
-                crate::error::sig(noise)
-            );
-            if snr < MIN_SNR {
-                out.push(Finding::unusable(
-                    msg,
-                    "a larger excitation amplitude or a quieter sensor setting (the response \
-                     should exceed the noise at rest 30 times)",
-                ));
-            } else if snr < LOW_SNR {
-                out.push(Finding::warning(msg));
-            }
-        }
-        // from the first rest to the last: an output that does not come back
-        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-        let moved = mean(&record.y[n - m..]) - mean(&record.y[..m]);
-        if moved.abs() > DRIFT_FRACTION * resp_rms && moved.abs() > 5.0 * noise {
-            out.push(Finding::warning(format!(
-                "drift: the output at rest moves by {} V from the first rest to the last ({:.0} \
-                 % of its response RMS): a hysteresis state off the centre of its minor loop \
-                 (run the sweep once before recording) or a drifting sensor; the drift is \
-                 removed below the band, but the lowest frequencies were measured while it \
-                 moved",
-                crate::error::sig(moved),
-                100.0 * moved.abs() / resp_rms
-            )));
-        }
+        out.extend(rest_findings(record, resp_rms, q));
     }
     let periods = record.duration_s() * s.fmin_hz;
     if periods < MIN_PERIODS {
@@ -314,13 +259,85 @@ pub fn record_findings(record: &Record, s: &LinearSettings) -> Vec<Finding> {
     out
 }
 
+/// RMS about the mean.
+fn rms(v: &[f64]) -> f64 {
+    let m = v.iter().sum::<f64>() / v.len().max(1) as f64;
+    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len().max(1) as f64).sqrt()
+}
+
+/// The output's response `resp_rms` in quantisation steps `q`: too few is unusable, few a
+/// warning.
+fn response_lsb_finding(resp_rms: f64, q: f64) -> Option<Finding> {
+    let lsb = resp_rms / q;
+    let msg = format!(
+        "excitation: the output's response is {lsb:.1} quantisation steps RMS ({} V, step {} \
+         V): SNR at most {:.0} dB",
+        crate::error::sig(resp_rms),
+        crate::error::sig(q),
+        20.0 * (lsb * 12f64.sqrt()).log10()
+    );
+    if lsb < MIN_RESPONSE_LSB {
+        Some(Finding::unusable(
+            msg,
+            "a larger excitation amplitude, so that the output's response spans at least \
+             100 codes of the ADC",
+        ))
+    } else if lsb < LOW_RESPONSE_LSB {
+        Some(Finding::warning(msg))
+    } else {
+        None
+    }
+}
+
+/// Of a record that starts and ends at rest: the response against the noise at rest (SNR),
+/// and an output that does not come back from the first rest to the last (drift).
+fn rest_findings(record: &Record, resp_rms: f64, q: Option<f64>) -> Vec<Finding> {
+    let mut out = Vec::new();
+    let n = record.len();
+    let m = rest_samples(n);
+    let noise = rms(&record.y[..m]).max(q.map_or(0.0, |q| q / 12f64.sqrt()));
+    if noise > 0.0 {
+        let snr = resp_rms / noise;
+        let msg = format!(
+            "excitation: SNR {:.1} dB (response {} V RMS against {} V of noise at rest)",
+            20.0 * snr.log10(),
+            crate::error::sig(resp_rms),
+            crate::error::sig(noise)
+        );
+        if snr < MIN_SNR {
+            out.push(Finding::unusable(
+                msg,
+                "a larger excitation amplitude or a quieter sensor setting (the response \
+                 should exceed the noise at rest 30 times)",
+            ));
+        } else if snr < LOW_SNR {
+            out.push(Finding::warning(msg));
+        }
+    }
+    // from the first rest to the last: an output that does not come back
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let moved = mean(&record.y[n - m..]) - mean(&record.y[..m]);
+    if moved.abs() > DRIFT_FRACTION * resp_rms && moved.abs() > 5.0 * noise {
+        out.push(Finding::warning(format!(
+            "drift: the output at rest moves by {} V from the first rest to the last ({:.0} \
+             % of its response RMS): a hysteresis state off the centre of its minor loop \
+             (run the sweep once before recording) or a drifting sensor; the drift is \
+             removed below the band, but the lowest frequencies were measured while it \
+             moved",
+            crate::error::sig(moved),
+            100.0 * moved.abs() / resp_rms
+        )));
+    }
+    out
+}
+
 /// Mean coherence below which the estimate is unusable.
-pub const MIN_COHERENCE: f64 = 0.5;
+pub(crate) const MIN_COHERENCE: f64 = 0.5;
 /// ... and below which it is worth a warning.
-pub const LOW_COHERENCE: f64 = 0.9;
+pub(crate) const LOW_COHERENCE: f64 = 0.9;
 
 /// Checks of the estimate (coherence over the band, bins the command does not excite).
-pub fn estimate_findings(est: &FrfEstimate, s: &LinearSettings) -> Vec<Finding> {
+pub(crate) fn estimate_findings(est: &FrfEstimate, s: &LinearSettings) -> Vec<Finding> {
     let mut out = Vec::new();
     let n = est.freq_hz.len().max(1);
     let mean = est.coherence.iter().sum::<f64>() / n as f64;
@@ -361,22 +378,36 @@ pub fn estimate_findings(est: &FrfEstimate, s: &LinearSettings) -> Vec<Finding> 
 
 /// A band's median error against the estimate worth a warning (and at least 3 times the
 /// estimate's own noise).
-pub const BAND_MEDIAN_ERROR: f64 = 0.02;
+pub(crate) const BAND_MEDIAN_ERROR: f64 = 0.02;
 /// A band's largest error worth a warning (and at least 5 times the noise at that bin).
-pub const BAND_MAX_ERROR: f64 = 0.10;
+pub(crate) const BAND_MAX_ERROR: f64 = 0.10;
 /// Median error over the band above which the model is unusable.
-pub const UNUSABLE_ERROR: f64 = 0.2;
+pub(crate) const UNUSABLE_ERROR: f64 = 0.2;
 
 /// Checks of the fitted model against the estimate and the data's reach.
-pub fn model_findings(m: &IdentifiedModel, est: &FrfEstimate, s: &LinearSettings) -> Vec<Finding> {
+pub(crate) fn model_findings(
+    m: &IdentifiedModel,
+    est: &FrfEstimate,
+    s: &LinearSettings,
+) -> Vec<Finding> {
     let mut out = Vec::new();
-    let fs = m.sample_rate_hz;
     let rel: Vec<f64> = est
         .freq_hz
         .iter()
         .zip(&est.h_smooth)
         .map(|(&f, h)| (m.sampled_response_hz(f) - h).norm() / h.norm().max(1e-300))
         .collect();
+    fit_findings(&mut out, m, est, &rel);
+    dc_findings(&mut out, m, est, s);
+    below_band_findings(&mut out, m, s);
+    let far = root_findings(&mut out, m, est, s);
+    order_findings(&mut out, m, s, &far);
+    out
+}
+
+/// The in-band error: over the whole band, and per band against the estimate's noise (`rel`:
+/// the relative error at each bin).
+fn fit_findings(out: &mut Vec<Finding>, m: &IdentifiedModel, est: &FrfEstimate, rel: &[f64]) {
     if m.fit.median_rel_error > UNUSABLE_ERROR {
         out.push(Finding::unusable(
             format!(
@@ -425,6 +456,12 @@ pub fn model_findings(m: &IdentifiedModel, est: &FrfEstimate, s: &LinearSettings
             )));
         }
     }
+}
+
+/// The DC gain's sign against the measured response's at the band's bottom, and the static
+/// gain's extrapolation below the band.
+fn dc_findings(out: &mut Vec<Finding>, m: &IdentifiedModel, est: &FrfEstimate, s: &LinearSettings) {
+    let fs = m.sample_rate_hz;
     // DC gain: the sign of the measured response at the band's bottom (delay and hold divided
     // out) where its phase says it is quasi-static
     let low: Vec<C64> = est
@@ -471,6 +508,10 @@ pub fn model_findings(m: &IdentifiedModel, est: &FrfEstimate, s: &LinearSettings
             )));
         }
     }
+}
+
+/// Roots below the band's bottom (beyond those of cancelling pairs).
+fn below_band_findings(out: &mut Vec<Finding>, m: &IdentifiedModel, s: &LinearSettings) {
     let w_lo = 2.0 * PI * s.fmin_hz;
     let below: Vec<f64> = m
         .zpk
@@ -499,6 +540,16 @@ pub fn model_findings(m: &IdentifiedModel, est: &FrfEstimate, s: &LinearSettings
                 .join(", ")
         )));
     }
+}
+
+/// Roots the data do not determine: unstable poles, far roots, cancelling pairs, resonances
+/// as narrow as the resolution. Returns the far roots.
+fn root_findings(
+    out: &mut Vec<Finding>,
+    m: &IdentifiedModel,
+    est: &FrfEstimate,
+    s: &LinearSettings,
+) -> Vec<C64> {
     if m.zpk.poles().iter().any(|p| p.re >= 0.0) {
         out.push(Finding::unusable(
             "poles: the model is unstable".into(),
@@ -548,6 +599,11 @@ pub fn model_findings(m: &IdentifiedModel, est: &FrfEstimate, s: &LinearSettings
             est.resolution_hz
         )));
     }
+    far
+}
+
+/// A requested order the data do not support, and an order search that did not converge.
+fn order_findings(out: &mut Vec<Finding>, m: &IdentifiedModel, s: &LinearSettings, far: &[C64]) {
     // a requested order the data do not support: the selection's parsimonious structure
     if let (Some(n), Some(z), Some((sp, sz))) = (s.poles, s.zeros, m.fit.supported_orders) {
         let dirty = !far.is_empty() || !m.fit.cancelling_pairs.is_empty();
@@ -567,5 +623,4 @@ pub fn model_findings(m: &IdentifiedModel, est: &FrfEstimate, s: &LinearSettings
             100.0 * ORDER_TOLERANCE
         )));
     }
-    out
 }

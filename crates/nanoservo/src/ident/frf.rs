@@ -36,16 +36,16 @@ use crate::lti::C64;
 use realfft::RealFftPlanner;
 
 /// Overlap of consecutive segments (fraction of a segment).
-pub const OVERLAP: f64 = 0.5;
+pub(crate) const OVERLAP: f64 = 0.5;
 /// Fewest segments the automatic segment length allows.
-pub const MIN_SEGMENTS: usize = 8;
+pub(crate) const MIN_SEGMENTS: usize = 8;
 /// The lowest frequency of the band must be at least this many bins above DC (the Hann main
 /// lobe is ±2 bins wide).
-pub const MIN_BINS_BELOW_FMIN: f64 = 4.0;
+pub(crate) const MIN_BINS_BELOW_FMIN: f64 = 4.0;
 
 /// Welch settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct WelchSettings {
+pub(crate) struct WelchSettings {
     /// Samples per segment.
     pub segment_len: usize,
     /// Number of segments.
@@ -68,7 +68,12 @@ impl WelchSettings {
     /// resolves `fmin_hz` ([`MIN_BINS_BELOW_FMIN`] bins above DC). The segments are spread
     /// evenly from the first sample to the last, so every sample is used. Errors name the
     /// record's length and what the band needs.
-    pub fn for_record(n: usize, sample_rate_hz: f64, fmin_hz: f64, origin: &str) -> Result<Self> {
+    pub(crate) fn for_record(
+        n: usize,
+        sample_rate_hz: f64,
+        fmin_hz: f64,
+        origin: &str,
+    ) -> Result<Self> {
         // in f64 first: a tiny fmin must give "too short", not a wrapped length
         let need = (MIN_BINS_BELOW_FMIN * sample_rate_hz / fmin_hz).ceil();
         let min_len = if need.is_finite() && need <= n as f64 {
@@ -115,7 +120,7 @@ impl WelchSettings {
 
     /// First sample of segment `m` in a record of `n` samples (evenly spread, the last segment
     /// ending at the last sample).
-    pub fn segment_start(&self, m: usize, n: usize) -> usize {
+    pub(crate) fn segment_start(&self, m: usize, n: usize) -> usize {
         if self.segments <= 1 {
             0
         } else {
@@ -170,8 +175,9 @@ pub struct FrfEstimate {
     /// Power of the command per bin (`|U_k|²`, or the Welch auto-spectrum), for the check that
     /// the command excites the whole band.
     pub input_power: Vec<f64>,
-    /// How far each bin can be trusted to show the settled plant (1: fully; see
-    /// [`drift_trust`]), a factor of the fit's weights.
+    /// How far each bin can be trusted to show the settled plant (1: fully; 0 where the
+    /// output's drift below the band stands out against the response there), a factor of the
+    /// fit's weights.
     pub trust: Vec<f64>,
     /// Estimator used (`Welch` or `Fourier`).
     pub estimator: Estimator,
@@ -185,13 +191,13 @@ pub struct FrfEstimate {
 
 /// Samples the command must stay at its first (last) value for a record to count as starting
 /// (ending) at rest: 0.5 % of the record, at least 64.
-pub fn rest_samples(n: usize) -> usize {
+pub(crate) fn rest_samples(n: usize) -> usize {
     (n / 200).max(64)
 }
 
 /// The command is held at its first value over the first [`rest_samples`] and at its last
 /// value over the last ones.
-pub fn starts_and_ends_at_rest(record: &Record) -> bool {
+pub(crate) fn starts_and_ends_at_rest(record: &Record) -> bool {
     let n = record.len();
     let m = rest_samples(n);
     if n < 4 * m {
@@ -237,7 +243,7 @@ pub fn estimate(
 }
 
 /// Whole-record estimate of a record that starts and ends at rest (see the module docs).
-pub fn estimate_fourier(
+pub(crate) fn estimate_fourier(
     record: &Record,
     fmin_hz: f64,
     fmax_hz: f64,
@@ -288,45 +294,7 @@ pub fn estimate_fourier(
         if uf[k].norm_sqr() == 0.0 {
             continue;
         }
-        // local linear H over the window: Y_j ≈ (a + b (j - k)) U_j, least squares
-        let (mut g00, mut g01, mut g11) = (0.0, 0.0, 0.0);
-        let (mut r0, mut r1) = (C64::new(0.0, 0.0), C64::new(0.0, 0.0));
-        let mut syy = 0.0;
-        let mut count = 0;
-        for d in -w..=w {
-            let j = k as isize + d;
-            if j < 1 || j as usize >= bins {
-                continue;
-            }
-            let (u, y) = (uf[j as usize], yf[j as usize]);
-            let x = d as f64;
-            let uu = u.norm_sqr();
-            g00 += uu;
-            g01 += x * uu;
-            g11 += x * x * uu;
-            r0 += u.conj() * y;
-            r1 += u.conj() * y * x;
-            syy += y.norm_sqr();
-            count += 1;
-        }
-        let det = g00 * g11 - g01 * g01;
-        let linear = count >= 3 && det > 1e-12 * g00 * g11;
-        let (a, b) = if linear {
-            ((r0 * g11 - r1 * g01) / det, (r1 * g00 - r0 * g01) / det)
-        } else {
-            (r0 / g00, C64::new(0.0, 0.0))
-        };
-        // residual energy Σ|Y - (a + b x) U|² = Σ|Y|² - Re(conj(a) r0 + conj(b) r1)
-        let explained = (a.conj() * r0 + b.conj() * r1).re;
-        let c = if syy > 0.0 {
-            (explained / syy).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        // standard deviation of `a`: residual variance per bin times [(Φ^H Φ)^-1]_00
-        let unknowns = if linear { 2 } else { 1 };
-        let sigma2 = (syy - explained).max(0.0) / (count - unknowns).max(1) as f64;
-        let var_a = sigma2 * if linear { g11 / det } else { 1.0 / g00 };
+        let (a, c, var_a) = local_fit(&uf, &yf, k, w);
         freq_hz.push(k as f64 * df);
         h.push(yf[k] / uf[k]);
         h_smooth.push(a);
@@ -350,8 +318,54 @@ pub fn estimate_fourier(
     })
 }
 
+/// The local linear fit of `H` over the Daniell window of half-width `w` about bin `k`
+/// (`Y_j ≈ (a + b (j - k)) U_j`, least squares): `a`, the coherence, and the variance of `a`.
+fn local_fit(uf: &[C64], yf: &[C64], k: usize, w: isize) -> (C64, f64, f64) {
+    let bins = uf.len();
+    // local linear H over the window: Y_j ≈ (a + b (j - k)) U_j, least squares
+    let (mut g00, mut g01, mut g11) = (0.0, 0.0, 0.0);
+    let (mut r0, mut r1) = (C64::new(0.0, 0.0), C64::new(0.0, 0.0));
+    let mut syy = 0.0;
+    let mut count = 0;
+    for d in -w..=w {
+        let j = k as isize + d;
+        if j < 1 || j as usize >= bins {
+            continue;
+        }
+        let (u, y) = (uf[j as usize], yf[j as usize]);
+        let x = d as f64;
+        let uu = u.norm_sqr();
+        g00 += uu;
+        g01 += x * uu;
+        g11 += x * x * uu;
+        r0 += u.conj() * y;
+        r1 += u.conj() * y * x;
+        syy += y.norm_sqr();
+        count += 1;
+    }
+    let det = g00 * g11 - g01 * g01;
+    let linear = count >= 3 && det > 1e-12 * g00 * g11;
+    let (a, b) = if linear {
+        ((r0 * g11 - r1 * g01) / det, (r1 * g00 - r0 * g01) / det)
+    } else {
+        (r0 / g00, C64::new(0.0, 0.0))
+    };
+    // residual energy Σ|Y - (a + b x) U|² = Σ|Y|² - Re(conj(a) r0 + conj(b) r1)
+    let explained = (a.conj() * r0 + b.conj() * r1).re;
+    let c = if syy > 0.0 {
+        (explained / syy).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    // standard deviation of `a`: residual variance per bin times [(Φ^H Φ)^-1]_00
+    let unknowns = if linear { 2 } else { 1 };
+    let sigma2 = (syy - explained).max(0.0) / (count - unknowns).max(1) as f64;
+    let var_a = sigma2 * if linear { g11 / det } else { 1.0 / g00 };
+    (a, c, var_a)
+}
+
 /// Welch H1 and coherence of `record` on the bins in `[fmin_hz, fmax_hz]`.
-pub fn estimate_welch(
+pub(crate) fn estimate_welch(
     record: &Record,
     settings: WelchSettings,
     fmin_hz: f64,
@@ -367,35 +381,8 @@ pub fn estimate_welch(
             reason: format!("needs a record of at least that many samples (have {n})"),
         });
     }
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    let (mu, my) = (mean(&record.u), mean(&record.y));
-    let window: Vec<f64> = (0..l)
-        .map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / l as f64).cos())
-        .collect();
-    let mut planner = RealFftPlanner::<f64>::new();
-    let fft = planner.plan_fft_forward(l);
+    let (suu, syy, suy) = welch_spectra(record, settings)?;
     let bins = l / 2 + 1;
-    let (mut suu, mut syy) = (vec![0.0; bins], vec![0.0; bins]);
-    let mut suy = vec![C64::new(0.0, 0.0); bins];
-    let mut buf = fft.make_input_vec();
-    let (mut spec_u, mut spec_y) = (fft.make_output_vec(), fft.make_output_vec());
-    for m in 0..segments {
-        let start = settings.segment_start(m, n);
-        for (sig, mu_sig, spec) in [(&record.u, mu, &mut spec_u), (&record.y, my, &mut spec_y)] {
-            detrended_windowed(&sig[start..start + l], mu_sig, &window, &mut buf);
-            fft.process(&mut buf, spec).map_err(|e| Error::Argument {
-                setting: Setting::SegmentLength,
-                value: l.to_string(),
-                reason: e.to_string(),
-            })?;
-        }
-        for k in 0..bins {
-            let (a, b) = (spec_u[k], spec_y[k]);
-            suu[k] += a.norm_sqr();
-            syy[k] += b.norm_sqr();
-            suy[k] += a.conj() * b;
-        }
-    }
     let df = record.sample_rate_hz() / l as f64;
     let (mut freq_hz, mut h, mut coherence, mut input_power) = (vec![], vec![], vec![], vec![]);
     for k in 0..bins {
@@ -439,6 +426,47 @@ pub fn estimate_welch(
     })
 }
 
+/// Welch's averaged auto- and cross-spectra `(S_uu, S_yy, S_uy)` of `record`'s segments
+/// (Hann window, each segment's mean and trend removed).
+fn welch_spectra(
+    record: &Record,
+    settings: WelchSettings,
+) -> Result<(Vec<f64>, Vec<f64>, Vec<C64>)> {
+    let n = record.len();
+    let l = settings.segment_len;
+    let segments = settings.segments;
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (mu, my) = (mean(&record.u), mean(&record.y));
+    let window: Vec<f64> = (0..l)
+        .map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / l as f64).cos())
+        .collect();
+    let mut planner = RealFftPlanner::<f64>::new();
+    let fft = planner.plan_fft_forward(l);
+    let bins = l / 2 + 1;
+    let (mut suu, mut syy) = (vec![0.0; bins], vec![0.0; bins]);
+    let mut suy = vec![C64::new(0.0, 0.0); bins];
+    let mut buf = fft.make_input_vec();
+    let (mut spec_u, mut spec_y) = (fft.make_output_vec(), fft.make_output_vec());
+    for m in 0..segments {
+        let start = settings.segment_start(m, n);
+        for (sig, mu_sig, spec) in [(&record.u, mu, &mut spec_u), (&record.y, my, &mut spec_y)] {
+            detrended_windowed(&sig[start..start + l], mu_sig, &window, &mut buf);
+            fft.process(&mut buf, spec).map_err(|e| Error::Argument {
+                setting: Setting::SegmentLength,
+                value: l.to_string(),
+                reason: e.to_string(),
+            })?;
+        }
+        for k in 0..bins {
+            let (a, b) = (spec_u[k], spec_y[k]);
+            suu[k] += a.norm_sqr();
+            syy[k] += b.norm_sqr();
+            suy[k] += a.conj() * b;
+        }
+    }
+    Ok((suu, syy, suy))
+}
+
 /// `out = window * (x - offset - least-squares line)`.
 fn detrended_windowed(x: &[f64], offset: f64, window: &[f64], out: &mut [f64]) {
     let n = x.len() as f64;
@@ -460,10 +488,10 @@ fn detrended_windowed(x: &[f64], offset: f64, window: &[f64], out: &mut [f64]) {
 /// The Gaussian's standard deviation in periods of the band's lowest frequency: its response
 /// there is `exp(-(2π 0.685)²/2) = 1e-4`, so removing the smoothed output changes nothing in
 /// band, while drift slower than a tenth of `fmin` is removed to 90 % and more.
-pub const DRIFT_SIGMA_CYCLES: f64 = 0.685;
+pub(crate) const DRIFT_SIGMA_CYCLES: f64 = 0.685;
 
-/// The output's drift below the band: `y` smoothed by a Gaussian of [`DRIFT_SIGMA_CYCLES`]
-/// periods of `fmin_hz`.
+/// The output's drift below the band: `y` smoothed by a Gaussian of 0.685 periods of
+/// `fmin_hz` (its response at `fmin_hz` is 1e-4).
 pub fn output_drift(record: &Record, fmin_hz: f64) -> Vec<f64> {
     gaussian_smooth(
         &record.y,
@@ -473,9 +501,9 @@ pub fn output_drift(record: &Record, fmin_hz: f64) -> Vec<f64> {
 
 /// Fraction of the output's drift that moves it significantly (of its response RMS): below,
 /// every bin is trusted.
-pub const DRIFT_TRUST_THRESHOLD: f64 = 0.02;
+pub(crate) const DRIFT_TRUST_THRESHOLD: f64 = 0.02;
 /// Fraction of the whole drift still to go at which a bin keeps half its weight.
-pub const DRIFT_TRUST_HALF: f64 = 0.1;
+pub(crate) const DRIFT_TRUST_HALF: f64 = 0.1;
 
 /// Per DFT bin, how far the output had still to drift when the command swept that frequency:
 /// a bin measured while the hysteresis state was still walking to the centre of its minor loop
@@ -484,7 +512,12 @@ pub const DRIFT_TRUST_HALF: f64 = 0.1;
 /// bins (unique modulo the record's length); with `r_k` the fraction of the drift still to go
 /// then, the bin keeps the weight `1/(1 + (r_k/DRIFT_TRUST_HALF)²)`. `None` when the output
 /// does not drift ([`DRIFT_TRUST_THRESHOLD`]).
-pub fn drift_trust(drift: &[f64], response: &[f64], uf: &[C64], fs: f64) -> Option<Vec<f64>> {
+pub(crate) fn drift_trust(
+    drift: &[f64],
+    response: &[f64],
+    uf: &[C64],
+    fs: f64,
+) -> Option<Vec<f64>> {
     let n = drift.len();
     if n < 2 {
         return None;
@@ -531,7 +564,7 @@ pub fn drift_trust(drift: &[f64], response: &[f64], uf: &[C64], fs: f64) -> Opti
 
 /// Slow drift of `x`: `x` smoothed by a Gaussian of standard deviation `sigma` samples
 /// (FFT convolution, the record extended by its end values so that nothing wraps).
-pub fn gaussian_smooth(x: &[f64], sigma: f64) -> Vec<f64> {
+pub(crate) fn gaussian_smooth(x: &[f64], sigma: f64) -> Vec<f64> {
     let n = x.len();
     if n == 0 {
         return vec![];

@@ -4,7 +4,7 @@
 use super::fit::sampling_factor;
 use super::frf::Estimator;
 use crate::error::{Error, Result};
-use crate::lti::{C64, Discretised, StateSpace, Zpk, zoh};
+use crate::lti::{C64, CANCELLATION_THRESHOLD, Discretised, StateSpace, Zpk, zoh};
 use crate::model::ModelFile;
 use std::f64::consts::PI;
 
@@ -96,8 +96,6 @@ pub struct CancellingPair {
     pub effect: f64,
 }
 
-pub use crate::lti::CANCELLATION_THRESHOLD;
-
 /// Near-cancelling pole-zero pairs of `zpk` (see [`Zpk::near_cancellations`]).
 pub fn cancelling_pairs(zpk: &Zpk) -> Vec<CancellingPair> {
     zpk.near_cancellations(CANCELLATION_THRESHOLD)
@@ -125,8 +123,8 @@ pub struct IdentifiedModel {
     pub fmax_hz: f64,
     /// Fit quality.
     pub fit: FitReport,
-    /// What makes the model less trustworthy ([`super::checks`]), each a sentence starting
-    /// with the check's name.
+    /// What makes the model less trustworthy (the identification's checks), each a sentence
+    /// starting with the check's name.
     pub warnings: Vec<String>,
     /// RMS of the output over the record's leading rest (V): sensor noise and quantisation,
     /// when the record starts at rest.
@@ -146,8 +144,8 @@ impl IdentifiedModel {
     /// the record's rate, then the delay's shift register.
     ///
     /// ```
-    /// # use nanoservo::ident::{Chirp, DelaySpec, LinearSettings, identify, run_chirp};
-    /// # use nanoservo::ident::{frf::Estimator, linear_model::DEFAULT_ITERATIONS};
+    /// # use nanoservo::ident::{Chirp, DEFAULT_ITERATIONS, DelaySpec, Estimator, LinearSettings};
+    /// # use nanoservo::ident::{identify, run_chirp};
     /// # use nanoservo::stage::StageConfig;
     /// let chirp = Chirp { duration_s: 2.0, ..Chirp::paper() };
     /// let (record, _) = run_chirp(&StageConfig::reference(), 1, &chirp)?;
@@ -202,11 +200,11 @@ impl IdentifiedModel {
             fmin_hz: m.fmin_hz,
             fmax_hz: m.fmax_hz,
             gain: m.zpk.gain(),
-            poles: crate::model::model_file::pairs(m.zpk.poles()),
-            zeros: crate::model::model_file::pairs(m.zpk.zeros()),
+            poles: crate::model::pairs(m.zpk.poles()),
+            zeros: crate::model::pairs(m.zpk.zeros()),
             warnings: m.warnings.clone(),
             output_noise_rms_v: m.output_noise_rms_v,
-            fit: Some(crate::model::model_file::FitSummary {
+            fit: Some(crate::model::FitSummary {
                 median_rel_error: m.fit.median_rel_error,
                 max_rel_error: m.fit.max_rel_error,
                 record: record.to_string(),
