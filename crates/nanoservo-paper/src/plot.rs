@@ -372,9 +372,8 @@ impl Figure {
         &self,
         root: &DrawingArea<DB, Shift>,
     ) -> std::result::Result<(), String> {
-        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         let style = Style::for_height(self.height);
-        root.fill(&WHITE).map_err(e)?;
+        root.fill(&WHITE).map_err(err_text)?;
         let mut top = (0.35 * style.title) as i32;
         if !self.title.is_empty() {
             root.draw_text(
@@ -384,7 +383,7 @@ impl Figure {
                     .pos(Pos::new(HPos::Center, VPos::Top)),
                 (WIDTH as i32 / 2, top),
             )
-            .map_err(e)?;
+            .map_err(err_text)?;
             top += (1.35 * style.title) as i32;
         }
         if !self.key.is_empty() {
@@ -408,7 +407,6 @@ fn draw_key<DB: DrawingBackend>(
     style: Style,
     top: i32,
 ) -> std::result::Result<i32, String> {
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     let em = style.tick;
     let sample_len = SAMPLE_PX;
     let gap = (0.4 * em) as i32;
@@ -420,7 +418,7 @@ fn draw_key<DB: DrawingBackend>(
                 .map(|(w, _)| sample_len + gap + w as i32)
         })
         .collect::<std::result::Result<_, _>>()
-        .map_err(e)?;
+        .map_err(err_text)?;
     // greedy rows
     let usable = WIDTH as i32 - 2 * spacing;
     let mut rows: Vec<Vec<usize>> = vec![vec![]];
@@ -446,7 +444,7 @@ fn draw_key<DB: DrawingBackend>(
                 at: (x, y),
                 look: Look::of(&key[i], sample_len),
             })
-            .map_err(e)?;
+            .map_err(err_text)?;
             root.draw_text(
                 &key[i].label,
                 &font(em)
@@ -454,7 +452,7 @@ fn draw_key<DB: DrawingBackend>(
                     .pos(Pos::new(HPos::Left, VPos::Center)),
                 (x + sample_len + gap, y),
             )
-            .map_err(e)?;
+            .map_err(err_text)?;
             x += widths[i] + spacing;
         }
         y += line_h;
@@ -462,12 +460,39 @@ fn draw_key<DB: DrawingBackend>(
     Ok(top + line_h * rows.len() as i32 + (0.3 * em) as i32)
 }
 
-fn draw_panel<DB: DrawingBackend>(
+/// A drawing error as the text [`Figure::save`] reports.
+fn err_text<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> String {
+    e.to_string()
+}
+
+/// A panel's chart: both axes carry our ticks ([`Axis`]), linear or logarithmic.
+type Chart<'a, DB, X, Y> = ChartContext<'a, DB, Cartesian2d<Axis<X>, Axis<Y>>>;
+
+/// A panel's layout: the axes' ranges and ticks, and the room around the plot (px).
+struct Frame {
+    /// x range (data units).
+    xs: (f64, f64),
+    /// y range (data units), with room for an inside legend.
+    ys: (f64, f64),
+    x_ticks: Ticks,
+    y_ticks: Ticks,
+    /// Margin around the chart (px).
+    margin: f64,
+    /// Height of the x label area (px).
+    x_area: f64,
+    /// Width of the y label area (px): the widest tick label and the axis label.
+    y_area: f64,
+    /// Legend entries: the labelled series and vertical markers.
+    entries: usize,
+}
+
+/// Lay out panel `p` in `area`: ranges (room made for its legend), ticks as many as fit,
+/// and label areas wide enough for the tick labels.
+fn layout<DB: DrawingBackend>(
     p: &Panel,
     area: &DrawingArea<DB, Shift>,
     style: Style,
-) -> std::result::Result<(), String> {
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+) -> std::result::Result<Frame, String> {
     let (aw, ah) = area.dim_in_pixel();
     let entries = p.vlines.iter().filter(|v| !v.label.is_empty()).count()
         + p.series.iter().filter(|s| !s.label.is_empty()).count();
@@ -495,170 +520,66 @@ fn draw_panel<DB: DrawingBackend>(
         p.y_log,
         ((plot_h / (2.6 * style.tick)) as usize).clamp(3, 9),
     );
-    // the y label area holds the widest tick label
-    let widest = y_ticks
-        .major
-        .iter()
-        .map(|&v| {
-            area.estimate_text_size(
-                &ticks::label(v, y_ticks.format),
-                &TextStyle::from(font(style.tick)),
-            )
-            .map(|(w, _)| w)
-        })
-        .collect::<std::result::Result<Vec<u32>, _>>()
-        .map_err(e)?
-        .into_iter()
-        .max()
-        .unwrap_or(0);
-    let y_area = f64::from(widest) + 0.9 * style.tick + 1.7 * style.axis;
+    let y_area =
+        f64::from(widest_label(area, &y_ticks, style)?) + 0.9 * style.tick + 1.7 * style.axis;
     let plot_w = (f64::from(aw) - y_area - 3.0 * margin).max(50.0);
     let x_ticks = axis_ticks(
         xs,
         p.x_log,
         ((plot_w / (5.2 * style.tick)) as usize).clamp(3, 10),
     );
+    Ok(Frame {
+        xs,
+        ys,
+        x_ticks,
+        y_ticks,
+        margin,
+        x_area,
+        y_area,
+        entries,
+    })
+}
+
+/// Width of the widest major tick label of `ticks` (px).
+fn widest_label<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    ticks: &Ticks,
+    style: Style,
+) -> std::result::Result<u32, String> {
+    Ok(ticks
+        .major
+        .iter()
+        .map(|&v| {
+            area.estimate_text_size(
+                &ticks::label(v, ticks.format),
+                &TextStyle::from(font(style.tick)),
+            )
+            .map(|(w, _)| w)
+        })
+        .collect::<std::result::Result<Vec<u32>, _>>()
+        .map_err(err_text)?
+        .into_iter()
+        .max()
+        .unwrap_or(0))
+}
+
+/// One panel in `area`: laid out, its chart built on linear or logarithmic axes, then drawn.
+fn draw_panel<DB: DrawingBackend>(
+    p: &Panel,
+    area: &DrawingArea<DB, Shift>,
+    style: Style,
+) -> std::result::Result<(), String> {
+    let f = layout(p, area, style)?;
     let mut builder = ChartBuilder::on(area);
     builder
-        .margin_top(margin as u32)
-        .margin_bottom(margin as u32)
-        .margin_left(margin as u32)
-        .margin_right((2.0 * margin) as u32)
-        .x_label_area_size(x_area as u32)
-        .y_label_area_size(y_area as u32);
+        .margin_top(f.margin as u32)
+        .margin_bottom(f.margin as u32)
+        .margin_left(f.margin as u32)
+        .margin_right((2.0 * f.margin) as u32)
+        .x_label_area_size(f.x_area as u32)
+        .y_label_area_size(f.y_area as u32);
     if !p.title.is_empty() {
         builder.caption(&p.title, font(style.panel));
-    }
-    macro_rules! body {
-        ($chart:expr) => {{
-            let mut chart = $chart;
-            let tick_px = (0.35 * style.tick) as i32;
-            chart
-                .configure_mesh()
-                .x_desc(&p.x_label)
-                .y_desc(&p.y_label)
-                .label_style(font(style.tick))
-                .axis_desc_style(font(style.axis))
-                .axis_style(ShapeStyle::from(&BLACK).stroke_width(2))
-                .bold_line_style(RGBColor(205, 205, 205).stroke_width(1))
-                .light_line_style(RGBColor(238, 238, 238).stroke_width(1))
-                .set_all_tick_mark_size(tick_px)
-                .draw()
-                .map_err(e)?;
-            if p.zero_line && ys.0 < 0.0 && ys.1 > 0.0 && !p.y_log {
-                chart
-                    .draw_series(LineSeries::new(
-                        vec![(xs.0, 0.0), (xs.1, 0.0)],
-                        ShapeStyle::from(&RGBColor(120, 120, 120)).stroke_width(2),
-                    ))
-                    .map_err(e)?;
-            }
-            for v in &p.vlines {
-                let st = shape(v.color, LINE_PX);
-                let pts = vec![(v.x, ys.0), (v.x, ys.1)];
-                let anno = if v.line == Line::Solid {
-                    chart.draw_series(LineSeries::new(pts, st)).map_err(e)?
-                } else {
-                    let (d, g) = dashes(v.line);
-                    chart
-                        .draw_series(std::iter::once(DashedPathElement::new(
-                            pts.into_iter(),
-                            d,
-                            g,
-                            st,
-                        )))
-                        .map_err(e)?
-                };
-                if !v.label.is_empty() {
-                    let look = Look::of(
-                        &Series::key(v.label.clone(), v.color, v.line, Marker::None),
-                        SAMPLE_PX,
-                    );
-                    anno.label(v.label.clone())
-                        .legend(move |at| Glyph { at, look });
-                }
-            }
-            for s in &p.series {
-                let pts: Vec<(f64, f64)> =
-                    s.x.iter()
-                        .zip(&s.y)
-                        .filter(|(x, y)| {
-                            x.is_finite()
-                                && y.is_finite()
-                                && (!p.x_log || **x > 0.0)
-                                && (!p.y_log || **y > 0.0)
-                        })
-                        .map(|(x, y)| (*x, *y))
-                        .collect();
-                let st = shape(s.color, if s.width == 0 { LINE_PX } else { s.width });
-                let look = Look::of(s, SAMPLE_PX);
-                let labelled = !s.label.is_empty();
-                if s.line != Line::None {
-                    let runs = clip_polyline(&pts, (xs, ys), (p.x_log, p.y_log));
-                    let mut first = true;
-                    for run in runs {
-                        let anno = if s.line == Line::Solid {
-                            chart.draw_series(LineSeries::new(run, st)).map_err(e)?
-                        } else {
-                            let (d, g) = dashes(s.line);
-                            chart
-                                .draw_series(std::iter::once(DashedPathElement::new(
-                                    run.into_iter(),
-                                    d,
-                                    g,
-                                    st,
-                                )))
-                                .map_err(e)?
-                        };
-                        if labelled && first {
-                            anno.label(s.label.clone())
-                                .legend(move |at| Glyph { at, look });
-                        }
-                        first = false;
-                    }
-                }
-                if s.marker != Marker::None {
-                    let every = s.marker_every.max(1);
-                    let mark = Look { len: 0, ..look };
-                    let inside = |&(x, y): &(f64, f64)| {
-                        x >= xs.0.min(xs.1)
-                            && x <= xs.1.max(xs.0)
-                            && y >= ys.0.min(ys.1)
-                            && y <= ys.1.max(ys.0)
-                    };
-                    let anno = chart
-                        .draw_series(
-                            pts.iter()
-                                .step_by(every)
-                                .filter(|q| inside(q))
-                                .map(|&q| Glyph { at: q, look: mark }),
-                        )
-                        .map_err(e)?;
-                    if labelled && s.line == Line::None {
-                        anno.label(s.label.clone())
-                            .legend(move |at| Glyph { at, look });
-                    }
-                }
-            }
-            if entries > 0 && p.legend != Legend::None {
-                let pos = match p.legend {
-                    Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
-                    Legend::LowerRight => SeriesLabelPosition::LowerRight,
-                    Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
-                    _ => SeriesLabelPosition::UpperRight,
-                };
-                chart
-                    .configure_series_labels()
-                    .background_style(WHITE.mix(0.9))
-                    .border_style(RGBColor(150, 150, 150))
-                    .label_font(font(style.tick))
-                    .legend_area_size(SAMPLE_PX + (0.4 * style.tick) as i32)
-                    .margin((0.4 * style.tick) as i32)
-                    .position(pos)
-                    .draw()
-                    .map_err(e)?;
-            }
-        }};
     }
     let lin = |r: (f64, f64), t: &Ticks| Axis {
         inner: RangedCoordf64::from(r.0..r.1),
@@ -668,29 +589,219 @@ fn draw_panel<DB: DrawingBackend>(
         inner: LogCoord::from((r.0..r.1).log_scale()),
         ticks: t.clone(),
     };
+    let (x, y) = ((f.xs, &f.x_ticks), (f.ys, &f.y_ticks));
     match (p.x_log, p.y_log) {
-        (false, false) => body!(
+        (false, false) => draw_chart(
             builder
-                .build_cartesian_2d(lin(xs, &x_ticks), lin(ys, &y_ticks))
-                .map_err(e)?
+                .build_cartesian_2d(lin(x.0, x.1), lin(y.0, y.1))
+                .map_err(err_text)?,
+            p,
+            &f,
+            style,
         ),
-        (true, false) => body!(
+        (true, false) => draw_chart(
             builder
-                .build_cartesian_2d(log(xs, &x_ticks), lin(ys, &y_ticks))
-                .map_err(e)?
+                .build_cartesian_2d(log(x.0, x.1), lin(y.0, y.1))
+                .map_err(err_text)?,
+            p,
+            &f,
+            style,
         ),
-        (false, true) => body!(
+        (false, true) => draw_chart(
             builder
-                .build_cartesian_2d(lin(xs, &x_ticks), log(ys, &y_ticks))
-                .map_err(e)?
+                .build_cartesian_2d(lin(x.0, x.1), log(y.0, y.1))
+                .map_err(err_text)?,
+            p,
+            &f,
+            style,
         ),
-        (true, true) => body!(
+        (true, true) => draw_chart(
             builder
-                .build_cartesian_2d(log(xs, &x_ticks), log(ys, &y_ticks))
-                .map_err(e)?
+                .build_cartesian_2d(log(x.0, x.1), log(y.0, y.1))
+                .map_err(err_text)?,
+            p,
+            &f,
+            style,
         ),
     }
+}
+
+/// Panel `p` on its built chart, bottom to top: the mesh and axis labels, the zero line, the
+/// vertical markers, the series, and the legend.
+fn draw_chart<'a, DB, X, Y>(
+    mut chart: Chart<'a, DB, X, Y>,
+    p: &Panel,
+    f: &Frame,
+    style: Style,
+) -> std::result::Result<(), String>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    let tick_px = (0.35 * style.tick) as i32;
+    chart
+        .configure_mesh()
+        .x_desc(&p.x_label)
+        .y_desc(&p.y_label)
+        .label_style(font(style.tick))
+        .axis_desc_style(font(style.axis))
+        .axis_style(ShapeStyle::from(&BLACK).stroke_width(2))
+        .bold_line_style(RGBColor(205, 205, 205).stroke_width(1))
+        .light_line_style(RGBColor(238, 238, 238).stroke_width(1))
+        .set_all_tick_mark_size(tick_px)
+        .draw()
+        .map_err(err_text)?;
+    let (xs, ys) = (f.xs, f.ys);
+    if p.zero_line && ys.0 < 0.0 && ys.1 > 0.0 && !p.y_log {
+        chart
+            .draw_series(LineSeries::new(
+                vec![(xs.0, 0.0), (xs.1, 0.0)],
+                ShapeStyle::from(&RGBColor(120, 120, 120)).stroke_width(2),
+            ))
+            .map_err(err_text)?;
+    }
+    for v in &p.vlines {
+        draw_vline(&mut chart, v, ys)?;
+    }
+    for s in &p.series {
+        draw_series(&mut chart, s, p, f)?;
+    }
+    if f.entries > 0 && p.legend != Legend::None {
+        draw_legend(&mut chart, p.legend, style)?;
+    }
     Ok(())
+}
+
+/// `pts` joined in pattern `line` (solid or dashed); its annotation, for a legend entry.
+fn draw_path<'c, 'a, DB: DrawingBackend, X, Y>(
+    chart: &'c mut Chart<'a, DB, X, Y>,
+    pts: Vec<(f64, f64)>,
+    line: Line,
+    st: ShapeStyle,
+) -> std::result::Result<&'c mut plotters::chart::SeriesAnno<'a, DB>, String>
+where
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    if line == Line::Solid {
+        chart
+            .draw_series(LineSeries::new(pts, st))
+            .map_err(err_text)
+    } else {
+        let (d, g) = dashes(line);
+        chart
+            .draw_series(std::iter::once(DashedPathElement::new(
+                pts.into_iter(),
+                d,
+                g,
+                st,
+            )))
+            .map_err(err_text)
+    }
+}
+
+/// Vertical marker `v` across the y range `ys`, with its legend entry if labelled.
+fn draw_vline<DB: DrawingBackend, X: Ranged<ValueType = f64>, Y: Ranged<ValueType = f64>>(
+    chart: &mut Chart<'_, DB, X, Y>,
+    v: &VLine,
+    ys: (f64, f64),
+) -> std::result::Result<(), String> {
+    let st = shape(v.color, LINE_PX);
+    let anno = draw_path(chart, vec![(v.x, ys.0), (v.x, ys.1)], v.line, st)?;
+    if !v.label.is_empty() {
+        let look = Look::of(
+            &Series::key(v.label.clone(), v.color, v.line, Marker::None),
+            SAMPLE_PX,
+        );
+        anno.label(v.label.clone())
+            .legend(move |at| Glyph { at, look });
+    }
+    Ok(())
+}
+
+/// Series `s` of panel `p`: its finite points (positive on a log axis), the line cut at the
+/// plot's edges, then the markers inside it; the legend entry on the line, or on the markers
+/// of a series without one.
+fn draw_series<DB: DrawingBackend, X: Ranged<ValueType = f64>, Y: Ranged<ValueType = f64>>(
+    chart: &mut Chart<'_, DB, X, Y>,
+    s: &Series,
+    p: &Panel,
+    f: &Frame,
+) -> std::result::Result<(), String> {
+    let (xs, ys) = (f.xs, f.ys);
+    let pts: Vec<(f64, f64)> =
+        s.x.iter()
+            .zip(&s.y)
+            .filter(|(x, y)| {
+                x.is_finite() && y.is_finite() && (!p.x_log || **x > 0.0) && (!p.y_log || **y > 0.0)
+            })
+            .map(|(x, y)| (*x, *y))
+            .collect();
+    let st = shape(s.color, if s.width == 0 { LINE_PX } else { s.width });
+    let look = Look::of(s, SAMPLE_PX);
+    let labelled = !s.label.is_empty();
+    if s.line != Line::None {
+        let runs = clip_polyline(&pts, (xs, ys), (p.x_log, p.y_log));
+        let mut first = true;
+        for run in runs {
+            let anno = draw_path(chart, run, s.line, st)?;
+            if labelled && first {
+                anno.label(s.label.clone())
+                    .legend(move |at| Glyph { at, look });
+            }
+            first = false;
+        }
+    }
+    if s.marker != Marker::None {
+        let every = s.marker_every.max(1);
+        let mark = Look { len: 0, ..look };
+        let inside = |&(x, y): &(f64, f64)| {
+            x >= xs.0.min(xs.1) && x <= xs.1.max(xs.0) && y >= ys.0.min(ys.1) && y <= ys.1.max(ys.0)
+        };
+        let anno = chart
+            .draw_series(
+                pts.iter()
+                    .step_by(every)
+                    .filter(|q| inside(q))
+                    .map(|&q| Glyph { at: q, look: mark }),
+            )
+            .map_err(err_text)?;
+        if labelled && s.line == Line::None {
+            anno.label(s.label.clone())
+                .legend(move |at| Glyph { at, look });
+        }
+    }
+    Ok(())
+}
+
+/// The legend of the labelled series and markers, inside the plot at `legend`'s corner.
+fn draw_legend<'a, DB, X, Y>(
+    chart: &mut Chart<'a, DB, X, Y>,
+    legend: Legend,
+    style: Style,
+) -> std::result::Result<(), String>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    let pos = match legend {
+        Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
+        Legend::LowerRight => SeriesLabelPosition::LowerRight,
+        Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
+        _ => SeriesLabelPosition::UpperRight,
+    };
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(RGBColor(150, 150, 150))
+        .label_font(font(style.tick))
+        .legend_area_size(SAMPLE_PX + (0.4 * style.tick) as i32)
+        .margin((0.4 * style.tick) as i32)
+        .position(pos)
+        .draw()
+        .map_err(err_text)
 }
 
 #[cfg(test)]
