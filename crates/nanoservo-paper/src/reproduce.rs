@@ -9,14 +9,17 @@
 
 use super::ablations;
 use super::figures;
+use super::figures::learning::LearningData;
+use super::figures::{FrfSummary, LoopSummary, ReachingSummary, RobustnessPoint};
 use super::ppfi_limit;
+use super::ppfi_limit::PpfiLimit;
 use super::precomputed::{self, Precomputed, RetuneSettings, SetKind};
 use super::protocol::{
     FREQUENCIES_HZ, INCREMENTS_PCT, INCREMENTS_SIGNED_PCT, LEARN_ITERATIONS, SEED, SHOWCASE_FREQ_HZ,
 };
 use super::report::{self, Order10Run, Outputs};
 use super::table1::{self, Cell};
-use nanoservo::analysis::{self, SampledLawReport};
+use nanoservo::analysis::{self, SampledLawReport, StabilityReport};
 use nanoservo::control::{ControllerKind, LoopBuilder, Params, SensingMode, Setup, smc};
 use nanoservo::error::ParamContext;
 use nanoservo::error::{Error, Result};
@@ -78,12 +81,39 @@ pub struct ReproduceOptions {
     pub retune: Option<(PathBuf, RetuneSettings)>,
 }
 
-/// `f` timed and reported to `progress` as step `name`.
-fn timed<T>(
-    progress: &dyn Progress,
-    name: &'static str,
-    f: impl FnOnce() -> Result<T>,
-) -> Option<(Result<T>, f64)> {
+/// The steps of [`run`], each an index into [`STEP_NAMES`].
+#[derive(Clone, Copy, Debug)]
+enum Step {
+    Results,
+    Measured,
+    Ideal,
+    Sets,
+    Sampled,
+    Fig1b,
+    Fig4,
+    Fig5,
+    Fig6,
+    Fig7,
+    Loop,
+    Ppfi,
+    Learning,
+    Stability,
+    Report,
+}
+
+impl Step {
+    /// The step's name in the progress log and the report's timings.
+    fn name(self) -> &'static str {
+        STEP_NAMES[self as usize]
+    }
+}
+
+/// A step's result and its wall time (s); `None` until it ran.
+type Timed<T> = Option<(Result<T>, f64)>;
+
+/// `f` timed and reported to `progress` as `step`.
+fn timed<T>(progress: &dyn Progress, step: Step, f: impl FnOnce() -> Result<T>) -> Timed<T> {
+    let name = step.name();
     progress.begin(name);
     let t0 = Instant::now();
     let r = f();
@@ -93,12 +123,9 @@ fn timed<T>(
 }
 
 /// A finished step's result, its time added to `timings`.
-fn take_step<T>(
-    timings: &mut Vec<(String, f64)>,
-    name: &str,
-    step: Option<(Result<T>, f64)>,
-) -> Result<T> {
-    let (r, dt) = step.ok_or_else(|| Error::NoSolution(format!("{name} did not run")))?;
+fn take_step<T>(timings: &mut Vec<(String, f64)>, step: Step, done: Timed<T>) -> Result<T> {
+    let name = step.name();
+    let (r, dt) = done.ok_or_else(|| Error::NoSolution(format!("{name} did not run")))?;
     timings.push((name.to_string(), dt));
     r
 }
@@ -181,29 +208,34 @@ pub fn run(
 ) -> Result<Outputs> {
     let start = Instant::now();
     std::fs::create_dir_all(out).map_err(file_io::io_error("create", out))?;
-    let [
-        s_results,
-        s_measured,
-        s_ideal,
-        s_sets,
-        s_sampled,
-        s_1b,
-        s_4,
-        s_5,
-        s_6,
-        s_7,
-        s_loop,
-        s_ppfi,
-        s_learn,
-        s_stab,
-        s_report,
-    ] = STEP_NAMES;
     let mut o = Outputs {
         loop_rate_hz: stage.timing.sample_rate_hz,
         ..Outputs::default()
     };
     // the shipped results first: the tuned sets' step needs them
-    let pre = timed(progress, s_results, || match &options.retune {
+    let pre = shipped_results(params, stage, options, progress, &mut o)?;
+    let steps = run_concurrently(params, stage, out, &pre, progress);
+    let figure_files = take_concurrent(steps, &mut o)?;
+    write_tables(out, &pre, &mut o)?;
+    let ensemble_files = ensemble_figure(out, &pre, &mut o)?;
+    o.ablations = pre.ablations.cells()?;
+    o.files.extend(figure_files.in_order(ensemble_files));
+    write_csvs(out, &pre, &mut o)?;
+    o.wall_s = start.elapsed().as_secs_f64();
+    write_report(params, stage, out, &pre, progress, &mut o)?;
+    Ok(o)
+}
+
+/// The first step: the shipped results read (and checked against the current inputs), or
+/// recomputed and written where `options` says; what the report says of them goes to `o`.
+fn shipped_results(
+    params: &Params,
+    stage: &StageConfig,
+    options: &ReproduceOptions,
+    progress: &dyn Progress,
+    o: &mut Outputs,
+) -> Result<Precomputed> {
+    let pre = timed(progress, Step::Results, || match &options.retune {
         Some((dir, settings)) => {
             let p = precomputed::regenerate(params, stage, settings, &|what, done, total| {
                 if total > 0 {
@@ -221,128 +253,154 @@ pub fn run(
             Ok((p, vec![], None, stale))
         }
     });
-    let (pre, retuned_files, retuned_into, stale) = take_step(&mut o.timings, s_results, pre)?;
+    let (pre, retuned_files, retuned_into, stale) = take_step(&mut o.timings, Step::Results, pre)?;
     o.files.extend(retuned_files);
     o.retuned_into = retuned_into;
     o.stale = stale;
-    let (mut measured, mut ideal, mut sets, mut sampled) = (None, None, None, None);
-    let (mut f1b, mut f4, mut f5, mut f6, mut f7, mut floop, mut stab) =
-        (None, None, None, None, None, None, None);
-    let (mut ppfi, mut learning) = (None, None);
+    Ok(pre)
+}
+
+/// The steps that run concurrently, each with its time; a figure's step also returns the
+/// files it wrote.
+#[derive(Default)]
+struct Concurrent {
+    measured: Timed<Vec<Cell>>,
+    ideal: Timed<Vec<Cell>>,
+    sets: Timed<SetRuns>,
+    sampled: Timed<SampledEvidence>,
+    fig1b: Timed<(FrfSummary, Vec<PathBuf>)>,
+    fig4: Timed<(ReachingSummary, Vec<PathBuf>)>,
+    fig5: Timed<(Vec<f64>, Vec<PathBuf>)>,
+    fig6: Timed<Vec<PathBuf>>,
+    fig7: Timed<(Vec<RobustnessPoint>, Vec<PathBuf>)>,
+    fig_loop: Timed<(Vec<LoopSummary>, Vec<PathBuf>)>,
+    ppfi: Timed<PpfiLimit>,
+    learning: Timed<(LearningData, Vec<PathBuf>)>,
+    stability: Timed<StabilityReport>,
+}
+
+/// Every step but the first and the report, concurrently (each is deterministic, so the
+/// results do not depend on the schedule); returns when all have run.
+fn run_concurrently(
+    params: &Params,
+    stage: &StageConfig,
+    out: &Path,
+    pre: &Precomputed,
+    progress: &dyn Progress,
+) -> Concurrent {
+    let mut c = Concurrent::default();
+    let table = |sensing| held(table1::run(params, Setup::on(stage), sensing, SEED)?, stage);
     rayon::scope(|sc| {
         // longest first: the ideal-sensing runs at 1 MHz, then the rest
+        sc.spawn(|_| c.ideal = timed(progress, Step::Ideal, || table(SensingMode::Ideal)));
         sc.spawn(|_| {
-            ideal = timed(progress, s_ideal, || {
-                held(
-                    table1::run(params, Setup::on(stage), SensingMode::Ideal, SEED)?,
-                    stage,
-                )
-            });
+            c.sampled = timed(progress, Step::Sampled, || sampled_evidence(params, stage));
         });
+        sc.spawn(|_| c.fig1b = timed(progress, Step::Fig1b, || fig1b(stage, out)));
         sc.spawn(|_| {
-            sampled = timed(progress, s_sampled, || sampled_evidence(params, stage));
-        });
-        sc.spawn(|_| {
-            f1b = timed(progress, s_1b, || {
-                let d = figures::fig1b::compute(stage)?;
-                let files = save(&figures::fig1b::figure(&d), out, "fig1b_frf")?;
-                Ok((d.summary, files))
-            });
-        });
-        sc.spawn(|_| {
-            stab = timed(progress, s_stab, || {
+            c.stability = timed(progress, Step::Stability, || {
                 analysis::stability_report(params, stage, None, SHOWCASE_FREQ_HZ)
             });
         });
+        sc.spawn(|_| c.sets = timed(progress, Step::Sets, || score_sets(params, stage, pre)));
+        sc.spawn(|_| c.fig5 = timed(progress, Step::Fig5, || fig5(params, stage, out)));
         sc.spawn(|_| {
-            sets = timed(progress, s_sets, || score_sets(params, stage, &pre));
+            c.measured = timed(progress, Step::Measured, || table(SensingMode::Measured));
+        });
+        sc.spawn(|_| c.fig6 = timed(progress, Step::Fig6, || fig6(params, stage, out)));
+        sc.spawn(|_| c.fig7 = timed(progress, Step::Fig7, || fig7(params, stage, out)));
+        sc.spawn(|_| c.fig4 = timed(progress, Step::Fig4, || fig4(params, out)));
+        sc.spawn(|_| {
+            c.learning = timed(progress, Step::Learning, || learning(params, stage, out));
         });
         sc.spawn(|_| {
-            f5 = timed(progress, s_5, || {
-                let d = figures::fig5::compute(params, stage, SHOWCASE_FREQ_HZ)?;
-                let files = save(&figures::fig5::figure(&d), out, "fig5_phase")?;
-                Ok((d.peak_after_turn_us, files))
-            });
-        });
-        sc.spawn(|_| {
-            measured = timed(progress, s_measured, || {
-                held(
-                    table1::run(params, Setup::on(stage), SensingMode::Measured, SEED)?,
-                    stage,
-                )
-            });
-        });
-        sc.spawn(|_| {
-            f6 = timed(progress, s_6, || {
-                let d = figures::fig6::compute(params, stage, &FREQUENCIES_HZ)?;
-                save(&figures::fig6::figure(&d), out, "fig6_tracking")
-            });
-        });
-        sc.spawn(|_| {
-            f7 = timed(progress, s_7, || {
-                let d = figures::fig7::compute(params, stage, SHOWCASE_FREQ_HZ, &INCREMENTS_PCT)?;
-                let files = save(&figures::fig7::figure(&d), out, "fig7_robustness")?;
-                Ok((d.points, files))
-            });
-        });
-        sc.spawn(|_| {
-            f4 = timed(progress, s_4, || {
-                let d = figures::fig4::compute(params)?;
-                let files = save(&figures::fig4::figure(&d), out, "fig4_reaching_laws")?;
-                Ok((d.summary, files))
-            });
-        });
-        sc.spawn(|_| {
-            learning = timed(progress, s_learn, || {
-                let d =
-                    figures::learning::compute(params, stage, &FREQUENCIES_HZ, LEARN_ITERATIONS)?;
-                let files = save(&figures::learning::figure(&d), out, "fig_learning")?;
-                Ok((d, files))
-            });
-        });
-        sc.spawn(|_| {
-            ppfi = timed(progress, s_ppfi, || {
+            c.ppfi = timed(progress, Step::Ppfi, || {
                 ppfi_limit::compute(params, stage, FREQUENCIES_HZ[0])
             });
         });
-        sc.spawn(|_| {
-            floop = timed(progress, s_loop, || {
-                let d = figures::fig_loop::compute(params, stage)?;
-                let files = save(&figures::fig_loop::figure(&d), out, "fig_loop")?;
-                Ok((d.summary(), files))
-            });
-        });
+        sc.spawn(|_| c.fig_loop = timed(progress, Step::Loop, || fig_loop(params, stage, out)));
     });
-    // every step ran (the scope joins them all); take them in the report's order
-    o.table_measured = take_step(&mut o.timings, s_measured, measured)?;
-    o.table_ideal = take_step(&mut o.timings, s_ideal, ideal)?;
-    for (kind, k, cells) in take_step(&mut o.timings, s_sets, sets)? {
-        let c = table1::cells_of(k, &cells, &o.table_measured);
+    c
+}
+
+/// The files of the figures drawn by the concurrent steps.
+struct FigureFiles {
+    fig1b: Vec<PathBuf>,
+    fig4: Vec<PathBuf>,
+    fig5: Vec<PathBuf>,
+    fig6: Vec<PathBuf>,
+    fig7: Vec<PathBuf>,
+    fig_loop: Vec<PathBuf>,
+    learning: Vec<PathBuf>,
+}
+
+impl FigureFiles {
+    /// Every figure's files in the figures' order, Fig. 7's ensemble form (`fig7_ensemble`)
+    /// after Fig. 7.
+    fn in_order(self, fig7_ensemble: Vec<PathBuf>) -> impl Iterator<Item = PathBuf> {
+        [
+            self.fig1b,
+            self.fig4,
+            self.fig5,
+            self.fig6,
+            self.fig7,
+            fig7_ensemble,
+            self.fig_loop,
+            self.learning,
+        ]
+        .into_iter()
+        .flatten()
+    }
+}
+
+/// The concurrent steps' results into `o`, in [`STEP_NAMES`] order (the first failure is the
+/// error); the figures' files returned.
+fn take_concurrent(c: Concurrent, o: &mut Outputs) -> Result<FigureFiles> {
+    let t = &mut o.timings;
+    o.table_measured = take_step(t, Step::Measured, c.measured)?;
+    o.table_ideal = take_step(t, Step::Ideal, c.ideal)?;
+    for (kind, k, cells) in take_step(t, Step::Sets, c.sets)? {
+        let cells = table1::cells_of(k, &cells, &o.table_measured);
         match kind {
-            SetKind::Tuned => o.tuned_cells.extend(c),
-            _ => o.robust_cells.extend(c),
+            SetKind::Tuned => o.tuned_cells.extend(cells),
+            _ => o.robust_cells.extend(cells),
         }
     }
-    let ev = take_step(&mut o.timings, s_sampled, sampled)?;
+    let ev = take_step(t, Step::Sampled, c.sampled)?;
     o.sampled = ev.sampled;
     o.order10 = ev.order10;
     o.inverse_b_sections = ev.inverse_b_sections;
     o.oustaloup_slowest_pole = ev.oustaloup_slowest_pole;
     o.stand_in = ev.stand_in;
-    let (frf, files_1b) = take_step(&mut o.timings, s_1b, f1b)?;
-    let (reaching, files_4) = take_step(&mut o.timings, s_4, f4)?;
-    let (surface_peaks, files_5) = take_step(&mut o.timings, s_5, f5)?;
-    let files_6 = take_step(&mut o.timings, s_6, f6)?;
-    let (robustness, files_7) = take_step(&mut o.timings, s_7, f7)?;
-    let (loops, files_loop) = take_step(&mut o.timings, s_loop, floop)?;
-    o.ppfi_limit = Some(take_step(&mut o.timings, s_ppfi, ppfi)?);
-    let (learned, files_learn) = take_step(&mut o.timings, s_learn, learning)?;
-    o.stability = Some(take_step(&mut o.timings, s_stab, stab)?);
+    let (frf, fig1b) = take_step(t, Step::Fig1b, c.fig1b)?;
+    let (reaching, fig4) = take_step(t, Step::Fig4, c.fig4)?;
+    let (surface_peaks, fig5) = take_step(t, Step::Fig5, c.fig5)?;
+    let fig6 = take_step(t, Step::Fig6, c.fig6)?;
+    let (robustness, fig7) = take_step(t, Step::Fig7, c.fig7)?;
+    let (loops, fig_loop) = take_step(t, Step::Loop, c.fig_loop)?;
+    o.ppfi_limit = Some(take_step(t, Step::Ppfi, c.ppfi)?);
+    let (learned, learning) = take_step(t, Step::Learning, c.learning)?;
+    o.stability = Some(take_step(t, Step::Stability, c.stability)?);
     o.frf = Some(frf);
     o.reaching = Some(reaching);
     o.surface_peaks_us = surface_peaks;
     o.robustness = robustness;
     o.loops = loops;
+    o.learning = Some(learned);
+    Ok(FigureFiles {
+        fig1b,
+        fig4,
+        fig5,
+        fig6,
+        fig7,
+        fig_loop,
+        learning,
+    })
+}
+
+/// `table1.csv` and `table1.md`: the paper-gain tables in both sensing modes, the auto-tuned
+/// and the robust-tuned ones.
+fn write_tables(out: &Path, pre: &Precomputed, o: &mut Outputs) -> Result<()> {
     o.files.push(write(
         &out.join("table1.csv"),
         &table_csv(&[
@@ -356,13 +414,18 @@ pub fn run(
         &out.join("table1.md"),
         &format!(
             "{}\n{}\n{}\n{}",
-            table1::markdown(&o.robust_cells, &report::robust_title(&pre)),
+            table1::markdown(&o.robust_cells, &report::robust_title(pre)),
             table1::markdown(&o.table_measured, &table1::title(SensingMode::Measured)),
             table1::markdown(&o.table_ideal, &table1::title(SensingMode::Ideal)),
             table1::markdown(&o.tuned_cells, &table1::tuned_title(pre.tuned.budget))
         ),
     )?);
-    // Fig. 7 over the shipped ensembles (cheap: their summaries), beside the nominal cells
+    Ok(())
+}
+
+/// Fig. 7 over the shipped ensembles (cheap: their summaries), beside the nominal cells of
+/// `o`'s tables; its points into `o`, its files returned.
+fn ensemble_figure(out: &Path, pre: &Precomputed, o: &mut Outputs) -> Result<Vec<PathBuf>> {
     let nominal = |set: SetKind, k: ControllerKind| {
         let cells = match set {
             SetKind::Paper => &o.table_measured,
@@ -374,51 +437,111 @@ pub fn run(
             .find(|c| c.controller == k && c.freq_hz == pre.ensemble.freq_hz)
             .and_then(|c| c.max_pct)
     };
-    let points =
-        figures::fig7_ensemble::compute(&pre, &[SetKind::Paper, SetKind::Robust], &nominal);
-    let files_7e = save(
+    let points = figures::fig7_ensemble::compute(pre, &[SetKind::Paper, SetKind::Robust], &nominal);
+    let files = save(
         &figures::fig7_ensemble::figure(&points, pre.ensemble.freq_hz, pre.ensemble.samples),
         out,
         "fig7_ensemble",
     )?;
     o.ensemble_points = points;
-    o.ablations = pre.ablations.cells()?;
-    for files in [
-        files_1b,
-        files_4,
-        files_5,
-        files_6,
-        files_7,
-        files_7e,
-        files_loop,
-        files_learn,
-    ] {
-        o.files.extend(files);
+    Ok(files)
+}
+
+/// `learning.csv`, `learning.md`, `ensemble.csv` and `ablations.csv`.
+fn write_csvs(out: &Path, pre: &Precomputed, o: &mut Outputs) -> Result<()> {
+    if let Some(learned) = &o.learning {
+        let csv = figures::learning::csv(learned, &o.table_measured);
+        let md = figures::learning::markdown(learned, &o.table_measured);
+        o.files.push(write(&out.join("learning.csv"), &csv)?);
+        o.files.push(write(&out.join("learning.md"), &md)?);
     }
-    o.files.push(write(
-        &out.join("learning.csv"),
-        &figures::learning::csv(&learned, &o.table_measured),
-    )?);
-    o.files.push(write(
-        &out.join("learning.md"),
-        &figures::learning::markdown(&learned, &o.table_measured),
-    )?);
-    o.learning = Some(learned);
     o.files
-        .push(write(&out.join("ensemble.csv"), &ensemble_csv(&pre))?);
+        .push(write(&out.join("ensemble.csv"), &ensemble_csv(pre))?);
     o.files.push(write(
         &out.join("ablations.csv"),
         &ablations::csv(&o.ablations),
     )?);
-    o.wall_s = start.elapsed().as_secs_f64();
-    let report = timed(progress, s_report, || {
-        let text = report::render(params, stage, &o, &pre);
+    Ok(())
+}
+
+/// The last step: `report.md` from everything in `o`.
+fn write_report(
+    params: &Params,
+    stage: &StageConfig,
+    out: &Path,
+    pre: &Precomputed,
+    progress: &dyn Progress,
+    o: &mut Outputs,
+) -> Result<()> {
+    let report = timed(progress, Step::Report, || {
+        let text = report::render(params, stage, o, pre);
         write(&out.join("report.md"), &text)
     });
     let (path, dt) = report.ok_or_else(|| Error::NoSolution("the report did not run".into()))?;
-    o.timings.push((s_report.to_string(), dt));
+    o.timings.push((Step::Report.name().to_string(), dt));
     o.files.push(path?);
-    Ok(o)
+    Ok(())
+}
+
+/// Fig. 1B computed and drawn: its numbers and files.
+fn fig1b(stage: &StageConfig, out: &Path) -> Result<(FrfSummary, Vec<PathBuf>)> {
+    let d = figures::fig1b::compute(stage)?;
+    let files = save(&figures::fig1b::figure(&d), out, "fig1b_frf")?;
+    Ok((d.summary, files))
+}
+
+/// Fig. 4 computed and drawn: its numbers and files.
+fn fig4(params: &Params, out: &Path) -> Result<(ReachingSummary, Vec<PathBuf>)> {
+    let d = figures::fig4::compute(params)?;
+    let files = save(&figures::fig4::figure(&d), out, "fig4_reaching_laws")?;
+    Ok((d.summary, files))
+}
+
+/// Fig. 5 computed and drawn: each surface's peak after the first turn-around (µs), and
+/// the files.
+fn fig5(params: &Params, stage: &StageConfig, out: &Path) -> Result<(Vec<f64>, Vec<PathBuf>)> {
+    let d = figures::fig5::compute(params, stage, SHOWCASE_FREQ_HZ)?;
+    let files = save(&figures::fig5::figure(&d), out, "fig5_phase")?;
+    Ok((d.peak_after_turn_us, files))
+}
+
+/// Fig. 6 computed and drawn: its files.
+fn fig6(params: &Params, stage: &StageConfig, out: &Path) -> Result<Vec<PathBuf>> {
+    let d = figures::fig6::compute(params, stage, &FREQUENCIES_HZ)?;
+    save(&figures::fig6::figure(&d), out, "fig6_tracking")
+}
+
+/// Fig. 7 computed and drawn: its points and files.
+fn fig7(
+    params: &Params,
+    stage: &StageConfig,
+    out: &Path,
+) -> Result<(Vec<RobustnessPoint>, Vec<PathBuf>)> {
+    let d = figures::fig7::compute(params, stage, SHOWCASE_FREQ_HZ, &INCREMENTS_PCT)?;
+    let files = save(&figures::fig7::figure(&d), out, "fig7_robustness")?;
+    Ok((d.points, files))
+}
+
+/// The linear controllers' loop figure computed and drawn: its numbers and files.
+fn fig_loop(
+    params: &Params,
+    stage: &StageConfig,
+    out: &Path,
+) -> Result<(Vec<LoopSummary>, Vec<PathBuf>)> {
+    let d = figures::fig_loop::compute(params, stage)?;
+    let files = save(&figures::fig_loop::figure(&d), out, "fig_loop")?;
+    Ok((d.summary(), files))
+}
+
+/// The learned feedforward (beyond the paper) computed and drawn: its data and files.
+fn learning(
+    params: &Params,
+    stage: &StageConfig,
+    out: &Path,
+) -> Result<(LearningData, Vec<PathBuf>)> {
+    let d = figures::learning::compute(params, stage, &FREQUENCIES_HZ, LEARN_ITERATIONS)?;
+    let files = save(&figures::learning::figure(&d), out, "fig_learning")?;
+    Ok((d, files))
 }
 
 /// The cells; on the reference stage, the first loop that did not hold is an error (the
