@@ -400,8 +400,27 @@ fn ratio_range(cells: &[Cell], kind: ControllerKind) -> String {
 
 /// The report for `o`, with the shipped (or recomputed) results `pre`.
 pub fn render(params: &Params, stage: &StageConfig, o: &Outputs, pre: &Precomputed) -> String {
-    let spread = super::protocol::ENSEMBLE_SPREAD_PCT;
-    let (headline_table, headline_summary) = headline(o, pre, spread);
+    let (comp, one) = printed_pair(&o.sampled);
+    let mut v = provenance_values(o, pre);
+    v.extend(comparison_values(o, pre));
+    v.extend(sampled_values(params, o, comp, one));
+    v.extend(table1_values(params, o, pre));
+    v.push(("choices", choices(params, stage, comp, one)));
+    v.extend(ppfi_values(params, o.ppfi_limit.as_ref()));
+    v.extend(fig1b_values(o.frf.as_ref()));
+    v.extend(fig4_values(o.reaching.as_ref()));
+    v.extend(fig5_values(&o.surface_peaks_us));
+    v.extend(fig6_values(&o.table_measured));
+    v.extend(fig7_values(&o.robustness));
+    v.push(("loop_table", loop_table(&o.loops)));
+    v.extend(learning_values(o));
+    v.push(("stability", stability(o.stability.as_ref())));
+    v.push(("timings", timings(o)));
+    fill(TEMPLATE, &v)
+}
+
+/// Where the shipped results came from, and the warning when they are stale.
+fn provenance_values(o: &Outputs, pre: &Precomputed) -> Vec<(&'static str, String)> {
     let stale = if o.stale.is_empty() {
         String::new()
     } else {
@@ -424,8 +443,54 @@ pub fn render(params: &Params, stage: &StageConfig, o: &Outputs, pre: &Precomput
             pre.tuned.inputs_hash, pre.robust.inputs_hash, pre.ensemble.inputs_hash
         ),
     };
+    vec![("stale", stale), ("provenance", provenance)]
+}
+
+/// The fair comparison: the headline, the robust tuning's and the ensembles' settings, the
+/// ensemble table and the ablations.
+fn comparison_values(o: &Outputs, pre: &Precomputed) -> Vec<(&'static str, String)> {
+    let spread = super::protocol::ENSEMBLE_SPREAD_PCT;
+    let (headline_table, headline_summary) = headline(o, pre, spread);
     let robust = pre.robust.robust.as_ref();
-    let (comp, one) = printed_pair(&o.sampled);
+    vec![
+        ("headline_table", headline_table),
+        ("headline_summary", headline_summary),
+        ("robust_budget", pre.robust.budget.to_string()),
+        (
+            "robust_samples",
+            robust.map_or(0, |r| r.samples).to_string(),
+        ),
+        (
+            "robust_spread",
+            robust.map_or(0.0, |r| r.spread_pct).to_string(),
+        ),
+        ("robust_seed", robust.map_or(0, |r| r.seed).to_string()),
+        ("ensemble_samples", pre.ensemble.samples.to_string()),
+        ("ensemble_seed", pre.ensemble.seed.to_string()),
+        ("ensemble_spread", spread.to_string()),
+        ("ensemble_freq", pre.ensemble.freq_hz.to_string()),
+        (
+            "ensemble_spreads",
+            pre.ensemble
+                .spreads_pct
+                .iter()
+                .map(|s| s.to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+        ),
+        ("ensemble_table", ensemble_table(pre, spread)),
+        ("ablations", ablations::markdown(&o.ablations)),
+    ]
+}
+
+/// The sampled loop of the sliding-mode laws: the printed law with the delay compensated
+/// (`comp`) and with one sample of delay (`one`), its companions and the order-10 runs.
+fn sampled_values(
+    params: &Params,
+    o: &Outputs,
+    comp: Option<&SampledLawReport>,
+    one: Option<&SampledLawReport>,
+) -> Vec<(&'static str, String)> {
     let radius = |r: Option<&SampledLawReport>| {
         r.map_or("-".into(), |r| format!("{:.4}", r.spectral_radius))
     };
@@ -445,32 +510,13 @@ pub fn render(params: &Params, stage: &StageConfig, o: &Outputs, pre: &Precomput
         radius(one),
         pole(one),
     );
-    let max = |c: &Cell| c.max_pct;
-    let paper_max = |c: &Cell| c.paper_max_pct;
-    let mut v: Vec<(&str, String)> = vec![
-        ("stale", stale),
-        ("provenance", provenance),
-        ("headline_table", headline_table),
-        ("headline_summary", headline_summary),
-        ("robust_budget", pre.robust.budget.to_string()),
-        ("robust_samples", robust.map_or(0, |r| r.samples).to_string()),
-        ("robust_spread", robust.map_or(0.0, |r| r.spread_pct).to_string()),
-        ("robust_seed", robust.map_or(0, |r| r.seed).to_string()),
-        ("ensemble_samples", pre.ensemble.samples.to_string()),
-        ("ensemble_seed", pre.ensemble.seed.to_string()),
-        ("ensemble_spread", spread.to_string()),
-        ("ensemble_freq", pre.ensemble.freq_hz.to_string()),
-        (
-            "ensemble_spreads",
-            pre.ensemble
-                .spreads_pct
-                .iter()
-                .map(|s| s.to_string())
-                .collect::<Vec<_>>()
-                .join(", "),
-        ),
-        ("ensemble_table", ensemble_table(pre, spread)),
-        ("ablations", ablations::markdown(&o.ablations)),
+    let stand_in = |d: usize| {
+        o.stand_in
+            .iter()
+            .find(|x| x.0 == d)
+            .map_or("-".into(), |x| format!("{:.1}", x.1))
+    };
+    vec![
         (
             "inverse_b",
             format!(
@@ -490,26 +536,31 @@ pub fn render(params: &Params, stage: &StageConfig, o: &Outputs, pre: &Precomput
                 )
             }),
         ),
-        ("stand_in", {
-            let r = |d: usize| {
-                o.stand_in
-                    .iter()
-                    .find(|x| x.0 == d)
-                    .map_or("-".into(), |x| format!("{:.1}", x.1))
-            };
+        (
+            "stand_in",
             format!(
                 "The chain-of-integrators emulation that earlier stood for this analysis (`nanoservo analyze` still prints it, \
                  labelled as a stand-in) gives spectral radii of {} without delay and {} with one sample of delay at the \
                  stage's rate: the source of the earlier claim that the printed law cannot be sampled at 20 kHz. On the \
                  law's own design model the figures are {} and {} (above).",
-                r(0),
-                r(1),
+                stand_in(0),
+                stand_in(1),
                 radius(comp),
                 radius(one)
-            )
-        }),
+            ),
+        ),
         ("sampled_table", sampled_table(&o.sampled)),
         ("order10", order10_text(&o.order10)),
+    ]
+}
+
+/// Table 1 with the paper's gains in both sensing modes, its summaries against the paper,
+/// and the auto-tuned table with the knobs of both tunings.
+fn table1_values(params: &Params, o: &Outputs, pre: &Precomputed) -> Vec<(&'static str, String)> {
+    let max = |c: &Cell| c.max_pct;
+    let paper_max = |c: &Cell| c.paper_max_pct;
+    let ratio = |kind| ratio_range(&o.table_measured, kind);
+    vec![
         (
             "table1_measured",
             table1::markdown(&o.table_measured, &table1::title(SensingMode::Measured)),
@@ -523,22 +574,10 @@ pub fn render(params: &Params, stage: &StageConfig, o: &Outputs, pre: &Precomput
         ("ideal_mhz", (IDEAL_SENSING_RATE_HZ / 1e6).to_string()),
         ("t1_best_measured", best(&o.table_measured, max)),
         ("t1_best_paper", best(&o.table_measured, paper_max)),
-        (
-            "t1_ratio_pid",
-            ratio_range(&o.table_measured, ControllerKind::Pid),
-        ),
-        (
-            "t1_ratio_ppfi",
-            ratio_range(&o.table_measured, ControllerKind::Ppfi),
-        ),
-        (
-            "t1_ratio_lsmc",
-            ratio_range(&o.table_measured, ControllerKind::Lsmc),
-        ),
-        (
-            "t1_ratio_proposed",
-            ratio_range(&o.table_measured, ControllerKind::Fotsmc),
-        ),
+        ("t1_ratio_pid", ratio(ControllerKind::Pid)),
+        ("t1_ratio_ppfi", ratio(ControllerKind::Ppfi)),
+        ("t1_ratio_lsmc", ratio(ControllerKind::Lsmc)),
+        ("t1_ratio_proposed", ratio(ControllerKind::Fotsmc)),
         (
             "tuned_table",
             table1::markdown(&o.tuned_cells, &table1::tuned_title(pre.tuned.budget)),
@@ -547,33 +586,42 @@ pub fn render(params: &Params, stage: &StageConfig, o: &Outputs, pre: &Precomput
         ("robust_knobs", knob_rows(&pre.robust)),
         ("t1_best_tuned", best(&o.tuned_cells, max)),
         ("showcase_hz", SHOWCASE_FREQ_HZ.to_string()),
-        ("choices", choices(params, stage, comp, one)),
-    ];
-    v.extend(ppfi_values(params, o.ppfi_limit.as_ref()));
-    v.extend(fig1b_values(o.frf.as_ref()));
-    v.extend(fig4_values(o.reaching.as_ref()));
-    v.extend(fig5_values(&o.surface_peaks_us));
-    v.push(("f6_offset", fig6::OFFSET_UM.to_string()));
-    v.push(("f6_ranking", ranking(&o.table_measured, true, max)));
-    v.push((
-        "f6_paper_ranking",
-        ranking(&o.table_measured, true, paper_max),
-    ));
-    v.extend(fig7_values(&o.robustness));
-    v.push(("loop_table", loop_table(&o.loops)));
-    v.push((
-        "learning_table",
-        o.learning
-            .as_ref()
-            .map_or(String::new(), |d| learning::markdown(d, &o.table_measured)),
-    ));
-    v.push((
-        "learn_iterations",
-        o.learning
-            .as_ref()
-            .map_or(String::new(), |d| d.iterations.to_string()),
-    ));
-    v.push(("stability", stability(o.stability.as_ref())));
+    ]
+}
+
+/// Fig. 6: the offset between its traces and the rankings of Table 1's MAX, ours and the
+/// paper's.
+fn fig6_values(table: &[Cell]) -> Vec<(&'static str, String)> {
+    vec![
+        ("f6_offset", fig6::OFFSET_UM.to_string()),
+        ("f6_ranking", ranking(table, true, |c| c.max_pct)),
+        (
+            "f6_paper_ranking",
+            ranking(table, true, |c| c.paper_max_pct),
+        ),
+    ]
+}
+
+/// The learned feedforward's table and its iterations (empty without it).
+fn learning_values(o: &Outputs) -> Vec<(&'static str, String)> {
+    vec![
+        (
+            "learning_table",
+            o.learning
+                .as_ref()
+                .map_or(String::new(), |d| learning::markdown(d, &o.table_measured)),
+        ),
+        (
+            "learn_iterations",
+            o.learning
+                .as_ref()
+                .map_or(String::new(), |d| d.iterations.to_string()),
+        ),
+    ]
+}
+
+/// The timings' table rows: each step's wall time (s) and the whole run's.
+fn timings(o: &Outputs) -> String {
     let mut timings = String::new();
     for (name, t) in &o.timings {
         let _ = writeln!(timings, "| {name} | {t:.1} |");
@@ -583,8 +631,7 @@ pub fn render(params: &Params, stage: &StageConfig, o: &Outputs, pre: &Precomput
         "| whole run, up to this report | {:.1} |",
         o.wall_s
     );
-    v.push(("timings", timings));
-    fill(TEMPLATE, &v)
+    timings
 }
 
 fn ppfi_values(params: &Params, l: Option<&PpfiLimit>) -> Vec<(&'static str, String)> {
