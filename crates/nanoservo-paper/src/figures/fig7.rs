@@ -125,21 +125,8 @@ fn increment(d: f64) -> String {
 /// controller's command over one period at each increment, and (B, difference) each minus
 /// the nominal one, where the traces that coincide in (B) come apart.
 pub fn figure(d: &Fig7Data) -> Figure {
-    let x_label = "first-mode frequency and damping increment (%)";
-    let mut max_p = Panel {
-        title: "(A) MAX error, eq. (58)".into(),
-        x_label: x_label.into(),
-        y_label: "MAX (%)".into(),
-        legend: Legend::None,
-        ..Panel::default()
-    };
-    let mut rms_p = Panel {
-        title: "(A) RMS error, eq. (57)".into(),
-        x_label: x_label.into(),
-        y_label: "RMS (%)".into(),
-        legend: Legend::None,
-        ..Panel::default()
-    };
+    let mut max_p = metric_panel("(A) MAX error, eq. (58)", "MAX (%)");
+    let mut rms_p = metric_panel("(A) RMS error, eq. (57)", "RMS (%)");
     let mut u_p = Panel {
         title: "(B) proposed: command over one period".into(),
         x_label: "time (ms)".into(),
@@ -160,90 +147,28 @@ pub fn figure(d: &Fig7Data) -> Figure {
         .filter(|k| d.runs.iter().any(|r| r.0 == *k))
         .collect();
     let mut key = Vec::new();
-    for k in &kinds {
-        let (c, marker) = look(*k);
+    for &k in &kinds {
+        let (c, marker) = look(k);
         let mine: Vec<(f64, &RunOutcome)> = d
             .runs
             .iter()
-            .filter(|r| r.0 == *k)
+            .filter(|r| r.0 == k)
             .filter_map(|r| r.2.as_ref().ok().map(|o| (r.1, o)))
             .collect();
-        let diverged: Vec<String> = d
-            .runs
-            .iter()
-            .filter(|r| r.0 == *k && r.2.is_err())
-            .map(|r| increment(r.1))
-            .collect();
-        let name = if diverged.is_empty() {
-            k.label().to_string()
-        } else {
-            format!("{} (diverged at {})", k.label(), diverged.join(", "))
-        };
-        key.push(Series::key(name, c, Line::Solid, marker));
+        key.push(Series::key(key_label(d, k), c, Line::Solid, marker));
         let xs: Vec<f64> = mine.iter().map(|r| r.0).collect();
-        max_p.series.push(
-            Series::line(
-                "",
-                xs.clone(),
-                mine.iter().map(|r| r.1.metrics.max_pct).collect(),
-                c,
-            )
-            .with_marker(marker, 1),
-        );
-        rms_p.series.push(
-            Series::line(
-                "",
-                xs,
-                mine.iter().map(|r| r.1.metrics.rms_pct).collect(),
-                c,
-            )
-            .with_marker(marker, 1),
-        );
-        if *k == ControllerKind::Fotsmc {
-            let periods: Vec<(f64, Vec<f64>, Vec<f64>)> = mine
-                .iter()
-                .filter_map(|(inc, o)| {
-                    let t = o.trace.as_ref()?;
-                    let per = (1.0 / d.freq_hz / (t.t[1] - t.t[0])).round() as usize;
-                    let from = t.t.len().saturating_sub(per);
-                    let t0 = t.t[from];
-                    Some((
-                        *inc,
-                        t.t[from..].iter().map(|v| (v - t0) * 1e3).collect(),
-                        t.u[from..].to_vec(),
-                    ))
-                })
-                .collect();
-            const PATTERNS: [(Line, u32); 4] = [
-                (Line::Solid, 5),
-                (Line::Dashed, 3),
-                (Line::Dotted, 4),
-                (Line::Solid, 2),
-            ];
-            let nominal = periods.iter().find(|p| p.0 == 0.0).map(|p| p.2.clone());
-            for (j, (inc, x, u)) in periods.iter().enumerate() {
-                let (line, w) = PATTERNS[j % PATTERNS.len()];
-                let c = sequential(j, periods.len().max(2));
-                u_p.series.push(
-                    Series::line(increment(*inc), x.clone(), u.clone(), c)
-                        .with_line(line)
-                        .with_width(w),
-                );
-                if let Some(u0) = &nominal {
-                    if *inc != 0.0 && u0.len() == u.len() {
-                        du_p.series.push(
-                            Series::line(
-                                increment(*inc),
-                                x.clone(),
-                                u.iter().zip(u0).map(|(a, b)| 1e3 * (a - b)).collect(),
-                                c,
-                            )
-                            .with_line(line)
-                            .with_width(w),
-                        );
-                    }
-                }
-            }
+        let line = |x: Vec<f64>, y: Vec<f64>| Series::line("", x, y, c).with_marker(marker, 1);
+        max_p.series.push(line(
+            xs.clone(),
+            mine.iter().map(|r| r.1.metrics.max_pct).collect(),
+        ));
+        rms_p
+            .series
+            .push(line(xs, mine.iter().map(|r| r.1.metrics.rms_pct).collect()));
+        if k == ControllerKind::Fotsmc {
+            let (u, du) = command_series(&last_periods(d.freq_hz, &mine));
+            u_p.series.extend(u);
+            du_p.series.extend(du);
         }
     }
     Figure {
@@ -256,4 +181,85 @@ pub fn figure(d: &Fig7Data) -> Figure {
         columns: 2,
         height: 1150,
     }
+}
+
+/// A panel of (A): a metric against the increment, without a legend (the figure's key).
+fn metric_panel(title: &str, y_label: &str) -> Panel {
+    Panel {
+        title: title.into(),
+        x_label: "first-mode frequency and damping increment (%)".into(),
+        y_label: y_label.into(),
+        legend: Legend::None,
+        ..Panel::default()
+    }
+}
+
+/// `kind`'s entry in the key: its label, and the increments at which it diverged.
+fn key_label(d: &Fig7Data, kind: ControllerKind) -> String {
+    let diverged: Vec<String> = d
+        .runs
+        .iter()
+        .filter(|r| r.0 == kind && r.2.is_err())
+        .map(|r| increment(r.1))
+        .collect();
+    if diverged.is_empty() {
+        kind.label().to_string()
+    } else {
+        format!("{} (diverged at {})", kind.label(), diverged.join(", "))
+    }
+}
+
+/// The last period of each recorded run at `freq_hz`: `(increment, time from the period's
+/// start (ms), command (V))`.
+fn last_periods(freq_hz: f64, runs: &[(f64, &RunOutcome)]) -> Vec<(f64, Vec<f64>, Vec<f64>)> {
+    runs.iter()
+        .filter_map(|(inc, o)| {
+            let t = o.trace.as_ref()?;
+            let per = (1.0 / freq_hz / (t.t[1] - t.t[0])).round() as usize;
+            let from = t.t.len().saturating_sub(per);
+            let t0 = t.t[from];
+            Some((
+                *inc,
+                t.t[from..].iter().map(|v| (v - t0) * 1e3).collect(),
+                t.u[from..].to_vec(),
+            ))
+        })
+        .collect()
+}
+
+/// (B)'s series: each period's command, and (B, difference)'s: each minus the nominal one
+/// (mV), told apart by colour, pattern and width.
+fn command_series(periods: &[(f64, Vec<f64>, Vec<f64>)]) -> (Vec<Series>, Vec<Series>) {
+    const PATTERNS: [(Line, u32); 4] = [
+        (Line::Solid, 5),
+        (Line::Dashed, 3),
+        (Line::Dotted, 4),
+        (Line::Solid, 2),
+    ];
+    let nominal = periods.iter().find(|p| p.0 == 0.0).map(|p| p.2.clone());
+    let (mut u_series, mut du_series) = (Vec::new(), Vec::new());
+    for (j, (inc, x, u)) in periods.iter().enumerate() {
+        let (line, w) = PATTERNS[j % PATTERNS.len()];
+        let c = sequential(j, periods.len().max(2));
+        u_series.push(
+            Series::line(increment(*inc), x.clone(), u.clone(), c)
+                .with_line(line)
+                .with_width(w),
+        );
+        if let Some(u0) = &nominal {
+            if *inc != 0.0 && u0.len() == u.len() {
+                du_series.push(
+                    Series::line(
+                        increment(*inc),
+                        x.clone(),
+                        u.iter().zip(u0).map(|(a, b)| 1e3 * (a - b)).collect(),
+                        c,
+                    )
+                    .with_line(line)
+                    .with_width(w),
+                );
+            }
+        }
+    }
+    (u_series, du_series)
 }
