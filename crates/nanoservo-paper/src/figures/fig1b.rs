@@ -1,10 +1,12 @@
 //! Fig. 1B: the stage's frequency response from the paper's chirp and the identified
 //! 10th-order model, against the true plant.
 
-use super::super::plot::{Figure, Legend, Line, Marker, Panel, Series, palette};
+use super::super::plot::{Figure, Legend, Line, Marker, PALETTE, Panel, Rgb, Series};
 use super::unwrapped_deg;
 use nanoservo::error::Result;
-use nanoservo::lti::C64;
+use nanoservo::ident::frf::FrfEstimate;
+use nanoservo::ident::{self, Chirp, DelaySpec, IdentifiedModel, LinearSettings};
+use nanoservo::lti::{C64, Discretised};
 use nanoservo::stage::StageConfig;
 
 /// Numbers behind Fig. 1B.
@@ -57,7 +59,35 @@ pub struct Fig1bData {
 /// # Errors
 /// The experiment, the estimate or the fit fails.
 pub fn compute(stage: &StageConfig) -> Result<Fig1bData> {
-    use nanoservo::ident::{self, Chirp, DelaySpec, LinearSettings};
+    let (est, model) = identify(stage)?;
+    let (_, slope, _) = stage.hysteresis_slopes();
+    let truth = nanoservo::analysis::discrete_plant(stage, slope)?;
+    let picks = even_picks(&est.freq_hz, &est.h, MEASURED_POINTS);
+    let fm: Vec<f64> = picks.iter().map(|&i| est.freq_hz[i]).collect();
+    let hm: Vec<C64> = picks.iter().map(|&i| est.h[i]).collect();
+    let model_at: Vec<C64> = fm.iter().map(|&f| model.sampled_response_hz(f)).collect();
+    let truth_at = truth_response(&truth, &fm)?;
+    let grid: Vec<f64> = (0..600)
+        .map(|i| 10.0 * 150f64.powf(i as f64 / 599.0))
+        .collect();
+    let hmod: Vec<C64> = grid.iter().map(|&f| model.sampled_response_hz(f)).collect();
+    let htrue = truth_response(&truth, &grid)?;
+    let summary = summarise(&model, &hm, (&model_at, &truth_at), (&hmod, &htrue));
+    Ok(Fig1bData {
+        measured_hz: fm,
+        measured: hm,
+        model_at_measured: model_at,
+        truth_at_measured: truth_at,
+        grid_hz: grid,
+        model: hmod,
+        truth: htrue,
+        summary,
+    })
+}
+
+/// The paper's chirp run on `stage`, its whole-record FRF estimate over 10-1500 Hz, and the
+/// 10-pole, 4-zero model fitted to it.
+fn identify(stage: &StageConfig) -> Result<(FrfEstimate, IdentifiedModel)> {
     let (record, _) = ident::run_chirp(stage, 1, &Chirp::paper())?;
     let settings = LinearSettings {
         poles: Some(10),
@@ -77,41 +107,61 @@ pub fn compute(stage: &StageConfig) -> Result<Fig1bData> {
     )?;
     let model =
         ident::linear_model::fit_estimate(&est, record.sample_rate_hz(), &settings, "chirp")?;
-    let (_, slope, _) = stage.hysteresis_slopes();
-    let truth = nanoservo::analysis::discrete_plant(stage, slope)?;
-    let picks = even_picks(&est.freq_hz, &est.h, MEASURED_POINTS);
-    let fm: Vec<f64> = picks.iter().map(|&i| est.freq_hz[i]).collect();
-    let hm: Vec<C64> = picks.iter().map(|&i| est.h[i]).collect();
-    let model_at: Vec<C64> = fm.iter().map(|&f| model.sampled_response_hz(f)).collect();
-    let truth_at: Vec<C64> = fm
+    Ok((est, model))
+}
+
+/// The true plant's response at `freqs_hz` (Hz).
+fn truth_response(truth: &Discretised, freqs_hz: &[f64]) -> Result<Vec<C64>> {
+    freqs_hz
         .iter()
         .map(|&f| truth.freq_response_hz(f))
         .collect::<Result<_, _>>()
         .map_err(|source| nanoservo::error::Error::Lti {
             context: "Fig. 1B truth".into(),
             source,
-        })?;
-    let grid: Vec<f64> = (0..600)
-        .map(|i| 10.0 * 150f64.powf(i as f64 / 599.0))
-        .collect();
-    let hmod: Vec<C64> = grid.iter().map(|&f| model.sampled_response_hz(f)).collect();
-    let htrue: Vec<C64> = grid
+        })
+}
+
+/// Fig. 1B's numbers: the identified `model`'s errors against the true plant on the grid
+/// (`on_grid`: the model's and the true plant's responses there), its first mode, and the
+/// residuals against the `measured` points of the model and the true plant (`at_measured`:
+/// their responses there).
+fn summarise(
+    model: &IdentifiedModel,
+    measured: &[C64],
+    at_measured: (&[C64], &[C64]),
+    on_grid: (&[C64], &[C64]),
+) -> FrfSummary {
+    let mut rel: Vec<f64> = on_grid
+        .0
         .iter()
-        .map(|&f| truth.freq_response_hz(f))
-        .collect::<Result<_, _>>()
-        .map_err(|source| nanoservo::error::Error::Lti {
-            context: "Fig. 1B truth".into(),
-            source,
-        })?;
-    let rel: Vec<f64> = grid
-        .iter()
-        .zip(&hmod)
-        .zip(&htrue)
-        .map(|((_, m), t)| (m - t).norm() / t.norm())
+        .zip(on_grid.1)
+        .map(|(m, t)| (m - t).norm() / t.norm())
         .collect();
-    let mut sorted = rel.clone();
-    sorted.sort_by(f64::total_cmp);
-    let first_mode_hz = model
+    rel.sort_by(f64::total_cmp);
+    let median_abs = |v: Vec<f64>| {
+        let mut a: Vec<f64> = v.iter().map(|x| x.abs()).collect();
+        a.sort_by(f64::total_cmp);
+        a.get(a.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    let (model_mag, model_phase) = residuals(at_measured.0, measured);
+    let (truth_mag, _) = residuals(at_measured.1, measured);
+    FrfSummary {
+        median_rel_error_vs_truth: rel[rel.len() / 2],
+        max_rel_error_vs_truth: rel[rel.len() - 1],
+        first_mode_hz: first_mode_hz(model),
+        points_shown: measured.len(),
+        poles_zeros: (model.zpk.poles().len(), model.zpk.zeros().len()),
+        median_model_residual_pct: median_abs(model_mag),
+        median_truth_residual_pct: median_abs(truth_mag),
+        max_model_phase_residual_deg: model_phase.iter().fold(0f64, |m, v| m.max(v.abs())),
+    }
+}
+
+/// The model's lowest resonance (Hz): its slowest complex pole not nearly cancelled by a
+/// zero.
+fn first_mode_hz(model: &IdentifiedModel) -> f64 {
+    model
         .zpk
         .poles()
         .iter()
@@ -124,34 +174,7 @@ pub fn compute(stage: &StageConfig) -> Result<Fig1bData> {
                     .any(|z| (z - *p).norm() < 0.15 * p.norm())
         })
         .map(|p| p.norm() / (2.0 * std::f64::consts::PI))
-        .fold(f64::INFINITY, f64::min);
-    let median_abs = |v: Vec<f64>| {
-        let mut a: Vec<f64> = v.iter().map(|x| x.abs()).collect();
-        a.sort_by(f64::total_cmp);
-        a.get(a.len() / 2).copied().unwrap_or(f64::NAN)
-    };
-    let (model_mag, model_phase) = residuals(&model_at, &hm);
-    let (truth_mag, _) = residuals(&truth_at, &hm);
-    let summary = FrfSummary {
-        median_rel_error_vs_truth: sorted[sorted.len() / 2],
-        max_rel_error_vs_truth: sorted[sorted.len() - 1],
-        first_mode_hz,
-        points_shown: fm.len(),
-        poles_zeros: (model.zpk.poles().len(), model.zpk.zeros().len()),
-        median_model_residual_pct: median_abs(model_mag),
-        median_truth_residual_pct: median_abs(truth_mag),
-        max_model_phase_residual_deg: model_phase.iter().fold(0f64, |m, v| m.max(v.abs())),
-    };
-    Ok(Fig1bData {
-        measured_hz: fm,
-        measured: hm,
-        model_at_measured: model_at,
-        truth_at_measured: truth_at,
-        grid_hz: grid,
-        model: hmod,
-        truth: htrue,
-        summary,
-    })
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// About how many measured points the figure shows.
@@ -202,36 +225,28 @@ fn residuals(a: &[C64], b: &[C64]) -> (Vec<f64>, Vec<f64>) {
         .unzip()
 }
 
+/// Colour of the measured points.
+const MEASURED: Rgb = PALETTE[0];
+/// Colour of the identified model.
+const MODEL: Rgb = PALETTE[4];
+/// Colour of the true plant.
+const TRUTH: Rgb = PALETTE[5];
+
 /// The figure: magnitude and phase (measured points over the model and the true plant), and
 /// the residuals model minus measured (and true plant minus measured, the noise floor).
 pub fn figure(d: &Fig1bData) -> Figure {
     let db = |h: &[C64]| -> Vec<f64> { h.iter().map(|z| 20.0 * z.norm().log10()).collect() };
-    let (meas, model, truth) = (palette(0), palette(4), palette(5));
-    let key = vec![
-        Series::key(
-            "measured (chirp, whole-record FRF)",
-            meas,
-            Line::None,
-            Marker::OpenCircle,
-        ),
-        Series::key(
-            "identified model, 10 poles / 4 zeros",
-            model,
-            Line::Solid,
-            Marker::None,
-        ),
-        Series::key(
-            "true plant (linearised at d − α₁)",
-            truth,
-            Line::Dashed,
-            Marker::None,
-        ),
-    ];
     let curves = |y_model: Vec<f64>, y_truth: Vec<f64>, y_meas: Vec<f64>| {
         vec![
-            Series::line("", d.grid_hz.clone(), y_model, model).with_width(4),
-            Series::line("", d.grid_hz.clone(), y_truth, truth).with_line(Line::Dashed),
-            Series::points("", d.measured_hz.clone(), y_meas, meas, Marker::OpenCircle),
+            Series::line("", d.grid_hz.clone(), y_model, MODEL).with_width(4),
+            Series::line("", d.grid_hz.clone(), y_truth, TRUTH).with_line(Line::Dashed),
+            Series::points(
+                "",
+                d.measured_hz.clone(),
+                y_meas,
+                MEASURED,
+                Marker::OpenCircle,
+            ),
         ]
     };
     let mag = Panel {
@@ -258,36 +273,74 @@ pub fn figure(d: &Fig1bData) -> Figure {
     };
     let (mm, mp) = residuals(&d.model_at_measured, &d.measured);
     let (tm, tp) = residuals(&d.truth_at_measured, &d.measured);
-    let resid = |title: &str, unit: &str, y_model: Vec<f64>, y_truth: Vec<f64>| Panel {
+    Figure {
+        title: "Fig. 1B — frequency response of the stage and its identified model".into(),
+        key: key(),
+        panels: vec![
+            mag,
+            phase,
+            residual_panel(
+                d,
+                "(C) magnitude residual vs measured",
+                "|H| error (%)",
+                (mm, tm),
+            ),
+            residual_panel(
+                d,
+                "(D) phase residual vs measured",
+                "phase error (°)",
+                (mp, tp),
+            ),
+        ],
+        columns: 2,
+        height: 1150,
+    }
+}
+
+/// The figure's key: the measured points, the identified model, the true plant.
+fn key() -> Vec<Series> {
+    vec![
+        Series::key(
+            "measured (chirp, whole-record FRF)",
+            MEASURED,
+            Line::None,
+            Marker::OpenCircle,
+        ),
+        Series::key(
+            "identified model, 10 poles / 4 zeros",
+            MODEL,
+            Line::Solid,
+            Marker::None,
+        ),
+        Series::key(
+            "true plant (linearised at d − α₁)",
+            TRUTH,
+            Line::Dashed,
+            Marker::None,
+        ),
+    ]
+}
+
+/// A residual panel at the measured points: `(model, true plant)` minus measured, in `unit`.
+fn residual_panel(
+    d: &Fig1bData,
+    title: &str,
+    unit: &str,
+    (y_model, y_truth): (Vec<f64>, Vec<f64>),
+) -> Panel {
+    Panel {
         title: title.into(),
         x_label: "frequency (Hz)".into(),
         y_label: unit.into(),
         x_log: true,
         zero_line: true,
         series: vec![
-            Series::line("", d.measured_hz.clone(), y_truth, truth).with_line(Line::Dashed),
-            Series::line("", d.measured_hz.clone(), y_model, model)
+            Series::line("", d.measured_hz.clone(), y_truth, TRUTH).with_line(Line::Dashed),
+            Series::line("", d.measured_hz.clone(), y_model, MODEL)
                 .with_width(2)
                 .with_marker(Marker::Circle, 1),
         ],
         legend: Legend::None,
         ..Panel::default()
-    };
-    Figure {
-        title: "Fig. 1B — frequency response of the stage and its identified model".into(),
-        key,
-        panels: vec![
-            mag,
-            phase,
-            resid(
-                "(C) magnitude residual vs measured",
-                "|H| error (%)",
-                mm,
-                tm,
-            ),
-            resid("(D) phase residual vs measured", "phase error (°)", mp, tp),
-        ],
-        columns: 2,
-        height: 1150,
     }
 }
