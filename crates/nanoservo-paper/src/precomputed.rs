@@ -811,6 +811,23 @@ pub fn recheck(
     rel_tol: f64,
 ) -> Result<Vec<String>> {
     let close = |a: f64, b: f64| (a - b).abs() <= rel_tol * b.abs().max(1e-12);
+    let mut diffs = recheck_tuned(p, base, stage, s, &close)?;
+    diffs.extend(recheck_ensembles(p, base, stage, s, &close)?);
+    diffs.extend(recheck_ablations(p, base, stage, &close)?);
+    Ok(diffs)
+}
+
+/// Whether a recomputed figure is close to the recorded one (the second).
+type Close<'a> = &'a dyn Fn(f64, f64) -> bool;
+
+/// [`recheck`] of each tuned and robust-tuned set: its cells on the stage.
+fn recheck_tuned(
+    p: &Precomputed,
+    base: &Params,
+    stage: &StageConfig,
+    s: &RetuneSettings,
+    close: Close<'_>,
+) -> Result<Vec<String>> {
     let mut diffs = Vec::new();
     for (file, name) in [(&p.tuned, "tuned"), (&p.robust, "robust")] {
         for &k in &s.controllers {
@@ -836,6 +853,18 @@ pub fn recheck(
             }
         }
     }
+    Ok(diffs)
+}
+
+/// [`recheck`] of the ensembles: the recorded stages of each summary, drawn and run again.
+fn recheck_ensembles(
+    p: &Precomputed,
+    base: &Params,
+    stage: &StageConfig,
+    s: &RetuneSettings,
+    close: Close<'_>,
+) -> Result<Vec<String>> {
+    let mut diffs = Vec::new();
     let sets = p.sets(base, s)?;
     for r in &p.ensemble.summary {
         let Some(kind) = ControllerKind::from_name(&r.controller) else {
@@ -868,11 +897,22 @@ pub fn recheck(
             }
         }
     }
-    // the ablations under measured sensing, and one variant under ideal sensing (1 MHz)
+    Ok(diffs)
+}
+
+/// [`recheck`] of the ablations: every cell under measured sensing, and one variant under
+/// ideal sensing (1 MHz).
+fn recheck_ablations(
+    p: &Precomputed,
+    base: &Params,
+    stage: &StageConfig,
+    close: Close<'_>,
+) -> Result<Vec<String>> {
     let recorded = p.ablations.cells()?;
     let now = ablations::run_where(base, stage, None, &|a, sensing| {
         sensing == SensingMode::Measured || a.name == RECHECKED_IDEAL_ABLATION
     })?;
+    let mut diffs = Vec::new();
     for c in &now {
         let r = recorded
             .iter()
