@@ -10,6 +10,7 @@ use nanoservo::error::Result;
 use nanoservo::sim::RunSpec;
 use nanoservo::stage::StageConfig;
 use rayon::prelude::*;
+#[cfg(feature = "figures")]
 use std::fmt::Write as _;
 
 /// One variant.
@@ -22,9 +23,9 @@ pub struct Ablation {
     /// What it changes, in one line (the report's explanation).
     pub what: &'static str,
     /// The change (`None`: the controller as in Table 1, whose cells are reused).
-    pub apply: Option<fn(&mut Params)>,
+    pub(crate) apply: Option<fn(&mut Params)>,
     /// Only under measured sensing (it needs the observer).
-    pub measured_only: bool,
+    pub(crate) measured_only: bool,
 }
 
 /// The variants, in the report's order.
@@ -96,21 +97,21 @@ pub const ABLATIONS: [Ablation; 9] = [
 
 /// One ablation cell.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct AblationCell {
+pub(crate) struct AblationCell {
     /// Variant name.
-    pub variant: &'static str,
+    pub(crate) variant: &'static str,
     /// Controller.
-    pub controller: ControllerKind,
+    pub(crate) controller: ControllerKind,
     /// Sensing mode.
-    pub sensing: SensingMode,
+    pub(crate) sensing: SensingMode,
     /// Triangle frequency (Hz).
-    pub freq_hz: f64,
+    pub(crate) freq_hz: f64,
     /// eq. (57) (%), `None` when not applicable or the loop failed.
-    pub rms_pct: Option<f64>,
+    pub(crate) rms_pct: Option<f64>,
     /// eq. (58) (%).
-    pub max_pct: Option<f64>,
+    pub(crate) max_pct: Option<f64>,
     /// `ok`, `not applicable` or why the run failed.
-    pub status: String,
+    pub(crate) status: String,
 }
 
 /// Every variant at Table 1's frequencies in both sensing modes (in parallel), reusing the
@@ -118,7 +119,7 @@ pub struct AblationCell {
 ///
 /// # Errors
 /// A variant cannot be built (a loop that fails is a result, not an error).
-pub fn run(
+pub(crate) fn run(
     params: &Params,
     stage: &StageConfig,
     table: Option<&[Cell]>,
@@ -130,7 +131,7 @@ pub fn run(
 ///
 /// # Errors
 /// As [`run`].
-pub fn run_where(
+pub(crate) fn run_where(
     params: &Params,
     stage: &StageConfig,
     table: Option<&[Cell]>,
@@ -194,7 +195,8 @@ pub fn run_where(
 }
 
 /// `ablations.csv`.
-pub fn csv(cells: &[AblationCell]) -> String {
+#[cfg(feature = "figures")]
+pub(crate) fn csv(cells: &[AblationCell]) -> String {
     let mut s = String::from("sensing,variant,controller,freq_hz,rms_pct,max_pct,status\n");
     let f = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.4}"));
     for c in cells {
@@ -215,7 +217,8 @@ pub fn csv(cells: &[AblationCell]) -> String {
 
 /// The report's table: one row per variant and sensing mode, MAX and RMS at each frequency,
 /// and the variant's one-line explanation under it.
-pub fn markdown(cells: &[AblationCell]) -> String {
+#[cfg(feature = "figures")]
+pub(crate) fn markdown(cells: &[AblationCell]) -> String {
     let mut s = String::from("| variant | sensing |");
     for label in ["MAX", "RMS"] {
         for f in FREQUENCIES_HZ {

@@ -17,7 +17,7 @@
 mod axes;
 mod bitmap_text;
 mod marks;
-pub mod ticks;
+pub(crate) mod ticks;
 
 use axes::{Axis, axis_ticks, clip_polyline, data_range, with_room};
 use bitmap_text::{SVG_EM_DIVISOR, TextBitmap};
@@ -36,10 +36,10 @@ use ticks::Ticks;
 const FONT: &[u8] = include_bytes!("../data/fonts/DejaVuSans.ttf");
 
 /// Width of every figure (px): twice the 830 px of a README column.
-pub const WIDTH: u32 = 1660;
+const WIDTH: u32 = 1660;
 
 /// The smallest text, as a fraction of the figure's height.
-pub const MIN_TEXT_FRACTION: f64 = 0.022;
+const MIN_TEXT_FRACTION: f64 = 0.022;
 
 /// Text sizes (em, px at [`WIDTH`]) before scaling for tall figures.
 const TITLE_EM: f64 = 36.0;
@@ -62,10 +62,10 @@ fn register_font() {
 
 /// A colour.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub struct Rgb(pub u8, pub u8, pub u8);
+pub(crate) struct Rgb(pub u8, pub u8, pub u8);
 
 /// Okabe & Ito's colour-blind-safe palette without its yellow (too light on white).
-pub const PALETTE: [Rgb; 7] = [
+pub(crate) const PALETTE: [Rgb; 7] = [
     Rgb(0, 0, 0),
     Rgb(230, 159, 0),
     Rgb(86, 180, 233),
@@ -76,16 +76,16 @@ pub const PALETTE: [Rgb; 7] = [
 ];
 
 /// Grey for references and guides.
-pub const GREY: Rgb = Rgb(110, 110, 110);
+pub(crate) const GREY: Rgb = Rgb(110, 110, 110);
 
 /// Palette colour `i` (wrapping).
-pub fn palette(i: usize) -> Rgb {
+pub(crate) fn palette(i: usize) -> Rgb {
     PALETTE[i % PALETTE.len()]
 }
 
 /// Colour `i` of `n` ordered ones (viridis from dark blue to green, stopping before its light
 /// yellow end): for series that are a sequence, such as the surfaces `s_1 .. s_9`.
-pub fn sequential(i: usize, n: usize) -> Rgb {
+pub(crate) fn sequential(i: usize, n: usize) -> Rgb {
     // viridis at 0, 0.1, ..., 0.8 of its range
     const STOPS: [(f64, f64, f64); 9] = [
         (68.0, 1.0, 84.0),
@@ -120,7 +120,7 @@ pub fn sequential(i: usize, n: usize) -> Rgb {
 
 /// How a series' points are joined.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Line {
+pub(crate) enum Line {
     /// Solid line.
     #[default]
     Solid,
@@ -134,7 +134,7 @@ pub enum Line {
 
 /// A marker drawn at a series' points.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Marker {
+pub(crate) enum Marker {
     /// None.
     #[default]
     None,
@@ -154,28 +154,28 @@ pub enum Marker {
 
 /// One series.
 #[derive(Clone, Debug, Default)]
-pub struct Series {
+pub(crate) struct Series {
     /// Legend entry (empty: none).
-    pub label: String,
+    pub(crate) label: String,
     /// Abscissae.
-    pub x: Vec<f64>,
+    pub(crate) x: Vec<f64>,
     /// Ordinates.
-    pub y: Vec<f64>,
+    pub(crate) y: Vec<f64>,
     /// Colour.
-    pub color: Rgb,
+    pub(crate) color: Rgb,
     /// Line pattern.
-    pub line: Line,
+    pub(crate) line: Line,
     /// Line width (px; 0: the default).
-    pub width: u32,
+    pub(crate) width: u32,
     /// Marker.
-    pub marker: Marker,
+    pub(crate) marker: Marker,
     /// Marker on every `marker_every`-th point (0 or 1: every point).
-    pub marker_every: usize,
+    pub(crate) marker_every: usize,
 }
 
 impl Series {
     /// A solid line.
-    pub fn line(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, color: Rgb) -> Self {
+    pub(crate) fn line(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, color: Rgb) -> Self {
         Self {
             label: label.into(),
             x,
@@ -186,7 +186,7 @@ impl Series {
     }
 
     /// Markers only.
-    pub fn points(
+    pub(crate) fn points(
         label: impl Into<String>,
         x: Vec<f64>,
         y: Vec<f64>,
@@ -201,26 +201,26 @@ impl Series {
     }
 
     /// With line pattern `line`.
-    pub fn with_line(mut self, line: Line) -> Self {
+    pub(crate) fn with_line(mut self, line: Line) -> Self {
         self.line = line;
         self
     }
 
     /// With line width `px`.
-    pub fn with_width(mut self, px: u32) -> Self {
+    pub(crate) fn with_width(mut self, px: u32) -> Self {
         self.width = px;
         self
     }
 
     /// With `marker` on every `every`-th point.
-    pub fn with_marker(mut self, marker: Marker, every: usize) -> Self {
+    pub(crate) fn with_marker(mut self, marker: Marker, every: usize) -> Self {
         self.marker = marker;
         self.marker_every = every;
         self
     }
 
     /// Only the look (for a figure's key): label, colour, line, marker.
-    pub fn key(label: impl Into<String>, color: Rgb, line: Line, marker: Marker) -> Self {
+    pub(crate) fn key(label: impl Into<String>, color: Rgb, line: Line, marker: Marker) -> Self {
         Self {
             label: label.into(),
             color,
@@ -233,20 +233,21 @@ impl Series {
 
 /// A vertical marker line.
 #[derive(Clone, Debug, Default)]
-pub struct VLine {
+pub(crate) struct VLine {
     /// Abscissa.
-    pub x: f64,
+    pub(crate) x: f64,
     /// Legend entry.
-    pub label: String,
+    pub(crate) label: String,
     /// Colour.
-    pub color: Rgb,
+    pub(crate) color: Rgb,
     /// Pattern.
-    pub line: Line,
+    pub(crate) line: Line,
 }
 
-/// Where a panel's legend goes.
+/// Where a panel's legend goes (every corner, though today's figures use the upper ones).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Legend {
+#[allow(dead_code)]
+pub(crate) enum Legend {
     /// No legend (the figure's key, or none).
     None,
     /// Inside, upper right (room is made above the data).
@@ -262,44 +263,44 @@ pub enum Legend {
 
 /// One set of axes.
 #[derive(Clone, Debug, Default)]
-pub struct Panel {
+pub(crate) struct Panel {
     /// Panel title.
-    pub title: String,
+    pub(crate) title: String,
     /// x-axis label (with unit).
-    pub x_label: String,
+    pub(crate) x_label: String,
     /// y-axis label (with unit).
-    pub y_label: String,
+    pub(crate) y_label: String,
     /// Logarithmic x axis.
-    pub x_log: bool,
+    pub(crate) x_log: bool,
     /// Logarithmic y axis.
-    pub y_log: bool,
+    pub(crate) y_log: bool,
     /// Series, drawn in order (later on top).
-    pub series: Vec<Series>,
+    pub(crate) series: Vec<Series>,
     /// Vertical markers.
-    pub vlines: Vec<VLine>,
+    pub(crate) vlines: Vec<VLine>,
     /// A thin horizontal line at `y = 0`.
-    pub zero_line: bool,
+    pub(crate) zero_line: bool,
     /// Legend of the labelled series and markers.
-    pub legend: Legend,
+    pub(crate) legend: Legend,
     /// Fixed x range (default: the data's).
-    pub x_range: Option<(f64, f64)>,
+    pub(crate) x_range: Option<(f64, f64)>,
     /// Fixed y range (default: the data's, with room for the legend).
-    pub y_range: Option<(f64, f64)>,
+    pub(crate) y_range: Option<(f64, f64)>,
 }
 
 /// A titled grid of panels.
 #[derive(Clone, Debug, Default)]
-pub struct Figure {
+pub(crate) struct Figure {
     /// Title over the grid.
-    pub title: String,
+    pub(crate) title: String,
     /// A key shared by every panel, drawn under the title (entries from [`Series::key`]).
-    pub key: Vec<Series>,
+    pub(crate) key: Vec<Series>,
     /// Panels, row-major.
-    pub panels: Vec<Panel>,
+    pub(crate) panels: Vec<Panel>,
     /// Grid columns.
-    pub columns: usize,
+    pub(crate) columns: usize,
     /// Height (px); the width is [`WIDTH`].
-    pub height: u32,
+    pub(crate) height: u32,
 }
 
 /// Text sizes (em px) of one figure.
@@ -330,12 +331,13 @@ fn font(em: f64) -> FontDesc<'static> {
 
 impl Figure {
     /// Size in pixels.
-    pub fn size(&self) -> (u32, u32) {
+    pub(crate) fn size(&self) -> (u32, u32) {
         (WIDTH, self.height)
     }
 
     /// The smallest text of this figure (em px) over its height.
-    pub fn smallest_text_fraction(&self) -> f64 {
+    #[cfg(test)]
+    fn smallest_text_fraction(&self) -> f64 {
         Style::for_height(self.height).tick / f64::from(self.height)
     }
 
@@ -343,7 +345,7 @@ impl Figure {
     ///
     /// # Errors
     /// A file cannot be written.
-    pub fn save(&self, stem: &Path) -> Result<()> {
+    pub(crate) fn save(&self, stem: &Path) -> Result<()> {
         register_font();
         let png = stem.with_extension("png");
         let svg = stem.with_extension("svg");
@@ -691,12 +693,7 @@ where
     } else {
         let (d, g) = dashes(line);
         chart
-            .draw_series(std::iter::once(DashedPathElement::new(
-                pts.into_iter(),
-                d,
-                g,
-                st,
-            )))
+            .draw_series(std::iter::once(DashedPathElement::new(pts, d, g, st)))
             .map_err(err_text)
     }
 }

@@ -17,37 +17,37 @@ use nanoservo::stage::StageConfig;
 
 /// Closed-loop poles below this frequency are the controller's concern (the stage's higher
 /// modes, 4.5 kHz and up, keep their own light damping whatever the loop does).
-pub const BAND_HZ: f64 = 2000.0;
+const BAND_HZ: f64 = 2000.0;
 
 /// The numbers of the PPF+I paragraph.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct PpfiLimit {
+pub(crate) struct PpfiLimit {
     /// Triangle frequency of the cell used (Hz).
-    pub freq_hz: f64,
+    pub(crate) freq_hz: f64,
     /// The paper's RMS there (%).
-    pub paper_rms_pct: f64,
+    pub(crate) paper_rms_pct: f64,
     /// The `K_v` that ramp lag needs (1/s).
-    pub kv_needed_per_s: f64,
+    pub(crate) kv_needed_per_s: f64,
     /// The plant static gain that gives it with the printed gains (sensor V per command V).
-    pub g_needed: f64,
+    pub(crate) g_needed: f64,
     /// Static limit of the positive feedback, `1 / C_PPF(0)`.
-    pub g_limit: f64,
+    pub(crate) g_limit: f64,
     /// Frequency (Hz) and damping of the least damped closed-loop pair below [`BAND_HZ`] at
     /// `g_needed`.
-    pub pair_at_needed: (f64, f64),
+    pub(crate) pair_at_needed: (f64, f64),
     /// The static gain where that least damping is largest (the printed PPF's best).
-    pub g_best: f64,
+    pub(crate) g_best: f64,
     /// `K_v` there (1/s).
-    pub kv_best_per_s: f64,
+    pub(crate) kv_best_per_s: f64,
     /// The damping there.
-    pub damping_best: f64,
+    pub(crate) damping_best: f64,
     /// The static gain the paper's PID RMS at the same frequency asks for, with the printed
     /// `k_i` (its ramp lag is `200 f / (k_i G)` percent).
-    pub g_pid_needed: f64,
+    pub(crate) g_pid_needed: f64,
     /// The reference stage's static gain at the nominal hysteresis slope.
-    pub g_stage: f64,
+    pub(crate) g_stage: f64,
     /// `K_v` of the printed PPF+I on it (1/s).
-    pub kv_stage_per_s: f64,
+    pub(crate) kv_stage_per_s: f64,
 }
 
 /// `K_v` of the printed PPF+I on a plant of static gain `g` (`None` beyond the static limit).
@@ -101,7 +101,7 @@ fn least_damped(params: &Params, stage: &StageConfig, g: f64) -> Result<(f64, f6
 /// # Errors
 /// The paper prints no PPF+I cell at `freq_hz`, the printed gains need a static gain beyond
 /// the positive feedback's limit, or a closed loop cannot be formed.
-pub fn compute(params: &Params, stage: &StageConfig, freq_hz: f64) -> Result<PpfiLimit> {
+pub(crate) fn compute(params: &Params, stage: &StageConfig, freq_hz: f64) -> Result<PpfiLimit> {
     let (paper_rms_pct, _) = paper_cell(ControllerKind::Ppfi, freq_hz)
         .ok_or_else(|| Error::NoSolution(format!("no PPF+I cell at {freq_hz} Hz")))?;
     let kv_needed = 200.0 * freq_hz / paper_rms_pct;

@@ -40,7 +40,7 @@ use std::path::{Path, PathBuf};
 pub const RESULTS_VERSION: u32 = 2;
 
 /// The shipped files, embedded.
-pub const SHIPPED: [(&str, &str); 4] = [
+const SHIPPED: [(&str, &str); 4] = [
     ("tuned.toml", include_str!("../data/tuned/tuned.toml")),
     ("robust.toml", include_str!("../data/tuned/robust.toml")),
     ("ensemble.toml", include_str!("../data/tuned/ensemble.toml")),
@@ -55,7 +55,7 @@ pub const SHIPPED: [(&str, &str); 4] = [
 pub const SOURCE_TREE_DIR: &str = "crates/nanoservo-paper/data/tuned";
 
 /// Stage indices of each ensemble whose outcomes are recorded, for the tests' re-runs.
-pub const SPOT_STAGES: usize = 2;
+const SPOT_STAGES: usize = 2;
 
 /// What `--retune` computes (the protocol's values by default; the tests use small ones).
 #[derive(Clone, Debug, PartialEq)]
@@ -100,7 +100,7 @@ impl Default for RetuneSettings {
 }
 
 /// Each controller's parameters in one set.
-pub type ParameterSet = Vec<(ControllerKind, Params)>;
+pub(crate) type ParameterSet = Vec<(ControllerKind, Params)>;
 
 /// Which parameter set.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -214,7 +214,7 @@ pub struct EnsembleRecord {
     pub rms_pct_median: Option<f64>,
     /// 95th percentile of RMS (%).
     pub rms_pct_p95: Option<f64>,
-    /// The first [`SPOT_STAGES`] stages' outcomes.
+    /// The first `SPOT_STAGES` (2) stages' outcomes, which the tests re-run.
     pub spot: Vec<SpotRecord>,
 }
 
@@ -295,7 +295,7 @@ impl AblationFile {
     ///
     /// # Errors
     /// A variant or sensing mode this code does not know (a stale file).
-    pub fn cells(&self) -> Result<Vec<AblationCell>> {
+    pub(crate) fn cells(&self) -> Result<Vec<AblationCell>> {
         self.cell
             .iter()
             .map(|r| {
@@ -448,7 +448,7 @@ fn stale_error(what: &str, why: &str) -> Error {
 
 impl TunedFile {
     /// The set of `kind`.
-    pub fn set_of(&self, kind: ControllerKind) -> Option<&TunedSet> {
+    pub(crate) fn set_of(&self, kind: ControllerKind) -> Option<&TunedSet> {
         self.set.iter().find(|s| s.controller == kind.name())
     }
 
@@ -456,7 +456,7 @@ impl TunedFile {
     ///
     /// # Errors
     /// The file has no set for `kind` or lacks one of its knobs (it is stale).
-    pub fn params_of(&self, kind: ControllerKind, base: &Params) -> Result<Params> {
+    pub(crate) fn params_of(&self, kind: ControllerKind, base: &Params) -> Result<Params> {
         let set = self
             .set_of(kind)
             .ok_or_else(|| stale_error("a tuned file", &format!("no set for {}", kind.name())))?;
@@ -500,7 +500,7 @@ impl Precomputed {
     ///
     /// # Errors
     /// A tuned file without a set or knob (stale).
-    pub fn sets(
+    pub(crate) fn sets(
         &self,
         base: &Params,
         settings: &RetuneSettings,
@@ -787,7 +787,7 @@ pub fn regenerate(
 ///
 /// # Errors
 /// A variant cannot be built.
-pub fn ablation_file(base: &Params, stage: &StageConfig) -> Result<AblationFile> {
+fn ablation_file(base: &Params, stage: &StageConfig) -> Result<AblationFile> {
     Ok(AblationFile {
         written_by: WRITTEN_BY.into(),
         nanoservo_version: env!("CARGO_PKG_VERSION").into(),
@@ -933,4 +933,4 @@ fn recheck_ablations(
 }
 
 /// The ideal-sensing ablation the tests re-run (each costs about a second at 1 MHz).
-pub const RECHECKED_IDEAL_ABLATION: &str = "phi2-zero";
+const RECHECKED_IDEAL_ABLATION: &str = "phi2-zero";

@@ -1,6 +1,6 @@
 //! The paper's evaluation protocol, in one place: what section 5 runs, and nanoservo's
-//! choices where it is silent. Everything in [`crate::paper`] reads these; nothing below it
-//! does (the library's lower layers take frequencies and budgets as arguments).
+//! choices where it is silent. The rest of this crate reads these; the library below it does
+//! not (its layers take frequencies and budgets as arguments).
 //!
 //! The triangle's amplitude and the metrics window are parameters (`[reference]` of
 //! `data/default_parameters.toml`), since a user may change them.

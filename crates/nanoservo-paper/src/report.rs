@@ -21,77 +21,78 @@ use std::path::PathBuf;
 
 /// One run of the printed order-10 law under measured sensing.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Order10Run {
+pub(crate) struct Order10Run {
     /// Triangle frequency (Hz).
-    pub freq_hz: f64,
+    pub(crate) freq_hz: f64,
     /// First-mode shift of the plant (%).
-    pub mode1_shift_pct: f64,
+    pub(crate) mode1_shift_pct: f64,
     /// eq. (57) (%), `None` if the run failed.
-    pub rms_pct: Option<f64>,
+    pub(crate) rms_pct: Option<f64>,
     /// eq. (58) (%).
-    pub max_pct: Option<f64>,
+    pub(crate) max_pct: Option<f64>,
     /// Why it failed.
-    pub failure: Option<String>,
+    pub(crate) failure: Option<String>,
 }
 
-/// Everything the report quotes.
+/// What [`reproduce::run`](super::reproduce::run) wrote ([`Outputs::files`]), and everything
+/// the report quotes.
 #[derive(Debug, Default)]
 pub struct Outputs {
-    /// Files written.
+    /// Files written, in a fixed order.
     pub files: Vec<PathBuf>,
     /// Table 1, measured sensing.
-    pub table_measured: Vec<Cell>,
+    pub(crate) table_measured: Vec<Cell>,
     /// Table 1, ideal sensing.
-    pub table_ideal: Vec<Cell>,
+    pub(crate) table_ideal: Vec<Cell>,
     /// Fig. 1B numbers.
-    pub frf: Option<FrfSummary>,
+    pub(crate) frf: Option<FrfSummary>,
     /// Each controller tuned on the stage: its cells (measured sensing, computed here).
-    pub tuned_cells: Vec<Cell>,
+    pub(crate) tuned_cells: Vec<Cell>,
     /// Each controller robust-tuned: its cells on the stage (computed here).
-    pub robust_cells: Vec<Cell>,
+    pub(crate) robust_cells: Vec<Cell>,
     /// Fig. 4 numbers.
-    pub reaching: Option<ReachingSummary>,
+    pub(crate) reaching: Option<ReachingSummary>,
     /// Fig. 5: per surface `s_1 ..`, time of its peak after the first turn-around (µs).
-    pub surface_peaks_us: Vec<f64>,
+    pub(crate) surface_peaks_us: Vec<f64>,
     /// Fig. 7 numbers.
-    pub robustness: Vec<RobustnessPoint>,
+    pub(crate) robustness: Vec<RobustnessPoint>,
     /// Fig. 7 over ensembles.
-    pub ensemble_points: Vec<EnsemblePoint>,
+    pub(crate) ensemble_points: Vec<EnsemblePoint>,
     /// The ablations.
-    pub ablations: Vec<AblationCell>,
+    pub(crate) ablations: Vec<AblationCell>,
     /// The sampled-loop analysis, `(law, report)`.
-    pub sampled: Vec<(&'static str, SampledLawReport)>,
+    pub(crate) sampled: Vec<(&'static str, SampledLawReport)>,
     /// The printed order-10 law under measured sensing.
-    pub order10: Vec<Order10Run>,
+    pub(crate) order10: Vec<Order10Run>,
     /// `1/B(s)` sections of the measured and ideal designs.
-    pub inverse_b_sections: (usize, usize),
+    pub(crate) inverse_b_sections: (usize, usize),
     /// The slowest pole of the `D^-μ1` operator's sections: `(|z|, Hz)`.
-    pub oustaloup_slowest_pole: Option<(f64, f64)>,
+    pub(crate) oustaloup_slowest_pole: Option<(f64, f64)>,
     /// The chain-of-integrators stand-in: `(delay samples, spectral radius)` at the stage's
     /// rate.
-    pub stand_in: Vec<(usize, f64)>,
+    pub(crate) stand_in: Vec<(usize, f64)>,
     /// Why shipped results are stale (empty: current).
-    pub stale: Vec<String>,
+    pub(crate) stale: Vec<String>,
     /// Where `--retune` wrote the recomputed results.
-    pub retuned_into: Option<PathBuf>,
+    pub(crate) retuned_into: Option<PathBuf>,
     /// The loop figure's numbers (linear controllers).
-    pub loops: Vec<LoopSummary>,
+    pub(crate) loops: Vec<LoopSummary>,
     /// The PPF+I paragraph's numbers.
-    pub ppfi_limit: Option<PpfiLimit>,
+    pub(crate) ppfi_limit: Option<PpfiLimit>,
     /// Section 4 numbers.
-    pub stability: Option<StabilityReport>,
+    pub(crate) stability: Option<StabilityReport>,
     /// The learned feedforward (beyond the paper).
-    pub learning: Option<LearningData>,
+    pub(crate) learning: Option<LearningData>,
     /// Wall seconds per step (the steps run concurrently).
-    pub timings: Vec<(String, f64)>,
+    pub(crate) timings: Vec<(String, f64)>,
     /// Wall seconds from the start to the report.
-    pub wall_s: f64,
+    pub(crate) wall_s: f64,
     /// The loop's sample rate under measured sensing (Hz).
-    pub loop_rate_hz: f64,
+    pub(crate) loop_rate_hz: f64,
 }
 
 /// The title of the robust-tuned table.
-pub fn robust_title(pre: &Precomputed) -> String {
+pub(crate) fn robust_title(pre: &Precomputed) -> String {
     let r = pre.robust.robust.as_ref();
     format!(
         "Table 1, measured sensing, every controller robust-tuned (the 95th percentile over {} \
@@ -290,14 +291,14 @@ fn order10_text(runs: &[Order10Run]) -> String {
 }
 
 /// The report's template.
-pub const TEMPLATE: &str = include_str!("../data/report_template.md");
+const TEMPLATE: &str = include_str!("../data/report_template.md");
 
 /// `template` with every `{{key}}` replaced by its value.
 ///
 /// # Panics
 /// A placeholder without a value, or a value without its placeholder: a mismatch between the
 /// template and this file, which the tests catch.
-pub fn fill(template: &str, values: &[(&str, String)]) -> String {
+fn fill(template: &str, values: &[(&str, String)]) -> String {
     let mut s = template.to_string();
     for (key, value) in values {
         let tag = format!("{{{{{key}}}}}");
@@ -399,7 +400,12 @@ fn ratio_range(cells: &[Cell], kind: ControllerKind) -> String {
 }
 
 /// The report for `o`, with the shipped (or recomputed) results `pre`.
-pub fn render(params: &Params, stage: &StageConfig, o: &Outputs, pre: &Precomputed) -> String {
+pub(crate) fn render(
+    params: &Params,
+    stage: &StageConfig,
+    o: &Outputs,
+    pre: &Precomputed,
+) -> String {
     let (comp, one) = printed_pair(&o.sampled);
     let mut v = provenance_values(o, pre);
     v.extend(comparison_values(o, pre));
@@ -908,7 +914,7 @@ fn stability(r: Option<&StabilityReport>) -> String {
 
 /// The choices made where the paper is silent, with their reasons, every value read from
 /// the parameters and the stage (so the section cannot disagree with what ran).
-pub fn choices(
+fn choices(
     params: &Params,
     stage: &StageConfig,
     compensated: Option<&SampledLawReport>,

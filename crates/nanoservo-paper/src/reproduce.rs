@@ -17,7 +17,7 @@ use super::precomputed::{self, Precomputed, RetuneSettings, SetKind};
 use super::protocol::{
     FREQUENCIES_HZ, INCREMENTS_PCT, INCREMENTS_SIGNED_PCT, LEARN_ITERATIONS, SEED, SHOWCASE_FREQ_HZ,
 };
-use super::report::{self, Order10Run, Outputs};
+use super::report::{self, Order10Run};
 use super::table1::{self, Cell};
 use nanoservo::analysis::{self, SampledLawReport, StabilityReport};
 use nanoservo::control::{ControllerKind, LoopBuilder, Params, SensingMode, Setup, smc};
@@ -31,6 +31,8 @@ use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+pub use super::report::Outputs;
 
 /// Progress reporting: a bar on a terminal, a plain log otherwise. Steps run concurrently,
 /// so the calls come from several threads.
@@ -49,8 +51,8 @@ fn write(path: &Path, text: &str) -> Result<PathBuf> {
 }
 
 /// The steps of [`run`], in the order the report lists them.
-pub const STEP_NAMES: [&str; 15] = [
-    RESULTS_STEP,
+const STEP_NAMES: [&str; 15] = [
+    "Shipped results (tunings, ensembles, ablations)",
     "Table 1, measured sensing",
     "Table 1, ideal sensing",
     "The tuned sets on the stage",
@@ -67,9 +69,6 @@ pub const STEP_NAMES: [&str; 15] = [
     "Report",
 ];
 
-/// The first step's name: reading the shipped results, or recomputing them.
-pub const RESULTS_STEP: &str = "Shipped results (tunings, ensembles, ablations)";
-
 /// Steps of [`run`], for a progress bar.
 pub const STEPS: usize = STEP_NAMES.len();
 
@@ -84,6 +83,7 @@ pub struct ReproduceOptions {
 /// The steps of [`run`], each an index into [`STEP_NAMES`].
 #[derive(Clone, Copy, Debug)]
 enum Step {
+    /// Reading the shipped results, or recomputing them.
     Results,
     Measured,
     Ideal,
@@ -198,7 +198,7 @@ fn score_sets(params: &Params, stage: &StageConfig, pre: &Precomputed) -> Result
 ///
 /// # Errors
 /// An output that cannot be written, a shipped file that does not parse, or any step's
-/// failure (the first in [`STEP_NAMES`] order).
+/// failure (the first in the order the report lists the steps).
 pub fn run(
     params: &Params,
     stage: &StageConfig,
@@ -637,7 +637,7 @@ fn inverse_b_sections(params: &Params, stage: &StageConfig) -> Result<(usize, us
 }
 
 /// `table1.csv`: one row per cell and table, ours beside the paper's.
-pub fn table_csv(tables: &[(&str, &[Cell])]) -> String {
+fn table_csv(tables: &[(&str, &[Cell])]) -> String {
     let mut s = String::from(
         "sensing,controller,freq_hz,rms_pct,max_pct,paper_rms_pct,paper_max_pct,order\n",
     );
@@ -660,7 +660,7 @@ pub fn table_csv(tables: &[(&str, &[Cell])]) -> String {
 }
 
 /// `ensemble.csv`: the shipped ensembles' summaries.
-pub fn ensemble_csv(pre: &Precomputed) -> String {
+fn ensemble_csv(pre: &Precomputed) -> String {
     let mut s = String::from(
         "set,controller,spread_pct,freq_hz,samples,fraction_stable,max_pct_median,max_pct_p95,rms_pct_median,rms_pct_p95\n",
     );

@@ -154,7 +154,12 @@ pub fn title(sensing: SensingMode) -> String {
 
 /// Table 1 cells of a tuned `kind` from its `(freq_hz, rms_pct, max_pct)` on the stage, the
 /// paper's figures beside them (from `reference`, the paper-gain table).
-pub fn cells_of(kind: ControllerKind, scored: &[(f64, f64, f64)], reference: &[Cell]) -> Vec<Cell> {
+#[cfg(feature = "figures")]
+pub(crate) fn cells_of(
+    kind: ControllerKind,
+    scored: &[(f64, f64, f64)],
+    reference: &[Cell],
+) -> Vec<Cell> {
     scored
         .iter()
         .map(|&(f, rms, max)| {
@@ -177,7 +182,8 @@ pub fn cells_of(kind: ControllerKind, scored: &[(f64, f64, f64)], reference: &[C
 }
 
 /// The title of the auto-tuned table.
-pub fn tuned_title(budget: usize) -> String {
+#[cfg(feature = "figures")]
+pub(crate) fn tuned_title(budget: usize) -> String {
     format!(
         "Table 1, measured sensing, every controller auto-tuned (`nanoservo tune`, objective MAX \
          over 25, 50, 100 Hz, {budget} evaluations, from the paper's parameters)"

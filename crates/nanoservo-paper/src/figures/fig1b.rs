@@ -11,45 +11,45 @@ use nanoservo::stage::StageConfig;
 
 /// Numbers behind Fig. 1B.
 #[derive(Clone, Debug, serde::Serialize)]
-pub struct FrfSummary {
+pub(crate) struct FrfSummary {
     /// Median relative error of the identified model against the true plant, 10-1500 Hz.
-    pub median_rel_error_vs_truth: f64,
+    pub(crate) median_rel_error_vs_truth: f64,
     /// Largest relative error against the true plant, 10-1500 Hz.
-    pub max_rel_error_vs_truth: f64,
+    pub(crate) max_rel_error_vs_truth: f64,
     /// First resonance of the identified model (Hz).
-    pub first_mode_hz: f64,
+    pub(crate) first_mode_hz: f64,
     /// Measured points shown.
-    pub points_shown: usize,
+    pub(crate) points_shown: usize,
     /// Poles and zeros of the model.
-    pub poles_zeros: (usize, usize),
+    pub(crate) poles_zeros: (usize, usize),
     /// Median of `| |model| / |measured| - 1 |` over the points shown (%).
-    pub median_model_residual_pct: f64,
+    pub(crate) median_model_residual_pct: f64,
     /// The same for the true plant: the measurement's own scatter (%).
-    pub median_truth_residual_pct: f64,
+    pub(crate) median_truth_residual_pct: f64,
     /// Largest phase residual of the model against the points shown (deg).
-    pub max_model_phase_residual_deg: f64,
+    pub(crate) max_model_phase_residual_deg: f64,
 }
 
 /// What Fig. 1B plots.
 #[derive(Clone, Debug)]
-pub struct Fig1bData {
+pub(crate) struct Fig1bData {
     /// Frequencies of the measured points shown (Hz): bins of the estimate picked evenly
     /// along the magnitude curve as drawn, so the resonance keeps its points.
-    pub measured_hz: Vec<f64>,
+    measured_hz: Vec<f64>,
     /// The measured FRF there.
-    pub measured: Vec<C64>,
+    measured: Vec<C64>,
     /// The identified model's sampled response at the measured points.
-    pub model_at_measured: Vec<C64>,
+    model_at_measured: Vec<C64>,
     /// The true plant's at the measured points.
-    pub truth_at_measured: Vec<C64>,
+    truth_at_measured: Vec<C64>,
     /// Frequencies of the model and truth curves (Hz).
-    pub grid_hz: Vec<f64>,
+    grid_hz: Vec<f64>,
     /// The identified model's sampled response on the grid.
-    pub model: Vec<C64>,
+    model: Vec<C64>,
     /// The true plant's on the grid.
-    pub truth: Vec<C64>,
+    truth: Vec<C64>,
     /// The numbers.
-    pub summary: FrfSummary,
+    pub(crate) summary: FrfSummary,
 }
 
 /// The "measured" FRF of the stage (the paper's chirp experiment on the virtual stage,
@@ -58,7 +58,7 @@ pub struct Fig1bData {
 ///
 /// # Errors
 /// The experiment, the estimate or the fit fails.
-pub fn compute(stage: &StageConfig) -> Result<Fig1bData> {
+pub(crate) fn compute(stage: &StageConfig) -> Result<Fig1bData> {
     let (est, model) = identify(stage)?;
     let (_, slope, _) = stage.hysteresis_slopes();
     let truth = nanoservo::analysis::discrete_plant(stage, slope)?;
@@ -234,7 +234,7 @@ const TRUTH: Rgb = PALETTE[5];
 
 /// The figure: magnitude and phase (measured points over the model and the true plant), and
 /// the residuals model minus measured (and true plant minus measured, the noise floor).
-pub fn figure(d: &Fig1bData) -> Figure {
+pub(crate) fn figure(d: &Fig1bData) -> Figure {
     let db = |h: &[C64]| -> Vec<f64> { h.iter().map(|z| 20.0 * z.norm().log10()).collect() };
     let curves = |y_model: Vec<f64>, y_truth: Vec<f64>, y_meas: Vec<f64>| {
         vec![

@@ -9,7 +9,7 @@ use nanoservo_core::smc::reaching::ReachingKind;
 use nanoservo_core::smc::stability;
 
 /// Integration step of the laws (s): explicit Euler at 1 µs.
-pub const DT_S: f64 = 1e-6;
+const DT_S: f64 = 1e-6;
 /// Length of the runs (s).
 const T_END_S: f64 = 0.12;
 /// Initial value of `s`.
@@ -31,47 +31,47 @@ const LAWS: [(ReachingKind, &str); 5] = [
 ];
 
 /// Index in [`ReachingSummary::settle_s`] of the proposed law as it runs (time domain).
-pub const PROPOSED: usize = 0;
+pub(crate) const PROPOSED: usize = 0;
 /// Index of the proposed law as the proof reads it.
-pub const AS_PROVED: usize = 4;
+pub(crate) const AS_PROVED: usize = 4;
 /// The first this many laws are the four of the paper's Fig. 4.
-pub const PAPER_LAWS: usize = 4;
+pub(crate) const PAPER_LAWS: usize = 4;
 
 /// Numbers behind Fig. 4.
 #[derive(Clone, Debug, serde::Serialize)]
-pub struct ReachingSummary {
+pub(crate) struct ReachingSummary {
     /// Initial value of `s`.
-    pub s0: f64,
+    pub(crate) s0: f64,
     /// Time for `|s|` to fall below `1e-6 |s0|` per law (`None`: not within the run).
-    pub settle_s: Vec<(String, Option<f64>)>,
+    pub(crate) settle_s: Vec<(String, Option<f64>)>,
     /// `|s|` at the end of the run, per law.
-    pub final_abs_s: Vec<f64>,
+    pub(crate) final_abs_s: Vec<f64>,
     /// Length of the run (s).
-    pub t_end_s: f64,
+    pub(crate) t_end_s: f64,
     /// Integration step (s).
-    pub dt_s: f64,
+    pub(crate) dt_s: f64,
     /// Bound (56) (s).
-    pub bound_56_s: f64,
+    pub(crate) bound_56_s: f64,
     /// Lemma 3 bound for the integer-order fixed-time laws (s).
-    pub bound_lemma3_s: f64,
+    pub(crate) bound_lemma3_s: f64,
 }
 
 /// What Fig. 4 plots: per law, `(t in ms, |s|)` every 50 µs.
 #[derive(Clone, Debug)]
-pub struct Fig4Data {
+pub(crate) struct Fig4Data {
     /// `(label, t_ms, |s|)` per law.
-    pub trajectories: Vec<(String, Vec<f64>, Vec<f64>)>,
+    trajectories: Vec<(String, Vec<f64>, Vec<f64>)>,
     /// The printed law's parameters.
-    pub printed: nanoservo::control::fotsmc::ProposedConfig,
+    printed: nanoservo::control::fotsmc::ProposedConfig,
     /// The numbers.
-    pub summary: ReachingSummary,
+    pub(crate) summary: ReachingSummary,
 }
 
 /// Integrate each law from `S0`.
 ///
 /// # Errors
 /// The printed reaching-law parameters are refused.
-pub fn compute(params: &Params) -> Result<Fig4Data> {
+pub(crate) fn compute(params: &Params) -> Result<Fig4Data> {
     let rp = fotsmc::reaching_params(params)?;
     let mut trajectories = Vec::new();
     let mut settle = Vec::new();
@@ -127,7 +127,7 @@ const LOOKS: [(usize, Line, u32); 5] = [
 ];
 
 /// The figure: `|s|` against time on a log scale, the bounds as vertical lines.
-pub fn figure(d: &Fig4Data) -> Figure {
+pub(crate) fn figure(d: &Fig4Data) -> Figure {
     let s0 = d.summary.s0;
     let threshold = 1e-6 * s0;
     let mut panel = Panel {

@@ -10,22 +10,22 @@ use nanoservo::stage::StageConfig;
 
 /// What Fig. 5 plots.
 #[derive(Clone, Debug)]
-pub struct Fig5Data {
+pub(crate) struct Fig5Data {
     /// Triangle frequency (Hz).
-    pub freq_hz: f64,
+    freq_hz: f64,
     /// Sample period of the run (s).
-    pub dt_s: f64,
+    dt_s: f64,
     /// Start of the window (s).
-    pub t0_s: f64,
+    t0_s: f64,
     /// Sample times in the window (s).
-    pub times_s: Vec<f64>,
+    times_s: Vec<f64>,
     /// `s_0 .. s_{n-1}` (m) at those times.
-    pub surfaces_m: Vec<Vec<f64>>,
+    surfaces_m: Vec<Vec<f64>>,
     /// Index (into `times_s`) of the first turn-around of the reference in the window.
-    pub corner: usize,
+    corner: usize,
     /// Per surface `s_1 .. s_{n-1}`: time of its largest excursion after that turn-around
     /// (µs): the surfaces answer one after another, the last first.
-    pub peak_after_turn_us: Vec<f64>,
+    pub(crate) peak_after_turn_us: Vec<f64>,
 }
 
 /// Samples after the turn-around in the zoom (600 µs at the ideal loop's 1 MHz).
@@ -35,7 +35,7 @@ const ZOOM_SAMPLES: usize = 600;
 ///
 /// # Errors
 /// The controller cannot be built or its run diverges.
-pub fn compute(params: &Params, stage: &StageConfig, freq_hz: f64) -> Result<Fig5Data> {
+pub(crate) fn compute(params: &Params, stage: &StageConfig, freq_hz: f64) -> Result<Fig5Data> {
     let lp = LoopBuilder::new(ControllerKind::Fotsmc, params, stage)
         .sensing(SensingMode::Ideal)
         .build()?;
@@ -93,7 +93,7 @@ fn surface_name(j: usize) -> String {
 
 /// The figure: (A) the surfaces over two periods, a zoom on the first turn-around, (B) the
 /// phase plane of the last surface.
-pub fn figure(d: &Fig5Data) -> Figure {
+pub(crate) fn figure(d: &Fig5Data) -> Figure {
     let n = d.surfaces_m.len();
     let (times, surf, dt, t0) = (&d.times_s, &d.surfaces_m, d.dt_s, d.t0_s);
     let last = surface_name(n.saturating_sub(1));

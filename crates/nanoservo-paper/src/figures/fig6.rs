@@ -12,16 +12,16 @@ use nanoservo::stage::StageConfig;
 
 /// What Fig. 6 plots: per frequency, each controller's recorded run.
 #[derive(Clone, Debug)]
-pub struct Fig6Data {
+pub(crate) struct Fig6Data {
     /// `(freq_hz, runs)`.
-    pub rows: Vec<(f64, Vec<(ControllerKind, RunOutcome)>)>,
+    rows: Vec<(f64, Vec<(ControllerKind, RunOutcome)>)>,
 }
 
 /// Recorded runs of the paper's controllers at each of `freqs_hz` (measured sensing).
 ///
 /// # Errors
 /// A controller cannot be built or a run diverges.
-pub fn compute(params: &Params, stage: &StageConfig, freqs_hz: &[f64]) -> Result<Fig6Data> {
+pub(crate) fn compute(params: &Params, stage: &StageConfig, freqs_hz: &[f64]) -> Result<Fig6Data> {
     let rows = freqs_hz
         .iter()
         .map(|&f| Ok((f, paper_runs(params, stage, stage, f)?)))
@@ -30,12 +30,12 @@ pub fn compute(params: &Params, stage: &StageConfig, freqs_hz: &[f64]) -> Result
 }
 
 /// Offset between the controllers' position traces (µm), as in the paper's Fig. 6.
-pub const OFFSET_UM: f64 = 5.0;
+pub(crate) const OFFSET_UM: f64 = 5.0;
 
 /// The figure: per frequency, (1) the positions beside the reference, offset by
 /// [`OFFSET_UM`] per controller, and (2) the tracking errors, unshifted, the largest drawn
 /// first so the smaller ones stay on top.
-pub fn figure(d: &Fig6Data) -> Figure {
+pub(crate) fn figure(d: &Fig6Data) -> Figure {
     let mut panels = Vec::new();
     let mut key = vec![Series::key(
         "reference (under each trace)",

@@ -11,34 +11,34 @@ use rayon::prelude::*;
 
 /// One robustness point.
 #[derive(Clone, Debug, serde::Serialize)]
-pub struct RobustnessPoint {
+pub(crate) struct RobustnessPoint {
     /// Controller.
-    pub controller: ControllerKind,
+    pub(crate) controller: ControllerKind,
     /// First-mode frequency and damping increment (%).
-    pub increment_pct: f64,
+    pub(crate) increment_pct: f64,
     /// eq. (58) (%), `None` if the loop diverged.
-    pub max_pct: Option<f64>,
+    pub(crate) max_pct: Option<f64>,
     /// eq. (57) (%).
-    pub rms_pct: Option<f64>,
+    pub(crate) rms_pct: Option<f64>,
     /// Peak-to-peak command over the window (V).
-    pub u_pp_v: Option<f64>,
+    pub(crate) u_pp_v: Option<f64>,
     /// Largest difference from the nominal stage's command over the last period (mV); `None`
     /// for the nominal run itself or a failed one.
-    pub du_max_mv: Option<f64>,
+    pub(crate) du_max_mv: Option<f64>,
     /// Why the run failed, if it did.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub failure: Option<String>,
+    pub(crate) failure: Option<String>,
 }
 
 /// What Fig. 7 plots.
 #[derive(Clone, Debug)]
-pub struct Fig7Data {
+pub(crate) struct Fig7Data {
     /// Triangle frequency (Hz).
-    pub freq_hz: f64,
+    freq_hz: f64,
     /// `(controller, increment, run or why it failed)`, controllers in registry order.
-    pub runs: Vec<(ControllerKind, f64, std::result::Result<RunOutcome, String>)>,
+    runs: Vec<(ControllerKind, f64, std::result::Result<RunOutcome, String>)>,
     /// The same as numbers.
-    pub points: Vec<RobustnessPoint>,
+    pub(crate) points: Vec<RobustnessPoint>,
 }
 
 /// The paper's controllers, designed for `stage`, on the stage shifted by each increment.
@@ -46,7 +46,7 @@ pub struct Fig7Data {
 ///
 /// # Errors
 /// An increment out of range, or a controller that cannot be built.
-pub fn compute(
+pub(crate) fn compute(
     params: &Params,
     stage: &StageConfig,
     freq_hz: f64,
@@ -124,7 +124,7 @@ fn increment(d: f64) -> String {
 /// The figure: (A) MAX and RMS against the increment, every controller; (B) the proposed
 /// controller's command over one period at each increment, and (B, difference) each minus
 /// the nominal one, where the traces that coincide in (B) come apart.
-pub fn figure(d: &Fig7Data) -> Figure {
+pub(crate) fn figure(d: &Fig7Data) -> Figure {
     let mut max_p = metric_panel("(A) MAX error, eq. (58)", "MAX (%)");
     let mut rms_p = metric_panel("(A) RMS error, eq. (57)", "RMS (%)");
     let mut u_p = Panel {

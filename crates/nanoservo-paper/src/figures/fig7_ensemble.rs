@@ -12,24 +12,24 @@ use nanoservo::control::ControllerKind;
 
 /// One point: a controller, a set and a spread.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct EnsemblePoint {
+pub(crate) struct EnsemblePoint {
     /// Controller.
-    pub controller: ControllerKind,
+    controller: ControllerKind,
     /// Parameter set.
-    pub set: SetKind,
+    set: SetKind,
     /// Spread (%), 0 for the nominal stage.
-    pub spread_pct: f64,
+    spread_pct: f64,
     /// Fraction of stages on which the loop holds.
-    pub fraction_stable: f64,
+    fraction_stable: f64,
     /// Median MAX (%).
-    pub max_pct_median: Option<f64>,
+    max_pct_median: Option<f64>,
     /// 95th percentile of MAX (%).
-    pub max_pct_p95: Option<f64>,
+    max_pct_p95: Option<f64>,
 }
 
 /// The points of the figure: for each set in `sets`, each controller, the nominal MAX
 /// (`nominal(set, kind)`, at spread 0) and the shipped ensembles' figures.
-pub fn compute(
+pub(crate) fn compute(
     pre: &Precomputed,
     sets: &[SetKind],
     nominal: &dyn Fn(SetKind, ControllerKind) -> Option<f64>,
@@ -65,7 +65,7 @@ pub fn compute(
 }
 
 /// The figure: per set, the 95th-percentile MAX and the fraction that holds against the spread.
-pub fn figure(points: &[EnsemblePoint], freq_hz: f64, samples: usize) -> Figure {
+pub(crate) fn figure(points: &[EnsemblePoint], freq_hz: f64, samples: usize) -> Figure {
     let mut panels = Vec::new();
     let mut key = Vec::new();
     let sets: Vec<SetKind> = SetKind::ALL

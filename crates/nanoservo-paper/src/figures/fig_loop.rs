@@ -14,45 +14,45 @@ use nanoservo::stage::StageConfig;
 
 /// One controller's loop.
 #[derive(Clone, Debug)]
-pub struct LoopCurve {
+pub(crate) struct LoopCurve {
     /// Controller.
-    pub controller: ControllerKind,
+    controller: ControllerKind,
     /// `L(e^{jωT})` on the grid.
-    pub loop_gain: Vec<C64>,
+    loop_gain: Vec<C64>,
     /// Margins and poles at the nominal slope.
-    pub report: LoopReport,
+    report: LoopReport,
     /// Peak of `|S|` on the grid (dB) and its frequency (Hz): the inverse of the shortest
     /// distance from `L` to `-1`.
-    pub sensitivity_peak: (f64, f64),
+    sensitivity_peak: (f64, f64),
 }
 
 /// What the loop figure plots.
 #[derive(Clone, Debug)]
-pub struct LoopData {
+pub(crate) struct LoopData {
     /// Frequencies (Hz), log-spaced from 1 Hz to just below Nyquist.
-    pub freq_hz: Vec<f64>,
+    freq_hz: Vec<f64>,
     /// One curve per linear controller, in registry order.
-    pub curves: Vec<LoopCurve>,
+    curves: Vec<LoopCurve>,
     /// The loop's sample rate (Hz).
-    pub sample_rate_hz: f64,
+    sample_rate_hz: f64,
 }
 
 /// The numbers of one loop, for the report.
 #[derive(Clone, Debug, serde::Serialize)]
-pub struct LoopSummary {
+pub(crate) struct LoopSummary {
     /// Controller.
-    pub controller: ControllerKind,
+    pub(crate) controller: ControllerKind,
     /// Margins and poles at the nominal slope.
-    pub report: LoopReport,
+    pub(crate) report: LoopReport,
     /// Peak of `|S|` (dB).
-    pub sensitivity_peak_db: f64,
+    pub(crate) sensitivity_peak_db: f64,
     /// Its frequency (Hz).
-    pub sensitivity_peak_hz: f64,
+    pub(crate) sensitivity_peak_hz: f64,
 }
 
 impl LoopData {
     /// The numbers behind the curves.
-    pub fn summary(&self) -> Vec<LoopSummary> {
+    pub(crate) fn summary(&self) -> Vec<LoopSummary> {
         self.curves
             .iter()
             .map(|c| LoopSummary {
@@ -73,7 +73,7 @@ const POINTS: usize = 3000;
 ///
 /// # Errors
 /// A controller cannot be built for the stage or its loop cannot be evaluated.
-pub fn compute(params: &Params, stage: &StageConfig) -> Result<LoopData> {
+pub(crate) fn compute(params: &Params, stage: &StageConfig) -> Result<LoopData> {
     let (_, slope, _) = stage.hysteresis_slopes();
     let plant = analysis::discrete_plant(stage, slope)?;
     let nyquist = 0.5 / plant.sample_period_s;
@@ -153,7 +153,7 @@ fn phase_deg(l: &[C64]) -> Vec<f64> {
 }
 
 /// The figure: (A) `|L|`, (B) the phase of `L` with −180° marked, (C) `|S|`, (D) `|T|`.
-pub fn figure(d: &LoopData) -> Figure {
+pub(crate) fn figure(d: &LoopData) -> Figure {
     let f = &d.freq_hz;
     let panel = |title: &str, y: &str| Panel {
         title: title.into(),

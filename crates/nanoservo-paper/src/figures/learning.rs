@@ -15,35 +15,35 @@ use std::fmt::Write as _;
 
 /// One controller at one frequency.
 #[derive(Clone, Debug, serde::Serialize)]
-pub struct LearningCell {
+pub(crate) struct LearningCell {
     /// Controller.
-    pub controller: ControllerKind,
+    controller: ControllerKind,
     /// Triangle frequency (Hz).
-    pub freq_hz: f64,
+    freq_hz: f64,
     /// eq. (58) per iteration (%, one period each; 0: before learning).
-    pub max_pct_per_iteration: Vec<f64>,
+    max_pct_per_iteration: Vec<f64>,
     /// eq. (58) over the metrics window after the last iteration (%).
-    pub max_pct: Option<f64>,
+    max_pct: Option<f64>,
     /// eq. (57) over that window (%).
-    pub rms_pct: Option<f64>,
+    rms_pct: Option<f64>,
     /// Q-bandwidth the design chose (Hz).
-    pub q_bandwidth_hz: Option<f64>,
+    q_bandwidth_hz: Option<f64>,
     /// Worst `|Q (1 - L P_cl)|` over the design's models.
-    pub rho_worst: Option<f64>,
+    rho_worst: Option<f64>,
     /// Largest feedforward over the window (V).
-    pub feedforward_peak_v: Option<f64>,
+    feedforward_peak_v: Option<f64>,
     /// Why the design or the run failed, if it did.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub failure: Option<String>,
+    failure: Option<String>,
 }
 
 /// What the learning figure and table show.
 #[derive(Clone, Debug)]
-pub struct LearningData {
+pub(crate) struct LearningData {
     /// Iterations of each run.
-    pub iterations: u32,
+    pub(crate) iterations: u32,
     /// Cells, controllers in registry order, then frequency.
-    pub cells: Vec<LearningCell>,
+    cells: Vec<LearningCell>,
 }
 
 /// Every controller at each of `freqs_hz` with `iterations` iterations of learning (the
@@ -51,7 +51,7 @@ pub struct LearningData {
 ///
 /// # Errors
 /// A controller that cannot be built.
-pub fn compute(
+pub(crate) fn compute(
     params: &Params,
     stage: &StageConfig,
     freqs_hz: &[f64],
@@ -108,7 +108,7 @@ pub fn compute(
 }
 
 /// The figure: one panel per frequency, MAX against the iteration for every controller.
-pub fn figure(d: &LearningData) -> Figure {
+pub(crate) fn figure(d: &LearningData) -> Figure {
     let mut freqs: Vec<f64> = d.cells.iter().map(|c| c.freq_hz).collect();
     freqs.sort_by(f64::total_cmp);
     freqs.dedup();
@@ -166,7 +166,7 @@ pub fn figure(d: &LearningData) -> Figure {
 
 /// `learning.csv`: one row per controller and frequency, beside Table 1's figure without
 /// learning (`table`: the measured-sensing cells).
-pub fn csv(d: &LearningData, table: &[Cell]) -> String {
+pub(crate) fn csv(d: &LearningData, table: &[Cell]) -> String {
     let mut s = String::from(
         "controller,freq_hz,iterations,max_pct,rms_pct,max_pct_without,rms_pct_without,q_bandwidth_hz,rho_worst,feedforward_peak_v,failure\n",
     );
@@ -200,7 +200,7 @@ fn without<'a>(table: &'a [Cell], c: &LearningCell) -> Option<&'a Cell> {
 }
 
 /// The table as Markdown: MAX and RMS without learning (Table 1) and after the iterations.
-pub fn markdown(d: &LearningData, table: &[Cell]) -> String {
+pub(crate) fn markdown(d: &LearningData, table: &[Cell]) -> String {
     let mut s = format!(
         "| controller | Hz | MAX % without | MAX % after {n} | RMS % without | RMS % after {n} | Q-bandwidth (Hz) | worst contraction | feedforward peak (V) |\n\
          |---|---|---|---|---|---|---|---|---|\n",

@@ -2,20 +2,20 @@
 //! numbers a report quotes) and, separately, lays it out as a declarative
 //! [`Figure`](super::plot::Figure) (`figure`); [`super::plot`] draws it.
 
-pub mod fig1b;
-pub mod fig4;
-pub mod fig5;
-pub mod fig6;
-pub mod fig7;
-pub mod fig7_ensemble;
-pub mod fig_loop;
-pub mod learning;
+pub(crate) mod fig1b;
+pub(crate) mod fig4;
+pub(crate) mod fig5;
+pub(crate) mod fig6;
+pub(crate) mod fig7;
+pub(crate) mod fig7_ensemble;
+pub(crate) mod fig_loop;
+pub(crate) mod learning;
 
-pub use fig_loop::LoopSummary;
-pub use fig1b::FrfSummary;
-pub use fig4::ReachingSummary;
-pub use fig7::RobustnessPoint;
-pub use fig7_ensemble::EnsemblePoint;
+pub(crate) use fig_loop::LoopSummary;
+pub(crate) use fig1b::FrfSummary;
+pub(crate) use fig4::ReachingSummary;
+pub(crate) use fig7::RobustnessPoint;
+pub(crate) use fig7_ensemble::EnsemblePoint;
 
 use super::plot::{Marker, Rgb, palette};
 use nanoservo::control::{ControllerKind, LoopBuilder, Params};
@@ -27,7 +27,7 @@ use rayon::prelude::*;
 /// A controller's colour and marker in every figure: by its place in the registry (Okabe-Ito
 /// colours after black, which is kept for references), so a controller added to the registry
 /// gets its own look without touching the figures.
-pub fn look(kind: ControllerKind) -> (Rgb, Marker) {
+pub(crate) fn look(kind: ControllerKind) -> (Rgb, Marker) {
     const MARKERS: [Marker; 6] = [
         Marker::Circle,
         Marker::Square,

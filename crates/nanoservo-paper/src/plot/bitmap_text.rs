@@ -20,10 +20,10 @@ use plotters_backend::{
 };
 
 /// SVG font size is plotters' size over this (plotters-svg's `draw_text`).
-pub const SVG_EM_DIVISOR: f64 = 1.24;
+pub(super) const SVG_EM_DIVISOR: f64 = 1.24;
 
 /// The bitmap backend with text drawn by [`TextBitmap::draw_text`].
-pub struct TextBitmap<'a> {
+pub(super) struct TextBitmap<'a> {
     inner: BitMapBackend<'a>,
     font: FontRef<'static>,
     /// x-height over em (for the centre and bottom anchors, as `ex` in SVG).
@@ -35,7 +35,7 @@ impl<'a> TextBitmap<'a> {
     ///
     /// # Errors
     /// The font cannot be parsed.
-    pub fn new(inner: BitMapBackend<'a>, font: &'static [u8]) -> Result<Self, String> {
+    pub(super) fn new(inner: BitMapBackend<'a>, font: &'static [u8]) -> Result<Self, String> {
         let font = FontRef::try_from_slice(font).map_err(|e| format!("bundled font: {e}"))?;
         let upem = font.units_per_em().unwrap_or(2048.0);
         let x = font.glyph_id('x');
@@ -76,7 +76,13 @@ impl<'a> TextBitmap<'a> {
 
 /// `(dx, dy)` of the first glyph's origin on the baseline from the anchor, in the text's own
 /// (unrotated) frame, as the SVG backend places it.
-pub fn baseline_offset(anchor_h: HPos, anchor_v: VPos, width: f32, em: f32, ex: f32) -> (f32, f32) {
+pub(super) fn baseline_offset(
+    anchor_h: HPos,
+    anchor_v: VPos,
+    width: f32,
+    em: f32,
+    ex: f32,
+) -> (f32, f32) {
     let dx = match anchor_h {
         HPos::Left => 0.0,
         HPos::Center => -0.5 * width,

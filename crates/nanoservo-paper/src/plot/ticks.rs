@@ -4,18 +4,18 @@
 
 /// Tick positions and how to label them.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Ticks {
+pub(crate) struct Ticks {
     /// Labelled ticks (grid lines).
-    pub major: Vec<f64>,
+    pub(crate) major: Vec<f64>,
     /// Unlabelled light grid lines.
-    pub minor: Vec<f64>,
+    pub(crate) minor: Vec<f64>,
     /// Label format.
-    pub format: TickFormat,
+    pub(crate) format: TickFormat,
 }
 
 /// How tick values are written.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum TickFormat {
+pub(crate) enum TickFormat {
     /// Fixed decimals.
     Fixed(usize),
     /// Mantissa and power of ten, `2.5×10⁵`.
@@ -27,7 +27,7 @@ pub enum TickFormat {
 }
 
 /// Round linear ticks on `[lo, hi]`, at most `max_count` labelled.
-pub fn linear(lo: f64, hi: f64, max_count: usize) -> Ticks {
+pub(crate) fn linear(lo: f64, hi: f64, max_count: usize) -> Ticks {
     let max_count = max_count.max(2);
     let span = hi - lo;
     if !(span.is_finite() && span > 0.0) {
@@ -76,7 +76,7 @@ pub fn linear(lo: f64, hi: f64, max_count: usize) -> Ticks {
 
 /// Decade ticks on `[lo, hi]` (`0 < lo < hi`), at most `max_count` labelled; 2 and 5 are
 /// labelled too when the axis spans less than about two and a half decades.
-pub fn logarithmic(lo: f64, hi: f64, max_count: usize) -> Ticks {
+pub(crate) fn logarithmic(lo: f64, hi: f64, max_count: usize) -> Ticks {
     let (a, b) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
     let inside = |v: f64| v >= lo * (1.0 - 1e-9) && v <= hi * (1.0 + 1e-9);
     let decades = (hi / lo).log10();
@@ -160,7 +160,7 @@ fn minus(s: String) -> String {
 }
 
 /// A tick label of `v` in `format`.
-pub fn label(v: f64, format: TickFormat) -> String {
+pub(crate) fn label(v: f64, format: TickFormat) -> String {
     if v == 0.0 {
         return "0".into();
     }
