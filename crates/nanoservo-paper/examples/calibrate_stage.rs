@@ -1,6 +1,6 @@
 //! How the reference stage was calibrated (bounded effort: one grid, printed in full).
 //!
-//! `cargo run --release --example calibrate_stage`
+//! `cargo run --release -p nanoservo-paper --example calibrate_stage`
 //!
 //! Free parameters (the paper does not print them): the small-signal DC gain `G0` (through
 //! `d - alpha1`), the hysteresis strength (`alpha1/d`, `alpha2 + alpha3`), the first-mode damping,
@@ -15,14 +15,23 @@ use nanoservo::analysis;
 use nanoservo::control::{ControllerKind, LoopBuilder, Params};
 use nanoservo::sim::{RunSpec, Shape};
 use nanoservo::stage::StageConfig;
+use nanoservo_paper::protocol::{FREQUENCIES_HZ, paper_cell};
 use rayon::prelude::*;
+use std::sync::LazyLock;
 
-/// Table 1 (paper): (freq, pid max, pid rms, ppfi max, ppfi rms).
-const TABLE1: [(f64, f64, f64, f64, f64); 3] = [
-    (25.0, 3.40, 1.05, 1.94, 0.37),
-    (50.0, 6.38, 2.43, 3.35, 0.64),
-    (100.0, 13.35, 4.46, 5.12, 2.29),
-];
+/// One frequency of Table 1 (paper): `(freq, PID MAX, PID RMS, PPF+I MAX, PPF+I RMS)` (Hz,
+/// % of the range).
+type PaperRow = (f64, f64, f64, f64, f64);
+
+/// Table 1 (paper) at each of its frequencies, read from the shipped table.
+static TABLE1: LazyLock<[PaperRow; 3]> = LazyLock::new(|| {
+    FREQUENCIES_HZ.map(|f| {
+        let cell = |kind| paper_cell(kind, f).expect("Table 1 prints the PID and PPF+I cells");
+        let ((pid_rms, pid_max), (ppfi_rms, ppfi_max)) =
+            (cell(ControllerKind::Pid), cell(ControllerKind::Ppfi));
+        (f, pid_max, pid_rms, ppfi_max, ppfi_rms)
+    })
+});
 
 /// Largest admissible closed-loop pole magnitude at any hysteresis slope. At 1 kHz and 20 kHz
 /// sampling, 0.995 is a closed-loop damping ratio of about 0.016.
