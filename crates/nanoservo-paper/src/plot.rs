@@ -17,7 +17,7 @@
 mod axes;
 mod bitmap_text;
 mod marks;
-pub mod ticks;
+pub(crate) mod ticks;
 
 use axes::{Axis, axis_ticks, clip_polyline, data_range, with_room};
 use bitmap_text::{SVG_EM_DIVISOR, TextBitmap};
@@ -36,10 +36,10 @@ use ticks::Ticks;
 const FONT: &[u8] = include_bytes!("../data/fonts/DejaVuSans.ttf");
 
 /// Width of every figure (px): twice the 830 px of a README column.
-pub const WIDTH: u32 = 1660;
+const WIDTH: u32 = 1660;
 
 /// The smallest text, as a fraction of the figure's height.
-pub const MIN_TEXT_FRACTION: f64 = 0.022;
+const MIN_TEXT_FRACTION: f64 = 0.022;
 
 /// Text sizes (em, px at [`WIDTH`]) before scaling for tall figures.
 const TITLE_EM: f64 = 36.0;
@@ -62,10 +62,10 @@ fn register_font() {
 
 /// A colour.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub struct Rgb(pub u8, pub u8, pub u8);
+pub(crate) struct Rgb(pub u8, pub u8, pub u8);
 
 /// Okabe & Ito's colour-blind-safe palette without its yellow (too light on white).
-pub const PALETTE: [Rgb; 7] = [
+pub(crate) const PALETTE: [Rgb; 7] = [
     Rgb(0, 0, 0),
     Rgb(230, 159, 0),
     Rgb(86, 180, 233),
@@ -76,16 +76,16 @@ pub const PALETTE: [Rgb; 7] = [
 ];
 
 /// Grey for references and guides.
-pub const GREY: Rgb = Rgb(110, 110, 110);
+pub(crate) const GREY: Rgb = Rgb(110, 110, 110);
 
 /// Palette colour `i` (wrapping).
-pub fn palette(i: usize) -> Rgb {
+pub(crate) fn palette(i: usize) -> Rgb {
     PALETTE[i % PALETTE.len()]
 }
 
 /// Colour `i` of `n` ordered ones (viridis from dark blue to green, stopping before its light
 /// yellow end): for series that are a sequence, such as the surfaces `s_1 .. s_9`.
-pub fn sequential(i: usize, n: usize) -> Rgb {
+pub(crate) fn sequential(i: usize, n: usize) -> Rgb {
     // viridis at 0, 0.1, ..., 0.8 of its range
     const STOPS: [(f64, f64, f64); 9] = [
         (68.0, 1.0, 84.0),
@@ -120,7 +120,7 @@ pub fn sequential(i: usize, n: usize) -> Rgb {
 
 /// How a series' points are joined.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Line {
+pub(crate) enum Line {
     /// Solid line.
     #[default]
     Solid,
@@ -134,7 +134,7 @@ pub enum Line {
 
 /// A marker drawn at a series' points.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Marker {
+pub(crate) enum Marker {
     /// None.
     #[default]
     None,
@@ -154,28 +154,28 @@ pub enum Marker {
 
 /// One series.
 #[derive(Clone, Debug, Default)]
-pub struct Series {
+pub(crate) struct Series {
     /// Legend entry (empty: none).
-    pub label: String,
+    pub(crate) label: String,
     /// Abscissae.
-    pub x: Vec<f64>,
+    pub(crate) x: Vec<f64>,
     /// Ordinates.
-    pub y: Vec<f64>,
+    pub(crate) y: Vec<f64>,
     /// Colour.
-    pub color: Rgb,
+    pub(crate) color: Rgb,
     /// Line pattern.
-    pub line: Line,
+    pub(crate) line: Line,
     /// Line width (px; 0: the default).
-    pub width: u32,
+    pub(crate) width: u32,
     /// Marker.
-    pub marker: Marker,
+    pub(crate) marker: Marker,
     /// Marker on every `marker_every`-th point (0 or 1: every point).
-    pub marker_every: usize,
+    pub(crate) marker_every: usize,
 }
 
 impl Series {
     /// A solid line.
-    pub fn line(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, color: Rgb) -> Self {
+    pub(crate) fn line(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, color: Rgb) -> Self {
         Self {
             label: label.into(),
             x,
@@ -186,7 +186,7 @@ impl Series {
     }
 
     /// Markers only.
-    pub fn points(
+    pub(crate) fn points(
         label: impl Into<String>,
         x: Vec<f64>,
         y: Vec<f64>,
@@ -201,26 +201,26 @@ impl Series {
     }
 
     /// With line pattern `line`.
-    pub fn with_line(mut self, line: Line) -> Self {
+    pub(crate) fn with_line(mut self, line: Line) -> Self {
         self.line = line;
         self
     }
 
     /// With line width `px`.
-    pub fn with_width(mut self, px: u32) -> Self {
+    pub(crate) fn with_width(mut self, px: u32) -> Self {
         self.width = px;
         self
     }
 
     /// With `marker` on every `every`-th point.
-    pub fn with_marker(mut self, marker: Marker, every: usize) -> Self {
+    pub(crate) fn with_marker(mut self, marker: Marker, every: usize) -> Self {
         self.marker = marker;
         self.marker_every = every;
         self
     }
 
     /// Only the look (for a figure's key): label, colour, line, marker.
-    pub fn key(label: impl Into<String>, color: Rgb, line: Line, marker: Marker) -> Self {
+    pub(crate) fn key(label: impl Into<String>, color: Rgb, line: Line, marker: Marker) -> Self {
         Self {
             label: label.into(),
             color,
@@ -233,20 +233,21 @@ impl Series {
 
 /// A vertical marker line.
 #[derive(Clone, Debug, Default)]
-pub struct VLine {
+pub(crate) struct VLine {
     /// Abscissa.
-    pub x: f64,
+    pub(crate) x: f64,
     /// Legend entry.
-    pub label: String,
+    pub(crate) label: String,
     /// Colour.
-    pub color: Rgb,
+    pub(crate) color: Rgb,
     /// Pattern.
-    pub line: Line,
+    pub(crate) line: Line,
 }
 
-/// Where a panel's legend goes.
+/// Where a panel's legend goes (every corner, though today's figures use the upper ones).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Legend {
+#[allow(dead_code)]
+pub(crate) enum Legend {
     /// No legend (the figure's key, or none).
     None,
     /// Inside, upper right (room is made above the data).
@@ -262,44 +263,44 @@ pub enum Legend {
 
 /// One set of axes.
 #[derive(Clone, Debug, Default)]
-pub struct Panel {
+pub(crate) struct Panel {
     /// Panel title.
-    pub title: String,
+    pub(crate) title: String,
     /// x-axis label (with unit).
-    pub x_label: String,
+    pub(crate) x_label: String,
     /// y-axis label (with unit).
-    pub y_label: String,
+    pub(crate) y_label: String,
     /// Logarithmic x axis.
-    pub x_log: bool,
+    pub(crate) x_log: bool,
     /// Logarithmic y axis.
-    pub y_log: bool,
+    pub(crate) y_log: bool,
     /// Series, drawn in order (later on top).
-    pub series: Vec<Series>,
+    pub(crate) series: Vec<Series>,
     /// Vertical markers.
-    pub vlines: Vec<VLine>,
+    pub(crate) vlines: Vec<VLine>,
     /// A thin horizontal line at `y = 0`.
-    pub zero_line: bool,
+    pub(crate) zero_line: bool,
     /// Legend of the labelled series and markers.
-    pub legend: Legend,
+    pub(crate) legend: Legend,
     /// Fixed x range (default: the data's).
-    pub x_range: Option<(f64, f64)>,
+    pub(crate) x_range: Option<(f64, f64)>,
     /// Fixed y range (default: the data's, with room for the legend).
-    pub y_range: Option<(f64, f64)>,
+    pub(crate) y_range: Option<(f64, f64)>,
 }
 
 /// A titled grid of panels.
 #[derive(Clone, Debug, Default)]
-pub struct Figure {
+pub(crate) struct Figure {
     /// Title over the grid.
-    pub title: String,
+    pub(crate) title: String,
     /// A key shared by every panel, drawn under the title (entries from [`Series::key`]).
-    pub key: Vec<Series>,
+    pub(crate) key: Vec<Series>,
     /// Panels, row-major.
-    pub panels: Vec<Panel>,
+    pub(crate) panels: Vec<Panel>,
     /// Grid columns.
-    pub columns: usize,
+    pub(crate) columns: usize,
     /// Height (px); the width is [`WIDTH`].
-    pub height: u32,
+    pub(crate) height: u32,
 }
 
 /// Text sizes (em px) of one figure.
@@ -330,12 +331,13 @@ fn font(em: f64) -> FontDesc<'static> {
 
 impl Figure {
     /// Size in pixels.
-    pub fn size(&self) -> (u32, u32) {
+    pub(crate) fn size(&self) -> (u32, u32) {
         (WIDTH, self.height)
     }
 
     /// The smallest text of this figure (em px) over its height.
-    pub fn smallest_text_fraction(&self) -> f64 {
+    #[cfg(test)]
+    fn smallest_text_fraction(&self) -> f64 {
         Style::for_height(self.height).tick / f64::from(self.height)
     }
 
@@ -343,7 +345,7 @@ impl Figure {
     ///
     /// # Errors
     /// A file cannot be written.
-    pub fn save(&self, stem: &Path) -> Result<()> {
+    pub(crate) fn save(&self, stem: &Path) -> Result<()> {
         register_font();
         let png = stem.with_extension("png");
         let svg = stem.with_extension("svg");
@@ -372,9 +374,8 @@ impl Figure {
         &self,
         root: &DrawingArea<DB, Shift>,
     ) -> std::result::Result<(), String> {
-        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         let style = Style::for_height(self.height);
-        root.fill(&WHITE).map_err(e)?;
+        root.fill(&WHITE).map_err(err_text)?;
         let mut top = (0.35 * style.title) as i32;
         if !self.title.is_empty() {
             root.draw_text(
@@ -384,7 +385,7 @@ impl Figure {
                     .pos(Pos::new(HPos::Center, VPos::Top)),
                 (WIDTH as i32 / 2, top),
             )
-            .map_err(e)?;
+            .map_err(err_text)?;
             top += (1.35 * style.title) as i32;
         }
         if !self.key.is_empty() {
@@ -408,7 +409,6 @@ fn draw_key<DB: DrawingBackend>(
     style: Style,
     top: i32,
 ) -> std::result::Result<i32, String> {
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     let em = style.tick;
     let sample_len = SAMPLE_PX;
     let gap = (0.4 * em) as i32;
@@ -420,7 +420,7 @@ fn draw_key<DB: DrawingBackend>(
                 .map(|(w, _)| sample_len + gap + w as i32)
         })
         .collect::<std::result::Result<_, _>>()
-        .map_err(e)?;
+        .map_err(err_text)?;
     // greedy rows
     let usable = WIDTH as i32 - 2 * spacing;
     let mut rows: Vec<Vec<usize>> = vec![vec![]];
@@ -446,7 +446,7 @@ fn draw_key<DB: DrawingBackend>(
                 at: (x, y),
                 look: Look::of(&key[i], sample_len),
             })
-            .map_err(e)?;
+            .map_err(err_text)?;
             root.draw_text(
                 &key[i].label,
                 &font(em)
@@ -454,7 +454,7 @@ fn draw_key<DB: DrawingBackend>(
                     .pos(Pos::new(HPos::Left, VPos::Center)),
                 (x + sample_len + gap, y),
             )
-            .map_err(e)?;
+            .map_err(err_text)?;
             x += widths[i] + spacing;
         }
         y += line_h;
@@ -462,12 +462,39 @@ fn draw_key<DB: DrawingBackend>(
     Ok(top + line_h * rows.len() as i32 + (0.3 * em) as i32)
 }
 
-fn draw_panel<DB: DrawingBackend>(
+/// A drawing error as the text [`Figure::save`] reports.
+fn err_text<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> String {
+    e.to_string()
+}
+
+/// A panel's chart: both axes carry our ticks ([`Axis`]), linear or logarithmic.
+type Chart<'a, DB, X, Y> = ChartContext<'a, DB, Cartesian2d<Axis<X>, Axis<Y>>>;
+
+/// A panel's layout: the axes' ranges and ticks, and the room around the plot (px).
+struct Frame {
+    /// x range (data units).
+    xs: (f64, f64),
+    /// y range (data units), with room for an inside legend.
+    ys: (f64, f64),
+    x_ticks: Ticks,
+    y_ticks: Ticks,
+    /// Margin around the chart (px).
+    margin: f64,
+    /// Height of the x label area (px).
+    x_area: f64,
+    /// Width of the y label area (px): the widest tick label and the axis label.
+    y_area: f64,
+    /// Legend entries: the labelled series and vertical markers.
+    entries: usize,
+}
+
+/// Lay out panel `p` in `area`: ranges (room made for its legend), ticks as many as fit,
+/// and label areas wide enough for the tick labels.
+fn layout<DB: DrawingBackend>(
     p: &Panel,
     area: &DrawingArea<DB, Shift>,
     style: Style,
-) -> std::result::Result<(), String> {
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+) -> std::result::Result<Frame, String> {
     let (aw, ah) = area.dim_in_pixel();
     let entries = p.vlines.iter().filter(|v| !v.label.is_empty()).count()
         + p.series.iter().filter(|s| !s.label.is_empty()).count();
@@ -495,170 +522,66 @@ fn draw_panel<DB: DrawingBackend>(
         p.y_log,
         ((plot_h / (2.6 * style.tick)) as usize).clamp(3, 9),
     );
-    // the y label area holds the widest tick label
-    let widest = y_ticks
-        .major
-        .iter()
-        .map(|&v| {
-            area.estimate_text_size(
-                &ticks::label(v, y_ticks.format),
-                &TextStyle::from(font(style.tick)),
-            )
-            .map(|(w, _)| w)
-        })
-        .collect::<std::result::Result<Vec<u32>, _>>()
-        .map_err(e)?
-        .into_iter()
-        .max()
-        .unwrap_or(0);
-    let y_area = f64::from(widest) + 0.9 * style.tick + 1.7 * style.axis;
+    let y_area =
+        f64::from(widest_label(area, &y_ticks, style)?) + 0.9 * style.tick + 1.7 * style.axis;
     let plot_w = (f64::from(aw) - y_area - 3.0 * margin).max(50.0);
     let x_ticks = axis_ticks(
         xs,
         p.x_log,
         ((plot_w / (5.2 * style.tick)) as usize).clamp(3, 10),
     );
+    Ok(Frame {
+        xs,
+        ys,
+        x_ticks,
+        y_ticks,
+        margin,
+        x_area,
+        y_area,
+        entries,
+    })
+}
+
+/// Width of the widest major tick label of `ticks` (px).
+fn widest_label<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    ticks: &Ticks,
+    style: Style,
+) -> std::result::Result<u32, String> {
+    Ok(ticks
+        .major
+        .iter()
+        .map(|&v| {
+            area.estimate_text_size(
+                &ticks::label(v, ticks.format),
+                &TextStyle::from(font(style.tick)),
+            )
+            .map(|(w, _)| w)
+        })
+        .collect::<std::result::Result<Vec<u32>, _>>()
+        .map_err(err_text)?
+        .into_iter()
+        .max()
+        .unwrap_or(0))
+}
+
+/// One panel in `area`: laid out, its chart built on linear or logarithmic axes, then drawn.
+fn draw_panel<DB: DrawingBackend>(
+    p: &Panel,
+    area: &DrawingArea<DB, Shift>,
+    style: Style,
+) -> std::result::Result<(), String> {
+    let f = layout(p, area, style)?;
     let mut builder = ChartBuilder::on(area);
     builder
-        .margin_top(margin as u32)
-        .margin_bottom(margin as u32)
-        .margin_left(margin as u32)
-        .margin_right((2.0 * margin) as u32)
-        .x_label_area_size(x_area as u32)
-        .y_label_area_size(y_area as u32);
+        .margin_top(f.margin as u32)
+        .margin_bottom(f.margin as u32)
+        .margin_left(f.margin as u32)
+        .margin_right((2.0 * f.margin) as u32)
+        .x_label_area_size(f.x_area as u32)
+        .y_label_area_size(f.y_area as u32);
     if !p.title.is_empty() {
         builder.caption(&p.title, font(style.panel));
-    }
-    macro_rules! body {
-        ($chart:expr) => {{
-            let mut chart = $chart;
-            let tick_px = (0.35 * style.tick) as i32;
-            chart
-                .configure_mesh()
-                .x_desc(&p.x_label)
-                .y_desc(&p.y_label)
-                .label_style(font(style.tick))
-                .axis_desc_style(font(style.axis))
-                .axis_style(ShapeStyle::from(&BLACK).stroke_width(2))
-                .bold_line_style(RGBColor(205, 205, 205).stroke_width(1))
-                .light_line_style(RGBColor(238, 238, 238).stroke_width(1))
-                .set_all_tick_mark_size(tick_px)
-                .draw()
-                .map_err(e)?;
-            if p.zero_line && ys.0 < 0.0 && ys.1 > 0.0 && !p.y_log {
-                chart
-                    .draw_series(LineSeries::new(
-                        vec![(xs.0, 0.0), (xs.1, 0.0)],
-                        ShapeStyle::from(&RGBColor(120, 120, 120)).stroke_width(2),
-                    ))
-                    .map_err(e)?;
-            }
-            for v in &p.vlines {
-                let st = shape(v.color, LINE_PX);
-                let pts = vec![(v.x, ys.0), (v.x, ys.1)];
-                let anno = if v.line == Line::Solid {
-                    chart.draw_series(LineSeries::new(pts, st)).map_err(e)?
-                } else {
-                    let (d, g) = dashes(v.line);
-                    chart
-                        .draw_series(std::iter::once(DashedPathElement::new(
-                            pts.into_iter(),
-                            d,
-                            g,
-                            st,
-                        )))
-                        .map_err(e)?
-                };
-                if !v.label.is_empty() {
-                    let look = Look::of(
-                        &Series::key(v.label.clone(), v.color, v.line, Marker::None),
-                        SAMPLE_PX,
-                    );
-                    anno.label(v.label.clone())
-                        .legend(move |at| Glyph { at, look });
-                }
-            }
-            for s in &p.series {
-                let pts: Vec<(f64, f64)> =
-                    s.x.iter()
-                        .zip(&s.y)
-                        .filter(|(x, y)| {
-                            x.is_finite()
-                                && y.is_finite()
-                                && (!p.x_log || **x > 0.0)
-                                && (!p.y_log || **y > 0.0)
-                        })
-                        .map(|(x, y)| (*x, *y))
-                        .collect();
-                let st = shape(s.color, if s.width == 0 { LINE_PX } else { s.width });
-                let look = Look::of(s, SAMPLE_PX);
-                let labelled = !s.label.is_empty();
-                if s.line != Line::None {
-                    let runs = clip_polyline(&pts, (xs, ys), (p.x_log, p.y_log));
-                    let mut first = true;
-                    for run in runs {
-                        let anno = if s.line == Line::Solid {
-                            chart.draw_series(LineSeries::new(run, st)).map_err(e)?
-                        } else {
-                            let (d, g) = dashes(s.line);
-                            chart
-                                .draw_series(std::iter::once(DashedPathElement::new(
-                                    run.into_iter(),
-                                    d,
-                                    g,
-                                    st,
-                                )))
-                                .map_err(e)?
-                        };
-                        if labelled && first {
-                            anno.label(s.label.clone())
-                                .legend(move |at| Glyph { at, look });
-                        }
-                        first = false;
-                    }
-                }
-                if s.marker != Marker::None {
-                    let every = s.marker_every.max(1);
-                    let mark = Look { len: 0, ..look };
-                    let inside = |&(x, y): &(f64, f64)| {
-                        x >= xs.0.min(xs.1)
-                            && x <= xs.1.max(xs.0)
-                            && y >= ys.0.min(ys.1)
-                            && y <= ys.1.max(ys.0)
-                    };
-                    let anno = chart
-                        .draw_series(
-                            pts.iter()
-                                .step_by(every)
-                                .filter(|q| inside(q))
-                                .map(|&q| Glyph { at: q, look: mark }),
-                        )
-                        .map_err(e)?;
-                    if labelled && s.line == Line::None {
-                        anno.label(s.label.clone())
-                            .legend(move |at| Glyph { at, look });
-                    }
-                }
-            }
-            if entries > 0 && p.legend != Legend::None {
-                let pos = match p.legend {
-                    Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
-                    Legend::LowerRight => SeriesLabelPosition::LowerRight,
-                    Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
-                    _ => SeriesLabelPosition::UpperRight,
-                };
-                chart
-                    .configure_series_labels()
-                    .background_style(WHITE.mix(0.9))
-                    .border_style(RGBColor(150, 150, 150))
-                    .label_font(font(style.tick))
-                    .legend_area_size(SAMPLE_PX + (0.4 * style.tick) as i32)
-                    .margin((0.4 * style.tick) as i32)
-                    .position(pos)
-                    .draw()
-                    .map_err(e)?;
-            }
-        }};
     }
     let lin = |r: (f64, f64), t: &Ticks| Axis {
         inner: RangedCoordf64::from(r.0..r.1),
@@ -668,29 +591,214 @@ fn draw_panel<DB: DrawingBackend>(
         inner: LogCoord::from((r.0..r.1).log_scale()),
         ticks: t.clone(),
     };
+    let (x, y) = ((f.xs, &f.x_ticks), (f.ys, &f.y_ticks));
     match (p.x_log, p.y_log) {
-        (false, false) => body!(
+        (false, false) => draw_chart(
             builder
-                .build_cartesian_2d(lin(xs, &x_ticks), lin(ys, &y_ticks))
-                .map_err(e)?
+                .build_cartesian_2d(lin(x.0, x.1), lin(y.0, y.1))
+                .map_err(err_text)?,
+            p,
+            &f,
+            style,
         ),
-        (true, false) => body!(
+        (true, false) => draw_chart(
             builder
-                .build_cartesian_2d(log(xs, &x_ticks), lin(ys, &y_ticks))
-                .map_err(e)?
+                .build_cartesian_2d(log(x.0, x.1), lin(y.0, y.1))
+                .map_err(err_text)?,
+            p,
+            &f,
+            style,
         ),
-        (false, true) => body!(
+        (false, true) => draw_chart(
             builder
-                .build_cartesian_2d(lin(xs, &x_ticks), log(ys, &y_ticks))
-                .map_err(e)?
+                .build_cartesian_2d(lin(x.0, x.1), log(y.0, y.1))
+                .map_err(err_text)?,
+            p,
+            &f,
+            style,
         ),
-        (true, true) => body!(
+        (true, true) => draw_chart(
             builder
-                .build_cartesian_2d(log(xs, &x_ticks), log(ys, &y_ticks))
-                .map_err(e)?
+                .build_cartesian_2d(log(x.0, x.1), log(y.0, y.1))
+                .map_err(err_text)?,
+            p,
+            &f,
+            style,
         ),
     }
+}
+
+/// Panel `p` on its built chart, bottom to top: the mesh and axis labels, the zero line, the
+/// vertical markers, the series, and the legend.
+fn draw_chart<'a, DB, X, Y>(
+    mut chart: Chart<'a, DB, X, Y>,
+    p: &Panel,
+    f: &Frame,
+    style: Style,
+) -> std::result::Result<(), String>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    let tick_px = (0.35 * style.tick) as i32;
+    chart
+        .configure_mesh()
+        .x_desc(&p.x_label)
+        .y_desc(&p.y_label)
+        .label_style(font(style.tick))
+        .axis_desc_style(font(style.axis))
+        .axis_style(ShapeStyle::from(&BLACK).stroke_width(2))
+        .bold_line_style(RGBColor(205, 205, 205).stroke_width(1))
+        .light_line_style(RGBColor(238, 238, 238).stroke_width(1))
+        .set_all_tick_mark_size(tick_px)
+        .draw()
+        .map_err(err_text)?;
+    let (xs, ys) = (f.xs, f.ys);
+    if p.zero_line && ys.0 < 0.0 && ys.1 > 0.0 && !p.y_log {
+        chart
+            .draw_series(LineSeries::new(
+                vec![(xs.0, 0.0), (xs.1, 0.0)],
+                ShapeStyle::from(&RGBColor(120, 120, 120)).stroke_width(2),
+            ))
+            .map_err(err_text)?;
+    }
+    for v in &p.vlines {
+        draw_vline(&mut chart, v, ys)?;
+    }
+    for s in &p.series {
+        draw_series(&mut chart, s, p, f)?;
+    }
+    if f.entries > 0 && p.legend != Legend::None {
+        draw_legend(&mut chart, p.legend, style)?;
+    }
     Ok(())
+}
+
+/// `pts` joined in pattern `line` (solid or dashed); its annotation, for a legend entry.
+fn draw_path<'c, 'a, DB: DrawingBackend, X, Y>(
+    chart: &'c mut Chart<'a, DB, X, Y>,
+    pts: Vec<(f64, f64)>,
+    line: Line,
+    st: ShapeStyle,
+) -> std::result::Result<&'c mut plotters::chart::SeriesAnno<'a, DB>, String>
+where
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    if line == Line::Solid {
+        chart
+            .draw_series(LineSeries::new(pts, st))
+            .map_err(err_text)
+    } else {
+        let (d, g) = dashes(line);
+        chart
+            .draw_series(std::iter::once(DashedPathElement::new(pts, d, g, st)))
+            .map_err(err_text)
+    }
+}
+
+/// Vertical marker `v` across the y range `ys`, with its legend entry if labelled.
+fn draw_vline<DB: DrawingBackend, X: Ranged<ValueType = f64>, Y: Ranged<ValueType = f64>>(
+    chart: &mut Chart<'_, DB, X, Y>,
+    v: &VLine,
+    ys: (f64, f64),
+) -> std::result::Result<(), String> {
+    let st = shape(v.color, LINE_PX);
+    let anno = draw_path(chart, vec![(v.x, ys.0), (v.x, ys.1)], v.line, st)?;
+    if !v.label.is_empty() {
+        let look = Look::of(
+            &Series::key(v.label.clone(), v.color, v.line, Marker::None),
+            SAMPLE_PX,
+        );
+        anno.label(v.label.clone())
+            .legend(move |at| Glyph { at, look });
+    }
+    Ok(())
+}
+
+/// Series `s` of panel `p`: its finite points (positive on a log axis), the line cut at the
+/// plot's edges, then the markers inside it; the legend entry on the line, or on the markers
+/// of a series without one.
+fn draw_series<DB: DrawingBackend, X: Ranged<ValueType = f64>, Y: Ranged<ValueType = f64>>(
+    chart: &mut Chart<'_, DB, X, Y>,
+    s: &Series,
+    p: &Panel,
+    f: &Frame,
+) -> std::result::Result<(), String> {
+    let (xs, ys) = (f.xs, f.ys);
+    let pts: Vec<(f64, f64)> =
+        s.x.iter()
+            .zip(&s.y)
+            .filter(|(x, y)| {
+                x.is_finite() && y.is_finite() && (!p.x_log || **x > 0.0) && (!p.y_log || **y > 0.0)
+            })
+            .map(|(x, y)| (*x, *y))
+            .collect();
+    let st = shape(s.color, if s.width == 0 { LINE_PX } else { s.width });
+    let look = Look::of(s, SAMPLE_PX);
+    let labelled = !s.label.is_empty();
+    if s.line != Line::None {
+        let runs = clip_polyline(&pts, (xs, ys), (p.x_log, p.y_log));
+        let mut first = true;
+        for run in runs {
+            let anno = draw_path(chart, run, s.line, st)?;
+            if labelled && first {
+                anno.label(s.label.clone())
+                    .legend(move |at| Glyph { at, look });
+            }
+            first = false;
+        }
+    }
+    if s.marker != Marker::None {
+        let every = s.marker_every.max(1);
+        let mark = Look { len: 0, ..look };
+        let inside = |&(x, y): &(f64, f64)| {
+            x >= xs.0.min(xs.1) && x <= xs.1.max(xs.0) && y >= ys.0.min(ys.1) && y <= ys.1.max(ys.0)
+        };
+        let anno = chart
+            .draw_series(
+                pts.iter()
+                    .step_by(every)
+                    .filter(|q| inside(q))
+                    .map(|&q| Glyph { at: q, look: mark }),
+            )
+            .map_err(err_text)?;
+        if labelled && s.line == Line::None {
+            anno.label(s.label.clone())
+                .legend(move |at| Glyph { at, look });
+        }
+    }
+    Ok(())
+}
+
+/// The legend of the labelled series and markers, inside the plot at `legend`'s corner.
+fn draw_legend<'a, DB, X, Y>(
+    chart: &mut Chart<'a, DB, X, Y>,
+    legend: Legend,
+    style: Style,
+) -> std::result::Result<(), String>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    let pos = match legend {
+        Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
+        Legend::LowerRight => SeriesLabelPosition::LowerRight,
+        Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
+        _ => SeriesLabelPosition::UpperRight,
+    };
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(RGBColor(150, 150, 150))
+        .label_font(font(style.tick))
+        .legend_area_size(SAMPLE_PX + (0.4 * style.tick) as i32)
+        .margin((0.4 * style.tick) as i32)
+        .position(pos)
+        .draw()
+        .map_err(err_text)
 }
 
 #[cfg(test)]
