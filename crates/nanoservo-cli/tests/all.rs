@@ -5,6 +5,8 @@ mod audit;
 mod cli;
 mod contract;
 mod control;
+mod docs;
+mod docs_numbers;
 mod ensemble;
 mod export;
 mod fuzz_corpus;
@@ -48,6 +50,21 @@ pub fn reference_stage_with(name: &str, from: &str, to: &str) -> std::path::Path
 /// Runs the `nanoservo` binary: (exit code, stdout, stderr).
 pub fn run_cli(args: &[&str]) -> (i32, String, String) {
     run_cli_env(args, &[])
+}
+
+/// [`run_cli`] in the working directory `dir` (relative paths in `args` are read and
+/// written there).
+pub fn run_cli_in(dir: &std::path::Path, args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_nanoservo"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("binary runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 /// [`run_cli`] with environment variables set.
