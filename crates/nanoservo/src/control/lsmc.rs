@@ -63,6 +63,10 @@ impl ControllerSpec for LsmcSpec {
     fn feedback(&self, _: &Params, _: &StageConfig) -> Result<Option<StateSpace>> {
         Ok(None)
     }
+    /// No warning: nothing: the shared design refuses what cannot be built.
+    fn warnings(&self, _: &Params, _: &StageConfig) -> Vec<String> {
+        Vec::new()
+    }
     fn knobs(&self) -> Vec<Knob> {
         vec![
             smc::beta_knob(),

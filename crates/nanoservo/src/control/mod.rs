@@ -202,9 +202,7 @@ pub trait ControllerSpec: Sync {
     fn back_off(&self, params: &mut Params, step: usize) -> String;
     /// Warnings about a parameter set on a stage that is valid but questionable (printed by the
     /// commands and listed in their `--json` `warnings`).
-    fn warnings(&self, _params: &Params, _stage: &StageConfig) -> Vec<String> {
-        Vec::new()
-    }
+    fn warnings(&self, params: &Params, stage: &StageConfig) -> Vec<String>;
 }
 
 /// The controllers, in Table 1 order, then those beyond the paper.

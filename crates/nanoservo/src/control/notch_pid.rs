@@ -146,6 +146,10 @@ impl ControllerSpec for NotchPidSpec {
     fn feedback(&self, params: &Params, stage: &StageConfig) -> Result<Option<StateSpace>> {
         Ok(Some(feedback(&params.notch_pid.core_params(stage)?)))
     }
+    /// No warning: nothing the ranges and the stage checks do not already refuse.
+    fn warnings(&self, _: &Params, _: &StageConfig) -> Vec<String> {
+        Vec::new()
+    }
     fn knobs(&self) -> Vec<Knob> {
         let mut k = pid_knobs!("notch_pid", notch_pid);
         k.push(Knob {

@@ -127,6 +127,10 @@ impl ControllerSpec for PidSpec {
     fn feedback(&self, params: &Params, stage: &StageConfig) -> Result<Option<StateSpace>> {
         Ok(Some(feedback(&params.pid.core_params(stage, "pid")?)))
     }
+    /// No warning: nothing the ranges and the stage checks do not already refuse.
+    fn warnings(&self, _: &Params, _: &StageConfig) -> Vec<String> {
+        Vec::new()
+    }
     fn knobs(&self) -> Vec<Knob> {
         pid_knobs!("pid", pid)
     }

@@ -116,6 +116,10 @@ impl ControllerSpec for PpfISpec {
     fn feedback(&self, params: &Params, stage: &StageConfig) -> Result<Option<StateSpace>> {
         Ok(Some(feedback(&params.ppf_i.core_params(stage)?)))
     }
+    /// No warning: nothing the ranges and the stage checks do not already refuse.
+    fn warnings(&self, _: &Params, _: &StageConfig) -> Vec<String> {
+        Vec::new()
+    }
     fn knobs(&self) -> Vec<Knob> {
         vec![
             Knob {
