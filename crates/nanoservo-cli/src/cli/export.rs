@@ -4,8 +4,9 @@ use super::{CliResult, choice};
 use clap::Args;
 use nanoservo::control::{ControllerKind, LoopBuilder, NO_SOURCE, SensingMode};
 use nanoservo::export;
-use nanoservo::learn;
-use nanoservo::sim::Shape;
+use nanoservo::learn::{self, LearnSpec};
+use nanoservo::sim::{RunSpec, Shape};
+use nanoservo::stage::StageConfig;
 use nanoservo_core::deploy::{Deployable, DeployedLoop, LoopSpec, image};
 use nanoservo_core::learn::{LearnForm, LearnerParams};
 use std::path::{Path, PathBuf};
@@ -126,134 +127,183 @@ pub fn run(a: &ExportArgs) -> CliResult {
         super::reference_run(a.freq, a.amplitude, a.reference, params, a.seed, false)?;
     // designed from the design stage; the vectors are the loop on the stage
     let w = match a.learning.spec() {
-        None => {
-            let lp = LoopBuilder::new(a.controller, params, &stage)
-                .design_stage(&design.stage)
-                .sensing(a.sensing)
-                .build()?;
-            let d = export::deployment(&lp, &spec)?;
-            let steps = a.steps.unwrap_or(DEFAULT_STEPS);
-            let (image, replay) = write(
-                a,
-                &d,
-                || export::vectors(&lp, &spec, steps),
-                |p| export::load(p).map(Box::new),
-            )?;
-            Written {
-                image,
-                loop_spec: *d.loop_spec(),
-                order: d.derivative_order(),
-                replay,
-                learner: None,
-                warnings: Vec::new(),
-            }
-        }
-        Some(ls) => {
-            // the design of `track --learn`
-            let ll = learn::design_loop(
-                a.controller,
-                params,
-                &stage,
-                &design.stage,
-                &NO_SOURCE,
-                a.sensing,
-                &spec,
-                &ls,
-            )?;
-            let d = export::learned_deployment(&ll, &spec)?;
-            let whole = export::learned_run_steps(&ll, &spec);
-            let steps = a.steps.unwrap_or(whole.min(export::MAX_VECTOR_STEPS));
-            check_steps(steps)?;
-            let (image, replay) = write(
-                a,
-                &d,
-                || export::learned_vectors(&ll, &spec, steps),
-                export::load_learned,
-            )?;
-            let p = ll.design.params;
-            let mut warnings = Vec::new();
-            if a.vectors.is_some() {
-                let n = p.period();
-                let first_update = (p.start_period() as usize + 1) * n;
-                let frozen = match p.form() {
-                    LearnForm::Ilc { iterations } if iterations > 0 => {
-                        Some((p.start_period() as usize + iterations as usize + 1) * n)
-                    }
-                    _ => None,
-                };
-                if steps <= first_update {
-                    warnings.push(format!(
-                        "the vectors ({steps} steps) end before the learner's first update (step \
-                         {first_update}): the replay does not exercise the learner"
-                    ));
-                } else if let Some(f) = frozen.filter(|&f| steps <= f) {
-                    warnings.push(format!(
-                        "the vectors ({steps} steps) end before the learned feedforward freezes \
-                         (step {f}): the replay does not cover the frozen phase"
-                    ));
-                }
-            }
-            Written {
-                image,
-                loop_spec: *d.loop_spec(),
-                order: d.derivative_order(),
-                replay,
-                learner: Some(p),
-                warnings,
-            }
-        }
+        None => export_plain(a, &stage, &design, &spec)?,
+        Some(ls) => export_learned(a, &stage, &design, &spec, &ls)?,
     };
     report(a, amplitude_um, &design, &w)
 }
 
+/// The controller alone: designed, written and (with `--vectors`) replayed.
+fn export_plain(
+    a: &ExportArgs,
+    stage: &StageConfig,
+    design: &super::Design,
+    spec: &RunSpec,
+) -> CliResult<Written> {
+    let lp = LoopBuilder::new(a.controller, &design.params, stage)
+        .design_stage(&design.stage)
+        .sensing(a.sensing)
+        .build()?;
+    let d = export::deployment(&lp, spec)?;
+    let steps = a.steps.unwrap_or(DEFAULT_STEPS);
+    let (image, replay) = write(
+        a,
+        &d,
+        || export::vectors(&lp, spec, steps),
+        |p| export::load(p).map(Box::new),
+    )?;
+    Ok(Written {
+        image,
+        loop_spec: *d.loop_spec(),
+        order: d.derivative_order(),
+        replay,
+        learner: None,
+        warnings: Vec::new(),
+    })
+}
+
+/// The controller with its learned feedforward (the design of `track --learn`): designed,
+/// written and (with `--vectors`) replayed.
+fn export_learned(
+    a: &ExportArgs,
+    stage: &StageConfig,
+    design: &super::Design,
+    spec: &RunSpec,
+    ls: &LearnSpec,
+) -> CliResult<Written> {
+    let ll = learn::design_loop(
+        a.controller,
+        &design.params,
+        stage,
+        &design.stage,
+        &NO_SOURCE,
+        a.sensing,
+        spec,
+        ls,
+    )?;
+    let d = export::learned_deployment(&ll, spec)?;
+    let whole = export::learned_run_steps(&ll, spec);
+    let steps = a.steps.unwrap_or(whole.min(export::MAX_VECTOR_STEPS));
+    check_steps(steps)?;
+    let (image, replay) = write(
+        a,
+        &d,
+        || export::learned_vectors(&ll, spec, steps),
+        export::load_learned,
+    )?;
+    let p = ll.design.params;
+    let warnings = if a.vectors.is_some() {
+        coverage_warnings(&p, steps)
+    } else {
+        Vec::new()
+    };
+    Ok(Written {
+        image,
+        loop_spec: *d.loop_spec(),
+        order: d.derivative_order(),
+        replay,
+        learner: Some(p),
+        warnings,
+    })
+}
+
+/// A warning if vectors of `steps` samples end before the learner's first update or before
+/// its feedforward freezes.
+fn coverage_warnings(p: &LearnerParams, steps: usize) -> Vec<String> {
+    let mut warnings = Vec::new();
+    let n = p.period();
+    let first_update = (p.start_period() as usize + 1) * n;
+    let frozen = match p.form() {
+        LearnForm::Ilc { iterations } if iterations > 0 => {
+            Some((p.start_period() as usize + iterations as usize + 1) * n)
+        }
+        _ => None,
+    };
+    if steps <= first_update {
+        warnings.push(format!(
+            "the vectors ({steps} steps) end before the learner's first update (step \
+             {first_update}): the replay does not exercise the learner"
+        ));
+    } else if let Some(f) = frozen.filter(|&f| steps <= f) {
+        warnings.push(format!(
+            "the vectors ({steps} steps) end before the learned feedforward freezes \
+             (step {f}): the replay does not cover the frozen phase"
+        ));
+    }
+    warnings
+}
+
+/// What was written, as JSON or in words.
 fn report(a: &ExportArgs, amplitude_um: f64, design: &super::Design, w: &Written) -> CliResult {
+    if a.json {
+        print_json(a, amplitude_um, design, w)
+    } else {
+        print_human(a, amplitude_um, design, w)
+    }
+}
+
+/// The learned feedforward's settings for JSON.
+fn learning_json(p: &LearnerParams) -> serde_json::Value {
+    let (form, iterations) = match p.form() {
+        LearnForm::Ilc { iterations } => ("ilc", Some(iterations)),
+        LearnForm::Rc => ("rc", None),
+    };
+    serde_json::json!({
+        "form": form,
+        "period_samples": p.period(),
+        "start_period": p.start_period(),
+        "iterations": iterations,
+        "q_filter_taps": p.q_filter().taps().len(),
+        "update_filter_taps": p.update_filter().taps().len(),
+        "f_max_v": p.f_max(),
+    })
+}
+
+/// The JSON document.
+fn print_json(a: &ExportArgs, amplitude_um: f64, design: &super::Design, w: &Written) -> CliResult {
     let spec_loop = &w.loop_spec;
     let version = image::version_of(&w.image).unwrap_or(0);
-    let learning = w.learner.as_ref().map(|p| {
-        let (form, iterations) = match p.form() {
-            LearnForm::Ilc { iterations } => ("ilc", Some(iterations)),
-            LearnForm::Rc => ("rc", None),
-        };
-        serde_json::json!({
-            "form": form,
-            "period_samples": p.period(),
-            "start_period": p.start_period(),
-            "iterations": iterations,
-            "q_filter_taps": p.q_filter().taps().len(),
-            "update_filter_taps": p.update_filter().taps().len(),
-            "f_max_v": p.f_max(),
-        })
-    });
-    if a.json {
-        out!(
-            "{}",
-            nanoservo::front::json::document(
-                "export",
-                serde_json::json!({
-                    "controller": a.controller.name(),
-                    "sensing": a.sensing,
-                    "stage": a.setup.stage_name(),
-                    "design_from": design.name,
-                    "start": super::start_json(design),
-                    "out": a.out.display().to_string(),
-                    "bytes": w.image.len(),
-                    "format_version": version,
-                    "sample_rate_hz": 1.0 / spec_loop.sample_period_s,
-                    "operating_point": {"y_m": spec_loop.operating_point.y, "u_v": spec_loop.operating_point.u},
-                    "reference": a.reference.name(),
-                    "freq_hz": a.freq,
-                    "amplitude_um": amplitude_um,
-                    "derivatives_per_step": w.order.map(|n| n + 1),
-                    "vectors": a.vectors.as_ref().map(|p| p.display().to_string()),
-                    "steps": w.replay.map(|r| r.steps),
-                    "host_replay_max_abs_diff_v": w.replay.map(|r| r.max_abs_diff_v),
-                    "learning": learning,
-                }),
-                &w.warnings
-            )
-        );
-        return Ok(());
-    }
+    let learning = w.learner.as_ref().map(learning_json);
+    out!(
+        "{}",
+        nanoservo::front::json::document(
+            "export",
+            serde_json::json!({
+                "controller": a.controller.name(),
+                "sensing": a.sensing,
+                "stage": a.setup.stage_name(),
+                "design_from": design.name,
+                "start": super::start_json(design),
+                "out": a.out.display().to_string(),
+                "bytes": w.image.len(),
+                "format_version": version,
+                "sample_rate_hz": 1.0 / spec_loop.sample_period_s,
+                "operating_point": {"y_m": spec_loop.operating_point.y, "u_v": spec_loop.operating_point.u},
+                "reference": a.reference.name(),
+                "freq_hz": a.freq,
+                "amplitude_um": amplitude_um,
+                "derivatives_per_step": w.order.map(|n| n + 1),
+                "vectors": a.vectors.as_ref().map(|p| p.display().to_string()),
+                "steps": w.replay.map(|r| r.steps),
+                "host_replay_max_abs_diff_v": w.replay.map(|r| r.max_abs_diff_v),
+                "learning": learning,
+            }),
+            &w.warnings
+        )
+    );
+    Ok(())
+}
+
+/// The human summary: the image and its loop, the design, the learner, the vectors, the
+/// warnings.
+fn print_human(
+    a: &ExportArgs,
+    amplitude_um: f64,
+    design: &super::Design,
+    w: &Written,
+) -> CliResult {
+    let spec_loop = &w.loop_spec;
+    let version = image::version_of(&w.image).unwrap_or(0);
     out!(
         "wrote {} ({} bytes, format version {version}): {} ({}), {} Hz loop, \
          {} {} Hz {amplitude_um} um from y0 = {:.4} um at u0 = {} V",
@@ -272,20 +322,7 @@ fn report(a: &ExportArgs, amplitude_um: f64, design: &super::Design, w: &Written
     }
     super::print_start(design)?;
     if let Some(p) = &w.learner {
-        let form = match p.form() {
-            LearnForm::Ilc { iterations } => {
-                format!("iterative learning, frozen after {iterations} updates")
-            }
-            LearnForm::Rc => "repetitive control".to_string(),
-        };
-        out!(
-            "learned feedforward: {form}, period {} samples, from period {}, Q-filter {} taps, \
-             update filter {} taps",
-            p.period(),
-            p.start_period(),
-            p.q_filter().taps().len(),
-            p.update_filter().taps().len()
-        );
+        print_learner(p)?;
     }
     if let Some(n) = w.order {
         out!(
@@ -305,5 +342,24 @@ fn report(a: &ExportArgs, amplitude_um: f64, design: &super::Design, w: &Written
     for warning in &w.warnings {
         out!("  warning     {warning}");
     }
+    Ok(())
+}
+
+/// The learned feedforward's line of the human summary.
+fn print_learner(p: &LearnerParams) -> CliResult {
+    let form = match p.form() {
+        LearnForm::Ilc { iterations } => {
+            format!("iterative learning, frozen after {iterations} updates")
+        }
+        LearnForm::Rc => "repetitive control".to_string(),
+    };
+    out!(
+        "learned feedforward: {form}, period {} samples, from period {}, Q-filter {} taps, \
+         update filter {} taps",
+        p.period(),
+        p.start_period(),
+        p.q_filter().taps().len(),
+        p.update_filter().taps().len()
+    );
     Ok(())
 }
