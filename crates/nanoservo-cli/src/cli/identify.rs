@@ -4,7 +4,7 @@ use super::{CliError, CliResult, choice};
 use clap::Args;
 use nanoservo::ident::frf::Estimator;
 use nanoservo::ident::linear_model::{self, DEFAULT_ITERATIONS};
-use nanoservo::ident::{DelaySpec, LinearSettings};
+use nanoservo::ident::{DelaySpec, IdentifiedModel, LinearSettings, ReadRecord};
 use nanoservo::lti::C64;
 use std::path::PathBuf;
 
@@ -70,15 +70,7 @@ fn order(flag: &'static str, s: &str) -> CliResult<Option<usize>> {
 }
 
 pub fn run(a: &IdentifyArgs) -> CliResult {
-    let settings = LinearSettings {
-        poles: order("--poles", &a.poles)?,
-        zeros: order("--zeros", &a.zeros)?,
-        fmin_hz: a.fmin,
-        fmax_hz: a.fmax,
-        delay: delay(&a.delay_samples)?,
-        iterations: DEFAULT_ITERATIONS,
-        estimator: a.estimator,
-    };
+    let settings = settings(a)?;
     // orders first: they do not need the file
     linear_model::check_settings(&settings, f64::INFINITY)?;
     let read = a.record.read()?;
@@ -88,8 +80,34 @@ pub fn run(a: &IdentifyArgs) -> CliResult {
     let mut warnings = read.source.warnings.clone();
     warnings.append(&mut m.warnings);
     m.warnings = warnings;
-    // a fit whose figures are not finite is no fit (a noise-only record, a corrupted sample):
-    // refused here whatever the reader let through, never written or printed as numbers
+    check_finite(&m, &origin)?;
+    if let Some(out) = &a.out {
+        m.to_file(&origin).write(out)?;
+    }
+    if a.json {
+        let obj = nanoservo::front::json::identify(&m, &origin, Some(&read.source));
+        out!("{obj}");
+        return Ok(());
+    }
+    print_human(a, &settings, &read, &m, &origin)
+}
+
+/// The fit's settings from the flags (`--poles`, `--zeros`, then `--delay-samples` checked).
+fn settings(a: &IdentifyArgs) -> CliResult<LinearSettings> {
+    Ok(LinearSettings {
+        poles: order("--poles", &a.poles)?,
+        zeros: order("--zeros", &a.zeros)?,
+        fmin_hz: a.fmin,
+        fmax_hz: a.fmax,
+        delay: delay(&a.delay_samples)?,
+        iterations: DEFAULT_ITERATIONS,
+        estimator: a.estimator,
+    })
+}
+
+/// A fit whose figures are not finite is no fit (a noise-only record, a corrupted sample):
+/// refused here whatever the reader let through, never written or printed as numbers.
+fn check_finite(m: &IdentifiedModel, origin: &str) -> CliResult {
     let figures = [m.fit.median_rel_error, m.fit.max_rel_error, m.zpk.gain()]
         .into_iter()
         .chain(
@@ -112,15 +130,17 @@ pub fn run(a: &IdentifyArgs) -> CliResult {
         ))
         .into());
     }
-    if let Some(out) = &a.out {
-        m.to_file(&origin).write(out)?;
-    }
-    let dc = m.zpk.eval(C64::new(0.0, 0.0)).re;
-    if a.json {
-        let obj = nanoservo::front::json::identify(&m, &origin, Some(&read.source));
-        out!("{obj}");
-        return Ok(());
-    }
+    Ok(())
+}
+
+/// The human report: the structure, the record, the estimate, the model, the fit, the checks.
+fn print_human(
+    a: &IdentifyArgs,
+    settings: &LinearSettings,
+    read: &ReadRecord,
+    m: &IdentifiedModel,
+    origin: &str,
+) -> CliResult {
     out!(
         "nanoservo identify: {} poles, {} zeros{} on {}-{} Hz from {origin}",
         m.zpk.poles().len(),
@@ -132,7 +152,24 @@ pub fn run(a: &IdentifyArgs) -> CliResult {
         a.fmin,
         a.fmax
     );
-    out!("  record      {}", super::describe_source(&read));
+    out!("  record      {}", super::describe_source(read));
+    print_estimate(m, settings)?;
+    print_model(m)?;
+    print_fit(m)?;
+    if m.warnings.is_empty() {
+        out!("  checks      no warning");
+    }
+    for w in &m.warnings {
+        out!("  warning     {}", super::error::with_flags(w));
+    }
+    if let Some(out) = &a.out {
+        out!("  wrote {}", out.display());
+    }
+    Ok(())
+}
+
+/// The frequency-response estimate and the delay chosen.
+fn print_estimate(m: &IdentifiedModel, settings: &LinearSettings) -> CliResult {
     out!(
         "  estimate    {}: {} bins at {:.4} Hz ({} segment(s) of {} samples)",
         m.fit.estimator.name(),
@@ -157,6 +194,12 @@ pub fn run(a: &IdentifyArgs) -> CliResult {
         },
         per_delay.join(", ")
     );
+    Ok(())
+}
+
+/// The model: its gain and sampling, then its poles and zeros.
+fn print_model(m: &IdentifiedModel) -> CliResult {
+    let dc = m.zpk.eval(C64::new(0.0, 0.0)).re;
     out!(
         "  model       G(s) = k prod(s - z)/prod(s - p), k = {:.6e}, G(0) = {dc:.5} V/V; \
          sampled: z^-{} ZOH{{G}} at {} Hz",
@@ -164,24 +207,30 @@ pub fn run(a: &IdentifyArgs) -> CliResult {
         m.delay_samples,
         m.sample_rate_hz
     );
-    let table = |name: &str, v: &[C64]| -> CliResult {
-        for r in v.iter().filter(|r| r.im >= 0.0) {
-            let f = r.norm() / (2.0 * std::f64::consts::PI);
-            if r.im == 0.0 {
-                out!("    {name:5} real {:14.3} rad/s  ({f:10.2} Hz)", r.re);
-            } else {
-                out!(
-                    "    {name:5} pair {:14.3} ± {:12.3}j rad/s  ({f:10.2} Hz, zeta {:.5})",
-                    r.re,
-                    r.im,
-                    -r.re / r.norm()
-                );
-            }
+    print_roots("pole", m.zpk.poles())?;
+    print_roots("zero", m.zpk.zeros())
+}
+
+/// One line per real root or conjugate pair of `v`, called `name`.
+fn print_roots(name: &str, v: &[C64]) -> CliResult {
+    for r in v.iter().filter(|r| r.im >= 0.0) {
+        let f = r.norm() / (2.0 * std::f64::consts::PI);
+        if r.im == 0.0 {
+            out!("    {name:5} real {:14.3} rad/s  ({f:10.2} Hz)", r.re);
+        } else {
+            out!(
+                "    {name:5} pair {:14.3} ± {:12.3}j rad/s  ({f:10.2} Hz, zeta {:.5})",
+                r.re,
+                r.im,
+                -r.re / r.norm()
+            );
         }
-        Ok(())
-    };
-    table("pole", m.zpk.poles())?;
-    table("zero", m.zpk.zeros())?;
+    }
+    Ok(())
+}
+
+/// The fit's error against the estimate, overall and per band.
+fn print_fit(m: &IdentifiedModel) -> CliResult {
     out!(
         "  fit         relative error against the estimate: median {:.3} %, max {:.3} %",
         100.0 * m.fit.median_rel_error,
@@ -198,15 +247,6 @@ pub fn run(a: &IdentifyArgs) -> CliResult {
             100.0 * b.median_rel_std,
             b.points
         );
-    }
-    if m.warnings.is_empty() {
-        out!("  checks      no warning");
-    }
-    for w in &m.warnings {
-        out!("  warning     {}", super::error::with_flags(w));
-    }
-    if let Some(out) = &a.out {
-        out!("  wrote {}", out.display());
     }
     Ok(())
 }

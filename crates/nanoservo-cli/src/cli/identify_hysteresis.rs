@@ -3,7 +3,9 @@
 use super::CliResult;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use nanoservo::ident::{HysteresisSettings, identify_hysteresis};
+use nanoservo::ident::{
+    HysteresisModel, HysteresisSettings, ReadRecord, Record, identify_hysteresis,
+};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -26,9 +28,26 @@ pub struct IdentifyHysteresisArgs {
 
 pub fn run(a: &IdentifyHysteresisArgs) -> CliResult {
     let read = a.record.read()?;
-    let record = &read.record;
     let origin = a.record.origin();
-    let settings = HysteresisSettings::with_seed(a.seed);
+    let mut m = fit(&read.record, a.seed, &origin)?;
+    let mut warnings = read.source.warnings.clone();
+    warnings.append(&mut m.warnings);
+    m.warnings = warnings;
+    check_usable(&m, &origin)?;
+    if let Some(out) = &a.out {
+        m.to_file(&origin).write(out)?;
+    }
+    if a.json {
+        let obj = nanoservo::front::json::hysteresis(&m, &origin, Some(&read.source));
+        out!("{obj}");
+        return Ok(());
+    }
+    print_human(a, &read, &m, &origin)
+}
+
+/// The differential-evolution fit of `record`, with a progress bar on a terminal.
+fn fit(record: &Record, seed: u64, origin: &str) -> nanoservo::Result<HysteresisModel> {
+    let settings = HysteresisSettings::with_seed(seed);
     let bar = if std::io::stderr().is_terminal() {
         let b = ProgressBar::new(settings.generations as u64 + 1);
         b.set_style(
@@ -39,16 +58,16 @@ pub fn run(a: &IdentifyHysteresisArgs) -> CliResult {
     } else {
         ProgressBar::hidden()
     };
-    let result = identify_hysteresis(record, settings, &origin, &|_| bar.inc(1));
+    let result = identify_hysteresis(record, settings, origin, &|_| bar.inc(1));
     bar.finish_and_clear();
-    let mut m = result?;
-    let mut warnings = read.source.warnings.clone();
-    warnings.append(&mut m.warnings);
-    m.warnings = warnings;
+    result
+}
+
+/// A fit whose figures are not finite is no fit (a noise-only record, a corrupted sample),
+/// and an element without a positive small-signal slope is no stage: refused here whatever
+/// the reader let through, never written or printed as numbers.
+fn check_usable(m: &HysteresisModel, origin: &str) -> CliResult {
     let p = m.params;
-    // a fit whose figures are not finite is no fit (a noise-only record, a corrupted sample),
-    // and an element without a positive small-signal slope is no stage: refused here whatever
-    // the reader let through, never written or printed as numbers
     let figures = [
         m.fit.rms_error_pct,
         m.fit.max_error_pct,
@@ -73,16 +92,19 @@ pub fn run(a: &IdentifyHysteresisArgs) -> CliResult {
         ))
         .into());
     }
-    if let Some(out) = &a.out {
-        m.to_file(&origin).write(out)?;
-    }
-    if a.json {
-        let obj = nanoservo::front::json::hysteresis(&m, &origin, Some(&read.source));
-        out!("{obj}");
-        return Ok(());
-    }
+    Ok(())
+}
+
+/// The human report: the record, the element, the fit, the search, the checks.
+fn print_human(
+    a: &IdentifyHysteresisArgs,
+    read: &ReadRecord,
+    m: &HysteresisModel,
+    origin: &str,
+) -> CliResult {
+    let p = m.params;
     out!("nanoservo identify-hysteresis: Bouc-Wen (eq. 2) from {origin}");
-    out!("  record      {}", super::describe_source(&read));
+    out!("  record      {}", super::describe_source(read));
     out!(
         "  element     y = c + d u - h, dh = a1 du - a2 |du| h - a3 du |h| (u amplifier-input V, y sensor V)"
     );

@@ -3,6 +3,7 @@
 use super::{CliResult, choice};
 use clap::Args;
 use nanoservo::analysis::LoopReport;
+use nanoservo::control::smc::DesignSummary;
 use nanoservo::control::{ControllerKind, SensingMode};
 use nanoservo::error::Result;
 use nanoservo::front::track::{self, TrackSetup, Tracked};
@@ -222,10 +223,8 @@ fn fmt_opt(v: Option<f64>, unit: &str, f: Option<f64>) -> String {
     }
 }
 
+/// The human report: the design, the run, its errors and command, the margins.
 fn print_human(a: &TrackArgs, t: &Tracked, d: &super::Design) -> super::CliResult {
-    let (amp_um, spec, out) = (t.amplitude_um, &t.spec, &t.outcome);
-    let (m, learned) = (t.margins.as_ref(), t.learned.as_ref());
-    let order = t.order;
     out!(
         "nanoservo track: {} on {}",
         a.controller.name(),
@@ -236,30 +235,50 @@ fn print_human(a: &TrackArgs, t: &Tracked, d: &super::Design) -> super::CliResul
     }
     super::print_start(d)?;
     if let Some(dm) = &t.design_model {
-        let hz = |v: &[[f64; 2]]| {
-            v.iter()
-                .filter(|r| r[1] >= 0.0)
-                .map(|r| {
-                    format!(
-                        "{:.1} Hz",
-                        (r[0] * r[0] + r[1] * r[1]).sqrt() / (2.0 * std::f64::consts::PI)
-                    )
-                })
-                .collect::<Vec<_>>()
-        };
-        let zeros = hz(&dm.zeros);
-        out!(
-            "  design      poles at {}, zeros of B(s) {}, static gain {:.4} um/V, delay {} sample(s)",
-            hz(&dm.poles).join(", "),
-            if zeros.is_empty() {
-                "none".to_string()
-            } else {
-                zeros.join(", ")
-            },
-            dm.static_gain_m_per_v * 1e6,
-            dm.delay_samples
-        );
+        print_design_model(dm)?;
     }
+    print_run(a, t)?;
+    if let Some(l) = t.learned.as_ref() {
+        print_learning(l)?;
+    }
+    print_outcome(&t.outcome, t.learned.is_some())?;
+    if let Some(m) = t.margins.as_ref() {
+        print_margins(m)?;
+    }
+    Ok(())
+}
+
+/// What the sliding-mode design used: its poles and zeros (Hz), gain and delay.
+fn print_design_model(dm: &DesignSummary) -> super::CliResult {
+    let hz = |v: &[[f64; 2]]| {
+        v.iter()
+            .filter(|r| r[1] >= 0.0)
+            .map(|r| {
+                format!(
+                    "{:.1} Hz",
+                    (r[0] * r[0] + r[1] * r[1]).sqrt() / (2.0 * std::f64::consts::PI)
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    let zeros = hz(&dm.zeros);
+    out!(
+        "  design      poles at {}, zeros of B(s) {}, static gain {:.4} um/V, delay {} sample(s)",
+        hz(&dm.poles).join(", "),
+        if zeros.is_empty() {
+            "none".to_string()
+        } else {
+            zeros.join(", ")
+        },
+        dm.static_gain_m_per_v * 1e6,
+        dm.delay_samples
+    );
+    Ok(())
+}
+
+/// The run: the reference, the sensing, the first-mode shift, the window.
+fn print_run(a: &TrackArgs, t: &Tracked) -> super::CliResult {
+    let (amp_um, spec, out) = (t.amplitude_um, &t.spec, &t.outcome);
     out!(
         "  reference   {}, {} Hz, {} um peak ({} um peak-to-peak) about y0 = {:.3} um",
         a.reference.name(),
@@ -268,7 +287,7 @@ fn print_human(a: &TrackArgs, t: &Tracked, d: &super::Design) -> super::CliResul
         2.0 * amp_um,
         out.y0_m * 1e6
     );
-    if let Some(n) = order {
+    if let Some(n) = t.order {
         out!(
             "  sensing     {}, design order {n}{}",
             a.sensing.name(),
@@ -289,21 +308,23 @@ fn print_human(a: &TrackArgs, t: &Tracked, d: &super::Design) -> super::CliResul
         "  window      {} periods after {} warm-up periods{} ({} samples in all), seed {}",
         spec.measure_periods,
         spec.warmup_periods,
-        learned.map_or(String::new(), |l| format!(
+        t.learned.as_ref().map_or(String::new(), |l| format!(
             " and {} learning iterations",
             l.iterations.len().saturating_sub(1)
         )),
         out.samples,
         a.seed
     );
-    if let Some(l) = learned {
-        print_learning(l)?;
-    }
+    Ok(())
+}
+
+/// The outcome: the errors (eq. 57, 58), the command, the faults.
+fn print_outcome(out: &RunOutcome, learned: bool) -> super::CliResult {
     out!(
         "  error       RMS {:.3} %   MAX {:.3} %   (eq. 57, 58; measured position{})",
         out.metrics.rms_pct,
         out.metrics.max_pct,
-        if learned.is_some() {
+        if learned {
             "; after the last iteration"
         } else {
             ""
@@ -326,9 +347,6 @@ fn print_human(a: &TrackArgs, t: &Tracked, d: &super::Design) -> super::CliResul
         f.amplifier_saturated,
         f.adc_clipped
     );
-    if let Some(m) = m {
-        print_margins(m)?;
-    }
     Ok(())
 }
 
