@@ -180,63 +180,92 @@ fn main() -> ! {
             continue;
         };
         cases += 1;
-        let fail = |why: &str| {
-            hprintln!(
-                "{{\"controller\": \"{}\", \"sensing\": \"{}\", \"error\": \"{}\"}}",
-                name,
-                sensing,
-                why
-            );
+        let case = Case {
+            name,
+            sensing,
+            image_path,
+            vectors_path,
         };
-        let Some(n) = HostFile::open(image_path).and_then(|mut f| f.read_all(&mut image)) else {
-            fail("cannot read the image");
-            ok = false;
-            continue;
-        };
-        let bytes = &image[..n];
-        let Some(mut vectors) = HostFile::open(vectors_path) else {
-            fail("cannot open the vectors");
-            ok = false;
-            continue;
-        };
-        let result = match Deployment::from_bytes(bytes) {
-            Ok(mut d) => Ok(replay(&mut d, &mut vectors)),
-            Err(LoadError::LearnerMismatch {
-                image_has_learner: true,
-            }) => LearnedDeployment::<LEARNER_CAPACITY>::from_bytes(bytes)
-                .map(|mut d| replay(&mut d, &mut vectors)),
-            Err(e) => Err(e),
-        };
-        match result {
-            Ok(Ok(r)) => {
-                hprintln!(
-                    "{{\"controller\": \"{}\", \"sensing\": \"{}\", \"steps\": {}, \"max_abs_diff_v\": {:e}, \"insns_per_step\": {:.1}, \"insns_max_step\": {:.0}, \"insns_reference_per_step\": {:.1}, \"faulted_steps\": {}, \"state_bytes\": {}}}",
-                    name,
-                    sensing,
-                    r.steps,
-                    r.max_abs_diff_v,
-                    counter.insns(r.law_ticks, r.steps),
-                    counter.insns(u64::from(r.max_law_ticks), 1),
-                    counter.insns(r.reference_ticks, r.steps),
-                    r.faulted,
-                    r.state_bytes
-                );
-                ok &= r.steps >= MIN_STEPS && r.max_abs_diff_v <= TOLERANCE_V && r.faulted == 0;
-            }
-            Ok(Err(why)) => {
-                fail(why);
-                ok = false;
-            }
-            Err(e) => {
-                let mut msg = heapless_msg::Msg::new();
-                let _ = core::fmt::write(&mut msg, format_args!("{e}"));
-                fail(msg.as_str());
-                ok = false;
-            }
-        }
+        ok &= run_case(&case, &mut image, &counter);
     }
     ok &= cases > 0;
     exit(ok)
+}
+
+/// One manifest line: the controller, its sensing mode and its two files.
+struct Case<'a> {
+    name: &'a str,
+    sensing: &'a str,
+    image_path: &'a str,
+    vectors_path: &'a str,
+}
+
+impl Case<'_> {
+    /// Prints the case's error line.
+    fn fail(&self, why: &str) {
+        hprintln!(
+            "{{\"controller\": \"{}\", \"sensing\": \"{}\", \"error\": \"{}\"}}",
+            self.name,
+            self.sensing,
+            why
+        );
+    }
+}
+
+/// Loads the case's image (into `image`), replays its vectors and prints its line: whether it
+/// passed (loaded, enough steps, within [`TOLERANCE_V`] of the host, no fault). Inlined into
+/// `main`, its one caller, so the replay loops are compiled there as one body.
+#[inline(always)]
+fn run_case(case: &Case, image: &mut [u8], counter: &InsnCounter) -> bool {
+    let Some(n) = HostFile::open(case.image_path).and_then(|mut f| f.read_all(image)) else {
+        case.fail("cannot read the image");
+        return false;
+    };
+    let bytes = &image[..n];
+    let Some(mut vectors) = HostFile::open(case.vectors_path) else {
+        case.fail("cannot open the vectors");
+        return false;
+    };
+    let result = match Deployment::from_bytes(bytes) {
+        Ok(mut d) => Ok(replay(&mut d, &mut vectors)),
+        Err(LoadError::LearnerMismatch {
+            image_has_learner: true,
+        }) => LearnedDeployment::<LEARNER_CAPACITY>::from_bytes(bytes)
+            .map(|mut d| replay(&mut d, &mut vectors)),
+        Err(e) => Err(e),
+    };
+    match result {
+        Ok(Ok(r)) => {
+            print_replay(case, &r, counter);
+            r.steps >= MIN_STEPS && r.max_abs_diff_v <= TOLERANCE_V && r.faulted == 0
+        }
+        Ok(Err(why)) => {
+            case.fail(why);
+            false
+        }
+        Err(e) => {
+            let mut msg = heapless_msg::Msg::new();
+            let _ = core::fmt::write(&mut msg, format_args!("{e}"));
+            case.fail(msg.as_str());
+            false
+        }
+    }
+}
+
+/// Prints a replayed case's JSON line.
+fn print_replay(case: &Case, r: &Replay, counter: &InsnCounter) {
+    hprintln!(
+        "{{\"controller\": \"{}\", \"sensing\": \"{}\", \"steps\": {}, \"max_abs_diff_v\": {:e}, \"insns_per_step\": {:.1}, \"insns_max_step\": {:.0}, \"insns_reference_per_step\": {:.1}, \"faulted_steps\": {}, \"state_bytes\": {}}}",
+        case.name,
+        case.sensing,
+        r.steps,
+        r.max_abs_diff_v,
+        counter.insns(r.law_ticks, r.steps),
+        counter.insns(u64::from(r.max_law_ticks), 1),
+        counter.insns(r.reference_ticks, r.steps),
+        r.faulted,
+        r.state_bytes
+    );
 }
 
 /// A fixed buffer that `core::fmt` can write an error message into.
