@@ -25,9 +25,10 @@ CORE = ["cargo", "test", "--release", "-p", "nanoservo-core", "--lib", "--tests"
 
 
 def std(filt, lib=False):
-    """The std crate's integration tests (and its unit tests with `lib`) matching `filt`."""
-    unit = ["--lib", "--no-fail-fast"] if lib else []
-    return ["cargo", "test", "--release", "-p", "nanoservo", *unit, "--test", "all", "--", filt]
+    """The integration tests (`nanoservo-cli`'s `all`; with `lib`, also the library's unit
+    tests) matching `filt`."""
+    unit = ["-p", "nanoservo", "--lib", "--no-fail-fast"] if lib else []
+    return ["cargo", "test", "--release", *unit, "-p", "nanoservo-cli", "--test", "all", "--", filt]
 
 
 FULL = ["cargo", "test", "--release", "--workspace", "--no-fail-fast"]

@@ -14,7 +14,7 @@
 //!
 //! Cases per controller and mode: `NANOSERVO_CONTRACT_CASES` (default 64: 128,000 steps in
 //! about a second); a long run: `NANOSERVO_CONTRACT_CASES=10000 cargo test --release -p
-//! nanoservo --test all contract` (20 M steps, about two minutes). A failure names its seed;
+//! nanoservo-cli --test all contract` (20 M steps, about two minutes). A failure names its seed;
 //! `NANOSERVO_CONTRACT_SEED=S` replays that one case.
 
 use nanoservo::control::{AnyController, ControllerKind, LoopBuilder, Params, SensingMode};

@@ -99,3 +99,13 @@ def test_gil_released_during_a_run():
         time.sleep(0.001)
     th.join()
     assert len(ticks) >= 20, len(ticks)
+
+
+def test_ensemble_on_another_stage_scales_the_papers_parameters_as_the_cli(cli):
+    """Without `params`, the design starts from the paper's parameters scaled for the stage
+    (the library's default), exactly as `nanoservo ensemble --stage`."""
+    stage = __import__("conftest").ROOT / "crates/nanoservo/data/stages/stage_d.toml"
+    doc = cli("ensemble", "--samples", 4, "--controllers", "pid", "--stage", stage, "--json")
+    e = nanoservo.ensemble(4, controllers=["pid"], stage=stage)
+    assert e["start"]["scaled_from_reference"] is True
+    assert e == doc

@@ -151,7 +151,8 @@ fn main() -> ! {
     let mut cp = cortex_m::Peripherals::take().expect("taken once");
     let counter = InsnCounter::start(&mut cp.SYST);
     let Some(mut manifest) = HostFile::open("manifest.txt") else {
-        hprintln!("{{\"error\": \"no manifest.txt in the working directory\"}}");
+        // a literal alone is written as it is (no formatting): single braces
+        hprintln!("{\"error\": \"no manifest.txt in the working directory\"}");
         exit(false)
     };
     let mut ok = true;
@@ -166,7 +167,7 @@ fn main() -> ! {
                 l.len()
             }
             Some(_) => {
-                hprintln!("{{\"error\": \"manifest line too long\"}}");
+                hprintln!("{\"error\": \"manifest line too long\"}");
                 ok = false;
                 continue;
             }

@@ -2,11 +2,9 @@
 
 use super::CliResult;
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use nanoservo::ident::{
     HysteresisModel, HysteresisSettings, ReadRecord, Record, identify_hysteresis,
 };
-use std::io::IsTerminal;
 use std::path::PathBuf;
 
 /// Arguments of `identify-hysteresis`.
@@ -29,7 +27,7 @@ pub struct IdentifyHysteresisArgs {
 pub fn run(a: &IdentifyHysteresisArgs) -> CliResult {
     let read = a.record.read()?;
     let origin = a.record.origin();
-    let mut m = fit(&read.record, a.seed, &origin)?;
+    let mut m = fit(&read.record, a.seed, &origin, !a.json)?;
     let mut warnings = read.source.warnings.clone();
     warnings.append(&mut m.warnings);
     m.warnings = warnings;
@@ -45,19 +43,17 @@ pub fn run(a: &IdentifyHysteresisArgs) -> CliResult {
     print_human(a, &read, &m, &origin)
 }
 
-/// The differential-evolution fit of `record`, with a progress bar on a terminal.
-fn fit(record: &Record, seed: u64, origin: &str) -> nanoservo::Result<HysteresisModel> {
+/// The differential-evolution fit of `record`, with a progress bar on a terminal (none under
+/// `--json`, as every command's).
+fn fit(
+    record: &Record,
+    seed: u64,
+    origin: &str,
+    shown: bool,
+) -> nanoservo::Result<HysteresisModel> {
     let settings = HysteresisSettings::with_seed(seed);
-    let bar = if std::io::stderr().is_terminal() {
-        let b = ProgressBar::new(settings.generations as u64 + 1);
-        b.set_style(
-            ProgressStyle::with_template("differential evolution {bar:40} {pos}/{len} generations")
-                .expect("valid template"),
-        );
-        b
-    } else {
-        ProgressBar::hidden()
-    };
+    let total = settings.generations as u64 + 1;
+    let bar = super::progress::bar("differential evolution", "generations", total, shown);
     let result = identify_hysteresis(record, settings, origin, &|_| bar.inc(1));
     bar.finish_and_clear();
     result

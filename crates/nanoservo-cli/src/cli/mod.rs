@@ -427,8 +427,8 @@ pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
-            // help and version go to stdout with status 0: lost, they are an error too
-            // help and version go to stdout with status 0: written through the checked
+            // help and version go to stdout with status 0: lost, they are an error too; so
+            // they are written through the checked
             // output (clap's own print reports a closed pipe as a success)
             use clap::error::ErrorKind;
             if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {

@@ -20,7 +20,7 @@ pub struct Table1Args {
     /// Noise seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Print a JSON array of cells instead of the table.
+    /// Print one JSON object (its `cells`, `warnings`, ...) instead of the table.
     #[arg(long)]
     pub json: bool,
 }

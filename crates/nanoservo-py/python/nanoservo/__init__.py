@@ -328,7 +328,7 @@ def _plan(key: tuple) -> Any:
         list(freqs_hz) if freqs_hz is not None else None,
         extra_delay_pct,
         Stage.from_toml(stage_toml, stage_name),
-        Params.from_toml(params_toml),
+        None if params_toml is None else Params.from_toml(params_toml),
     )
 
 
@@ -359,7 +359,9 @@ def ensemble(
     drawn from ``seed`` and ``i`` alone, so the result is the same as in this process.
     """
     stage_obj = _stage(stage) or Stage.reference()
-    params_obj = _params(params) or Params.paper()
+    # None: the library's default, the paper's parameters scaled for a stage other than the
+    # reference, as `nanoservo ensemble --stage` has them
+    params_obj = _params(params)
     args = (
         samples,
         spread,
@@ -381,7 +383,7 @@ def ensemble(
         float(extra_delay_pct),
         stage_obj.to_toml(),
         stage_obj.name,
-        params_obj.to_toml(),
+        None if params_obj is None else params_obj.to_toml(),
     )
     if chunk_size is None:
         threads = sum(client.nthreads().values()) or 1
