@@ -481,3 +481,49 @@ fn the_library_has_fewer_than_400_public_items() {
         items.len()
     );
 }
+
+/// The names of `items` ([`public_items`]) declared at the top of their file (`pub` in column
+/// 0: types, free functions, constants; methods are their types').
+fn top_level_names(src: &Path, items: &[String]) -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    for it in items {
+        let (file, decl) = it.split_once(": ").unwrap();
+        let name = decl.split_whitespace().nth(1).unwrap_or("");
+        let text = std::fs::read_to_string(src.join(file).as_path())
+            .or_else(|_| std::fs::read_to_string(file))
+            .unwrap();
+        let top = text.lines().any(|l| {
+            l.starts_with("pub ")
+                && l.split(|c: char| !(c.is_alphanumeric() || c == '_'))
+                    .any(|w| w == name)
+        });
+        if top && !file.contains("fuzz_checks") {
+            out.insert(name.to_string());
+        }
+    }
+    out
+}
+
+/// The library's `lib.rs` documentation lists every public item (the curated surface is
+/// written down, and a new public item must be added there on purpose).
+#[test]
+fn the_library_docs_list_every_public_item() {
+    let src = root().join("crates/nanoservo/src");
+    let items = public_items(&src);
+    let names = top_level_names(&src, &items);
+    assert!(names.len() > 100, "{}", names.len());
+    let lib = std::fs::read_to_string(src.join("lib.rs")).unwrap();
+    let docs: String = lib
+        .lines()
+        .filter(|l| l.starts_with("//!"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let missing: Vec<&String> = names
+        .iter()
+        .filter(|n| !docs.contains(&format!("`{n}`")))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "public items not listed in crates/nanoservo/src/lib.rs: {missing:?}"
+    );
+}

@@ -109,7 +109,7 @@ impl ProposedConfig {
 ///
 /// # Errors
 /// An order the printed exponents cannot give, or a manifold the core refuses.
-pub fn manifold_for(params: &Params, n: usize, beta: f64) -> Result<ManifoldParams> {
+pub(crate) fn manifold_for(params: &Params, n: usize, beta: f64) -> Result<ManifoldParams> {
     let pr = &params.proposed;
     let k = pr.p.len();
     if n < 2 || n - 1 > k || pr.q.len() != k {
@@ -162,10 +162,10 @@ pub fn reaching_law(
 }
 
 /// The proposed controller's specification.
-pub struct FotsmcSpec;
+pub(crate) struct FotsmcSpec;
 
 /// The registry's entry.
-pub static FOTSMC: FotsmcSpec = FotsmcSpec;
+pub(crate) static FOTSMC: FotsmcSpec = FotsmcSpec;
 
 impl ControllerSpec for FotsmcSpec {
     fn info(&self) -> &'static ControllerInfo {

@@ -73,10 +73,10 @@ pub fn feedback(p: &IrcParams) -> StateSpace {
 }
 
 /// The IRC's specification.
-pub struct IrcSpec;
+pub(crate) struct IrcSpec;
 
 /// The registry's entry.
-pub static IRC: IrcSpec = IrcSpec;
+pub(crate) static IRC: IrcSpec = IrcSpec;
 
 impl ControllerSpec for IrcSpec {
     fn info(&self) -> &'static ControllerInfo {

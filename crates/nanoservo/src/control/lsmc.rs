@@ -33,10 +33,10 @@ impl LsmcConfig {
 }
 
 /// The LSMC's specification.
-pub struct LsmcSpec;
+pub(crate) struct LsmcSpec;
 
 /// The registry's entry.
-pub static LSMC: LsmcSpec = LsmcSpec;
+pub(crate) static LSMC: LsmcSpec = LsmcSpec;
 
 impl ControllerSpec for LsmcSpec {
     fn info(&self) -> &'static ControllerInfo {

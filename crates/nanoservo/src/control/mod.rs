@@ -10,11 +10,10 @@
 //! [`LoopBuilder`] pairs a controller with the plant it runs on ([`ClosedLoop`]).
 //!
 //! # Adding a controller
-//! 1. The real-time part in `nanoservo-core` (a [`Controller`]).
-//! 2. A file here implementing [`ControllerSpec`], with its `[section]` of the parameters.
-//! 3. A variant of [`ControllerKind`] (this file) and of [`AnyController`] (in the core, with
-//!    its export encoding in `nanoservo_core::deploy`), the section in [`Params`] and in
-//!    `data/default_parameters.toml`.
+//! Six files, each omission a compile error or a named test failure: the recipe is
+//! `docs/design/adding-a-controller.md`. Here: the variant of [`ControllerKind`], its place in
+//! [`ControllerKind::ALL`], its [`ControllerKind::spec`] arm and its section in [`Params`];
+//! its file implements every [`ControllerSpec`] method.
 
 mod closed_loop;
 mod design_source;

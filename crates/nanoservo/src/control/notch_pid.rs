@@ -119,10 +119,10 @@ pub fn feedback(p: &NotchPidParams) -> StateSpace {
 }
 
 /// The notch-PID's specification.
-pub struct NotchPidSpec;
+pub(crate) struct NotchPidSpec;
 
 /// The registry's entry.
-pub static NOTCH_PID: NotchPidSpec = NotchPidSpec;
+pub(crate) static NOTCH_PID: NotchPidSpec = NotchPidSpec;
 
 impl ControllerSpec for NotchPidSpec {
     fn info(&self) -> &'static ControllerInfo {

@@ -100,10 +100,10 @@ macro_rules! pid_knobs {
 pub(super) use pid_knobs;
 
 /// The PID's specification.
-pub struct PidSpec;
+pub(crate) struct PidSpec;
 
 /// The registry's entry.
-pub static PID: PidSpec = PidSpec;
+pub(crate) static PID: PidSpec = PidSpec;
 
 impl ControllerSpec for PidSpec {
     fn info(&self) -> &'static ControllerInfo {

@@ -89,10 +89,10 @@ pub fn feedback(p: &PpfIParams) -> StateSpace {
 }
 
 /// The PPF+I's specification.
-pub struct PpfISpec;
+pub(crate) struct PpfISpec;
 
 /// The registry's entry.
-pub static PPFI: PpfISpec = PpfISpec;
+pub(crate) static PPFI: PpfISpec = PpfISpec;
 
 impl ControllerSpec for PpfISpec {
     fn info(&self) -> &'static ControllerInfo {

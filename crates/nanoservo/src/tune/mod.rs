@@ -8,7 +8,7 @@
 //! linearised loop inside the unit circle at every hysteresis slope.
 //!
 //! Robust tuning ([`RobustSpec`]) scores a candidate over `N` stages of an ensemble
-//! ([`crate::analysis::ensemble`]) instead of the one stage: each stage's cost as above, then
+//! ([`crate::analysis::run_ensemble`]) instead of the one stage: each stage's cost as above, then
 //! their worst or 95th percentile. A stage on which the loop does not hold costs
 //! [`FAILED_STAGE_COST_PCT`] (the whole reference range, where a run is stopped), and each such
 //! stage adds `FAILED_STAGE_COST_PCT / N` on top, so that fewer failures always score better
