@@ -51,8 +51,12 @@ fn gain_margin_is_the_gain_that_reaches_the_unit_circle() {
 #[test]
 fn one_sample_of_delay_costs_360_fc_t_degrees_of_phase_margin() {
     let (p, st) = (Params::paper(), StageConfig::reference());
-    let mut early = st.clone();
-    early.timing.computational_delay_samples -= 1;
+    let early = st
+        .clone()
+        .with("the test's stage", |early| {
+            early.timing.computational_delay_samples -= 1;
+        })
+        .unwrap();
     let t = st.sample_period_s();
     // (the PPF+I loop has several gain crossovers, and the smallest margin moves between them)
     for kind in [ControllerKind::Pid, ControllerKind::NotchPid] {

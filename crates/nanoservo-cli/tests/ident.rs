@@ -178,12 +178,15 @@ fn whole_record_estimate_of_a_linear_stage_is_exact_and_welch_is_biased_at_the_r
     // discrete plant; Welch's windows cut the swept resonance's ring-down
     // (d lowered to the reference's small-signal slope d - α1, keeping the resonance peak
     // inside the ADC range)
-    let mut st = StageConfig::reference();
-    st.hysteresis.d_um_per_v -= st.hysteresis.alpha1_um_per_v;
-    st.hysteresis.alpha1_um_per_v = 1e-12;
-    st.sensor.noise_rms_nm = 0.0;
-    st.dac.bits = 24;
-    st.adc.bits = 24;
+    let st = StageConfig::reference()
+        .with("the test's stage", |st| {
+            st.hysteresis.d_um_per_v -= st.hysteresis.alpha1_um_per_v;
+            st.hysteresis.alpha1_um_per_v = 1e-12;
+            st.sensor.noise_rms_nm = 0.0;
+            st.dac.bits = 24;
+            st.adc.bits = 24;
+        })
+        .unwrap();
     let (rec, faults) = run_chirp(&st, 1, &Chirp::paper()).unwrap();
     assert_eq!(faults.adc_clipped, 0);
     let truth = discrete_plant(&st, st.hysteresis_slopes().1).unwrap();
@@ -773,8 +776,11 @@ fn the_delay_is_found_from_the_data_by_default() {
     // that fits cannot, so the default (orders and delay from the data) finds the record's
     // delay, and told it, G is the continuous plant either way.
     for true_delay in [0, 2] {
-        let mut st = StageConfig::reference();
-        st.timing.computational_delay_samples = true_delay;
+        let st = StageConfig::reference()
+            .with("the test's stage", |st| {
+                st.timing.computational_delay_samples = true_delay;
+            })
+            .unwrap();
         let (rec, _) = run_chirp(&st, 4, &Chirp::paper()).unwrap();
         let m = identify(&rec, &defaults(), "delay").unwrap();
         assert_eq!(m.fit.delay_candidates.len(), 5);

@@ -19,14 +19,16 @@ use std::f64::consts::PI;
 /// The reference stage made linear and clean: hysteresis negligible (slope `d - α1` kept),
 /// no sensor noise, 24-bit converters.
 fn linear_twin() -> StageConfig {
-    let mut s = StageConfig::reference();
-    let h = &mut s.hysteresis;
-    h.d_um_per_v -= h.alpha1_um_per_v;
-    h.alpha1_um_per_v = 1e-9;
-    s.sensor.noise_rms_nm = 0.0;
-    s.dac.bits = 24;
-    s.adc.bits = 24;
-    s
+    StageConfig::reference()
+        .with("the test's stage", |s| {
+            let h = &mut s.hysteresis;
+            h.d_um_per_v -= h.alpha1_um_per_v;
+            h.alpha1_um_per_v = 1e-9;
+            s.sensor.noise_rms_nm = 0.0;
+            s.dac.bits = 24;
+            s.adc.bits = 24;
+        })
+        .unwrap()
 }
 
 fn dft(x: &[f64], m: usize) -> C64 {

@@ -93,8 +93,11 @@ fn lab_records_of_an_unseen_stage_identify_with_default_options() {
     // acceptance: tabs, other column names, ms and mV with the scale flags, zero and one
     // sample of record delay; the whole response (G and delay) within median 1 %, max 5 %
     for delay in [0, 1] {
-        let mut st = stage_d();
-        st.timing.computational_delay_samples = delay;
+        let st = stage_d()
+            .with("the test's stage", |st| {
+                st.timing.computational_delay_samples = delay;
+            })
+            .unwrap();
         let (rec, _) = run_chirp(&st, 11, &Chirp::paper()).unwrap();
         let file = lab_file(&rec, &format!("own_lab_d{delay}.lvm"));
         let (code, out, err) = run_cli(&[
@@ -193,8 +196,11 @@ fn too_little_excitation_is_named_or_refused() {
 #[test]
 fn resonance_peaks_clipped_at_the_adc_are_named() {
     // the 716 Hz peak reaches 9.8 V: an ADC range to 8.8 V clips it for a few hundred samples
-    let mut st = StageConfig::reference();
-    st.adc.max_v = 8.8;
+    let st = StageConfig::reference()
+        .with("the test's stage", |st| {
+            st.adc.max_v = 8.8;
+        })
+        .unwrap();
     let (rec, faults) = run_chirp(&st, 1, &Chirp::paper()).unwrap();
     let share = faults.adc_clipped as f64 / rec.len() as f64;
     assert!(faults.adc_clipped > 0 && share < 0.01, "{faults:?}");
@@ -493,7 +499,7 @@ fn other_stages_start_from_loops_that_hold() {
     // the paper's gains scaled (and backed off) for B and D hold at Table 1's frequencies
     for name in ["stage_b", "stage_d"] {
         let st = StageConfig::example(name).unwrap();
-        let s = nanoservo::tune::starting_params(&Params::paper(), &st);
+        let s = nanoservo::tune::starting_params(&Params::paper(), &st).unwrap();
         assert!(s.scale.first_mode_ratio < 1.0 && s.scale.gain_ratio < 1.0);
         for k in ControllerKind::ALL {
             let lp = LoopBuilder::new(k, &s.params, &st).build().unwrap();
@@ -504,7 +510,7 @@ fn other_stages_start_from_loops_that_hold() {
         }
     }
     // the reference keeps the paper's
-    let r = nanoservo::tune::starting_params(&Params::paper(), &StageConfig::reference());
+    let r = nanoservo::tune::starting_params(&Params::paper(), &StageConfig::reference()).unwrap();
     assert_eq!(r.params, Params::paper());
     assert!(r.notes.is_empty());
 }
@@ -599,11 +605,15 @@ fn stage_e_toml() -> String {
 
 #[test]
 fn probe_modes_stand_above_the_band_of_a_stage_known_only_to_it() {
-    let mut st = stage_d();
+    let st = stage_d();
     // a stage's own file lists every mode: no probe
     assert!(nanoservo::tune::probe_mode_frequencies_hz(&st).is_empty());
-    assert_eq!(nanoservo::tune::robust_variants(&st).len(), 3);
-    st.mechanics.known_to_hz = Some(1500.0);
+    assert_eq!(nanoservo::tune::robust_variants(&st).unwrap().len(), 3);
+    let st = st
+        .with("stage D known to 1.5 kHz", |s| {
+            s.mechanics.known_to_hz = Some(1500.0)
+        })
+        .unwrap();
     // half-octave steps from twice the band's top, below 0.9 x Nyquist (11.25 kHz at 25 kHz)
     let f = nanoservo::tune::probe_mode_frequencies_hz(&st);
     let expected = [3000.0, 4245.0, 6000.0, 8490.0];
@@ -611,7 +621,7 @@ fn probe_modes_stand_above_the_band_of_a_stage_known_only_to_it() {
     for (a, b) in f.iter().zip(expected) {
         assert!((a - b).abs() < 1e-9, "{f:?}");
     }
-    let v = nanoservo::tune::robust_variants(&st);
+    let v = nanoservo::tune::robust_variants(&st).unwrap();
     assert_eq!(v.len(), 3 + expected.len());
     let zeta = 0.015; // stage D's least damped mode
     for (s, fp) in v.iter().zip(expected) {
@@ -824,9 +834,13 @@ fn variants_that_move_a_tuned_figure_are_named() {
     );
     assert!(!w[1].contains("3000"));
     // and the labels are the variants', in robust_variants' order
-    let mut st = stage_d();
-    st.mechanics.known_to_hz = Some(1500.0);
+    let st = stage_d()
+        .with("stage D known to 1.5 kHz", |s| {
+            s.mechanics.known_to_hz = Some(1500.0)
+        })
+        .unwrap();
     let labels: Vec<String> = nanoservo::tune::labelled_variants(&st)
+        .unwrap()
         .into_iter()
         .map(|(l, _)| l)
         .collect();
@@ -843,9 +857,10 @@ fn variants_that_move_a_tuned_figure_are_named() {
         ]
     );
     let plain: Vec<StageConfig> = nanoservo::tune::labelled_variants(&st)
+        .unwrap()
         .into_iter()
         .map(|(_, s)| s)
         .collect();
-    assert_eq!(plain, nanoservo::tune::robust_variants(&st));
+    assert_eq!(plain, nanoservo::tune::robust_variants(&st).unwrap());
     assert!((plain[4].mechanics.dc_gain / st.mechanics.dc_gain - 1.25).abs() < 1e-15);
 }

@@ -143,11 +143,16 @@ fn linear_controllers_are_stable_on_the_reference_stage() {
 /// through the state-space model).
 #[test]
 fn analysis_model_of_the_controllers_is_what_the_core_runs() {
-    let mut st = StageConfig::reference();
-    st.dac.min_v = -1e6; // no clamping in this comparison
-    st.dac.max_v = 1e6;
-    st.amplifier.min_output_v = -1e7;
-    st.amplifier.max_output_v = 1e7;
+    let st = StageConfig::reference()
+        .with("the test's stage", |st| {
+            // no clamping in this comparison: the widest ranges a stage may have (the commands
+            // of a 5 mV input stay within millivolts of them)
+            st.dac.min_v = -1e3;
+            st.dac.max_v = 1e3;
+            st.amplifier.min_output_v = -2e4;
+            st.amplifier.max_output_v = 2e4;
+        })
+        .unwrap();
     let p = Params::paper();
     let s = st.sensor_v_per_m();
     for kind in linear_kinds() {
@@ -177,8 +182,11 @@ fn analysis_model_of_the_controllers_is_what_the_core_runs() {
 /// makes measured and true position differ visibly.
 #[test]
 fn metrics_are_on_the_measured_position_over_the_window() {
-    let mut st = StageConfig::reference();
-    st.sensor.noise_rms_nm = 30.0;
+    let st = StageConfig::reference()
+        .with("the test's stage", |st| {
+            st.sensor.noise_rms_nm = 30.0;
+        })
+        .unwrap();
     let p = Params::paper();
     let mut c = build(ControllerKind::Pid, &p, &st);
     let sp = spec(50.0);
@@ -256,8 +264,11 @@ fn a_loop_that_lets_go_of_the_reference_is_reported_as_lost() {
 fn a_command_held_at_its_limit_is_reported_as_saturated() {
     // an amplifier that tops out at 110 V: the 5.5 V limit is 1.35 um above the bias, so the
     // error stays inside the reference range while the command sits at its limit
-    let mut st = StageConfig::reference();
-    st.amplifier.max_output_v = 110.0;
+    let st = StageConfig::reference()
+        .with("the test's stage", |st| {
+            st.amplifier.max_output_v = 110.0;
+        })
+        .unwrap();
     let (_, hi) = st.command_range();
     assert_eq!(hi, 5.5);
     let e = run(&st, &mut Constant(hi), &spec(50.0))
@@ -269,9 +280,12 @@ fn a_command_held_at_its_limit_is_reported_as_saturated() {
 #[test]
 fn divergence_is_reported_not_hidden() {
     // A stage with twice the gain puts the PPF's positive feedback beyond its static limit.
-    let mut st = StageConfig::reference();
-    st.hysteresis.d_um_per_v *= 2.0;
-    st.hysteresis.alpha1_um_per_v *= 2.0;
+    let st = StageConfig::reference()
+        .with("the test's stage", |st| {
+            st.hysteresis.d_um_per_v *= 2.0;
+            st.hysteresis.alpha1_um_per_v *= 2.0;
+        })
+        .unwrap();
     let p = Params::paper();
     let mut c = build(ControllerKind::Ppfi, &p, &st);
     let e = run(&st, &mut c, &spec(50.0)).unwrap_err();

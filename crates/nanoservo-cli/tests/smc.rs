@@ -247,8 +247,11 @@ fn faults_hold_the_command_and_clear_on_reset() {
 /// (the design model as a plant, known input, 1 nm noise).
 #[test]
 fn observer_estimates_the_derivatives() {
-    let mut st = StageConfig::reference();
-    st.hysteresis.alpha1_um_per_v = 1e-9 * st.hysteresis.d_um_per_v; // linear plant
+    let st = StageConfig::reference()
+        .with("the test's stage", |st| {
+            st.hysteresis.alpha1_um_per_v = 1e-9 * st.hysteresis.d_um_per_v; // linear plant
+        })
+        .unwrap();
     let spec: DesignSpec = smc::stage_design(&st, 2).unwrap();
     let ideal = smc::ideal_linear_part(&st, &spec).unwrap();
     let tuning = ObserverTuning {

@@ -8,14 +8,16 @@ use crate::scratch_file as write_tmp;
 
 /// A nearly linear copy of the reference stage: hysteresis 1e-13 of d, ideal converters, no noise.
 fn linear_stage(substeps: u32) -> StageConfig {
-    let mut st = StageConfig::reference();
-    st.hysteresis.alpha1_um_per_v = 1e-13 * st.hysteresis.d_um_per_v;
-    st.sensor.noise_rms_nm = 0.0;
-    st.dac.bits = 24;
-    st.adc.bits = 24;
-    st.timing.substeps = substeps;
-    st.timing.computational_delay_samples = 0;
-    st
+    StageConfig::reference()
+        .with("the test's stage", |st| {
+            st.hysteresis.alpha1_um_per_v = 1e-13 * st.hysteresis.d_um_per_v;
+            st.sensor.noise_rms_nm = 0.0;
+            st.dac.bits = 24;
+            st.adc.bits = 24;
+            st.timing.substeps = substeps;
+            st.timing.computational_delay_samples = 0;
+        })
+        .unwrap()
 }
 
 #[test]
@@ -186,8 +188,11 @@ fn linear_stage_is_the_exact_zoh_of_its_chain() {
 #[test]
 fn hysteretic_stage_converges_with_substeps() {
     let trace = |m: u32| {
-        let mut st = linear_stage(m);
-        st.hysteresis = StageConfig::reference().hysteresis;
+        let st = linear_stage(m)
+            .with("the test's stage", |st| {
+                st.hysteresis = StageConfig::reference().hysteresis.clone();
+            })
+            .unwrap();
         let mut vs = VirtualStage::new(&st, 1).unwrap();
         vs.settle(5.0);
         (0..600)
@@ -222,8 +227,11 @@ fn hysteretic_stage_converges_with_substeps() {
 #[test]
 fn computational_delay_postpones_the_response() {
     for delay in [0u32, 1, 3] {
-        let mut st = linear_stage(4);
-        st.timing.computational_delay_samples = delay;
+        let st = linear_stage(4)
+            .with("the test's stage", |st| {
+                st.timing.computational_delay_samples = delay;
+            })
+            .unwrap();
         let mut vs = VirtualStage::new(&st, 1).unwrap();
         vs.settle(5.0);
         let v0 = vs.sensor_voltage();
@@ -265,8 +273,11 @@ fn converters_quantise_and_count_clipping() {
 
 #[test]
 fn sensor_noise_has_its_configured_rms() {
-    let mut st = StageConfig::reference();
-    st.adc.bits = 24;
+    let st = StageConfig::reference()
+        .with("the test's stage", |st| {
+            st.adc.bits = 24;
+        })
+        .unwrap();
     let mut vs = VirtualStage::new(&st, 9).unwrap();
     vs.settle(5.0);
     let v = vs.sensor_voltage();
@@ -284,8 +295,11 @@ fn sensor_noise_has_its_configured_rms() {
 /// cycle): its widest opening is 1.86 % of the stroke (README, "Calibration").
 #[test]
 fn reference_major_loop_opens_1_86_percent_of_the_stroke() {
-    let mut st = StageConfig::reference();
-    st.sensor.noise_rms_nm = 0.0;
+    let st = StageConfig::reference()
+        .with("the test's stage", |st| {
+            st.sensor.noise_rms_nm = 0.0;
+        })
+        .unwrap();
     let mut vs = VirtualStage::new(&st, 1).unwrap();
     let (lo, hi) = vs.command_range_v();
     vs.settle(lo);

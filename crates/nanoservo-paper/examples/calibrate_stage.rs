@@ -59,24 +59,29 @@ struct Scored {
     rho: [f64; 2],
 }
 
-fn stage_for(c: &Candidate) -> StageConfig {
-    let mut st = StageConfig::reference();
-    let s = st.sensor.sensitivity_v_per_um;
-    let g = st.amplifier.gain_v_per_v;
+/// The reference stage with the candidate's free parameters; `None` when they do not make a
+/// valid stage.
+fn stage_for(c: &Candidate) -> Option<StageConfig> {
+    let reference = StageConfig::reference();
+    let s = reference.sensor.sensitivity_v_per_um;
+    let g = reference.amplifier.gain_v_per_v;
     // G0 = g S (d - alpha1) with d - alpha1 = d (1 - a1_frac)
     let d = c.g0 / (g * s) / (1.0 - c.a1_frac);
-    st.hysteresis.d_um_per_v = d;
-    st.hysteresis.alpha1_um_per_v = d * c.a1_frac;
-    st.hysteresis.alpha2_per_v = 0.5 * c.a23;
-    st.hysteresis.alpha3_per_v = 0.5 * c.a23;
-    st.mechanics.modes[0].zeta = c.zeta1;
-    st
+    reference
+        .with("the calibration candidate", |st| {
+            st.hysteresis.d_um_per_v = d;
+            st.hysteresis.alpha1_um_per_v = d * c.a1_frac;
+            st.hysteresis.alpha2_per_v = 0.5 * c.a23;
+            st.hysteresis.alpha3_per_v = 0.5 * c.a23;
+            st.mechanics.modes[0].zeta = c.zeta1;
+        })
+        .ok()
 }
 
 fn evaluate(c: &Candidate) -> Option<(f64, [[f64; 4]; 3], [f64; 2])> {
     let mut params = Params::paper();
     params.pid.derivative_cutoff_hz = c.dcut_hz;
-    evaluate_stage(&stage_for(c), &params)
+    evaluate_stage(&stage_for(c)?, &params)
 }
 
 fn evaluate_stage(st: &StageConfig, params: &Params) -> Option<(f64, [[f64; 4]; 3], [f64; 2])> {

@@ -104,7 +104,7 @@ pub fn run(a: &ReproduceArgs) -> CliResult {
         Some(p) => StageConfig::from_file(p)?,
         None => StageConfig::reference(),
     };
-    let start = nanoservo::tune::starting_params(&Params::paper(), &stage);
+    let start = nanoservo::tune::starting_params(&Params::paper(), &stage)?;
     for n in &start.notes {
         err!("[reproduce] starting parameters: {n}");
     }

@@ -160,7 +160,7 @@ pub fn draw_stage(nominal: &StageConfig, spec: &EnsembleSpec, index: usize) -> R
     let s = spec.spread_pct / 100.0;
     let mut rng = Rng::new(stage_seed(spec.seed, index));
     let mut u = move || 2.0 * rng.uniform() - 1.0;
-    let mut st = nominal.clone();
+    let mut st = nominal.sections();
     let m = &mut st.mechanics;
     let mut factors = Vec::with_capacity(m.modes.len());
     for md in &mut m.modes {
@@ -192,10 +192,10 @@ pub fn draw_stage(nominal: &StageConfig, spec: &EnsembleSpec, index: usize) -> R
     if 0.5 * (u() + 1.0) < spec.extra_delay_probability {
         st.timing.computational_delay_samples += 1;
     }
-    st.validate(&format!("ensemble stage {index} (seed {})", spec.seed))?;
+    let stage = st.validate(&format!("ensemble stage {index} (seed {})", spec.seed))?;
     Ok(DrawnStage {
         index,
-        stage: st,
+        stage,
         noise_seed: stage_seed(spec.seed ^ 0x5EED, index),
     })
 }

@@ -78,7 +78,7 @@ impl<'a> DesignRequest<'a> {
         let (params, start, origin) = match self.params {
             Some((p, origin)) => (p.clone(), None, origin.to_string()),
             None => {
-                let (p, start) = crate::tune::default_params(&stage);
+                let (p, start) = crate::tune::default_params(&stage)?;
                 let origin = match start {
                     None => "the default parameters".to_string(),
                     Some(_) => format!("the paper's parameters scaled for {name}"),

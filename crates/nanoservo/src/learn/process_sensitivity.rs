@@ -90,12 +90,16 @@ pub fn analytic(
 /// The twin the simulated identification runs on: `stage` without sensor noise and with
 /// 24-bit converters, so that a sine of a millivolt is measured cleanly and two runs differ
 /// only by what the sine caused.
-pub(crate) fn identification_twin(stage: &StageConfig) -> StageConfig {
-    let mut t = stage.clone();
-    t.sensor.noise_rms_nm = 0.0;
-    t.dac.bits = 24;
-    t.adc.bits = 24;
-    t
+///
+/// # Errors
+/// None in practice (no noise and finer converters stay in range); the stage's validation says
+/// otherwise.
+pub(crate) fn identification_twin(stage: &StageConfig) -> crate::error::Result<StageConfig> {
+    stage.with("the noise-free identification twin", |t| {
+        t.sensor.noise_rms_nm = 0.0;
+        t.dac.bits = 24;
+        t.adc.bits = 24;
+    })
 }
 
 /// Largest excitation (V at the command).

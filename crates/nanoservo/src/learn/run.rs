@@ -159,7 +159,7 @@ pub fn models(
         match &linear {
             Some(k) => process_sensitivity::analytic(st, k, st.hysteresis_slopes().1, n, m_max),
             None => {
-                let twin = process_sensitivity::identification_twin(st);
+                let twin = process_sensitivity::identification_twin(st)?;
                 let lp = LoopBuilder::new(kind, params, &twin)
                     .design_stage(design_stage)
                     .design_source(source)

@@ -1,4 +1,4 @@
-//! Stage description (TOML). Field names carry their units; [`StageConfig::validate`] checks
+//! Stage description (TOML). Field names carry their units; [`StageSections::validate`] checks
 //! every value and names the field in its error.
 
 use crate::error::{Error, Result, Setting};
@@ -22,10 +22,30 @@ pub const EXAMPLE_STAGES_TOML: [(&str, &str); 3] = [
     ("stage_d", include_str!("../../data/stages/stage_d.toml")),
 ];
 
-/// A complete stage: converters, amplifier, hysteresis, mechanics, sensor.
+/// A complete stage, validated: converters, amplifier, hysteresis, mechanics, sensor. Its
+/// sections are read through [`StageSections`] (`stage.timing.sample_rate_hz`); it is made
+/// only by validation ([`StageConfig::from_toml_str`], [`StageSections::validate`],
+/// [`StageConfig::with`]), so every model derived from it exists.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(transparent)]
+pub struct StageConfig {
+    sections: StageSections,
+}
+
+impl std::ops::Deref for StageConfig {
+    type Target = StageSections;
+    /// The sections, to read (a validated stage is changed only through
+    /// [`StageConfig::with`]).
+    fn deref(&self) -> &StageSections {
+        &self.sections
+    }
+}
+
+/// A stage's sections as a file has them, not yet validated: what [`StageConfig::with`]
+/// hands to change, and what [`StageSections::validate`] turns into a [`StageConfig`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct StageConfig {
+pub struct StageSections {
     /// Sampling and timing.
     pub timing: Timing,
     /// Digital-to-analogue converter driving the amplifier.
@@ -234,9 +254,8 @@ impl StageConfig {
 
     /// Parse and validate; `origin` names the source in error messages.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self> {
-        let cfg: StageConfig = crate::util::file_io::parse_toml(text, origin)?;
-        cfg.validate(origin)?;
-        Ok(cfg)
+        let sections: StageSections = crate::util::file_io::parse_toml(text, origin)?;
+        sections.validate(origin)
     }
 
     /// Read, parse and validate a stage file.
@@ -244,8 +263,172 @@ impl StageConfig {
         crate::util::file_io::load(path, Self::from_toml_str)
     }
 
+    /// The timing of ideal sensing: the same stage with its loop fast enough to stand for the
+    /// continuous-time setting of the paper's analysis (controller and converters at
+    /// [`IDEAL_SENSING_RATE_HZ`], no computational delay). At 20 kHz the paper's order-10 law
+    /// (nine surface poles at `1/β = 28.6 krad/s`, `ω T = 1.4`) holds on its design model with
+    /// exact states only with the computational delay compensated, barely damped (a pair near
+    /// 900 Hz at `ζ ≈ 0.02`), and is unstable with one sample of delay (spectral radius 1.18)
+    /// or a first mode 5 % stiffer: `nanoservo analyze`, [`crate::analysis::sampled_law`].
+    pub fn idealised_timing(&self) -> StageConfig {
+        // a faster loop without delay and with one sub-step: every value stays in its range
+        let mut s = self.sections();
+        s.timing.sample_rate_hz = IDEAL_SENSING_RATE_HZ;
+        s.timing.computational_delay_samples = 0;
+        s.timing.substeps = 1;
+        StageConfig { sections: s }
+    }
+
+    /// The paper's robustness "disturbance increment" (section 5.4): the first mode's frequency
+    /// and damping both multiplied by `1 + pct/100`, `-50 < pct <= 50`. The static gain is kept.
+    pub fn with_mode1_shift(&self, pct: f64) -> Result<Self> {
+        if !(pct.is_finite() && pct > -50.0 && pct <= 50.0) {
+            return Err(Error::Argument {
+                setting: Setting::Mode1Shift,
+                value: crate::error::show(pct),
+                reason: "must satisfy -50 < PCT <= 50".into(),
+            });
+        }
+        let mut out = self.sections();
+        let i = self.first_mode_index();
+        let f = 1.0 + pct / 100.0;
+        out.mechanics.modes[i].freq_hz *= f;
+        out.mechanics.modes[i].zeta *= f;
+        if out.mechanics.modes[i].zeta >= 1.0 {
+            return Err(Error::Argument {
+                setting: Setting::Mode1Shift,
+                value: crate::error::show(pct),
+                reason: "the shifted first-mode damping would reach 1".into(),
+            });
+        }
+        out.validate("the stage with its first mode shifted")
+    }
+
+    /// Mechanics as zeros/poles/gain (rad/s), from free stroke (m) to displacement (m).
+    pub fn mechanics_zpk(&self) -> Zpk {
+        self.try_mechanics_zpk()
+            .expect("validated mechanics form a proper model with finite DC gain")
+    }
+
+    /// The whole linear chain from amplifier input (V) to sensor output (V) with the hysteresis
+    /// replaced by slope `d` (m/V), as zeros/poles/gain: amplifier pole, mechanics, sensor pole.
+    pub fn chain_zpk(&self, hysteresis_slope_m_per_v: f64) -> Zpk {
+        let m = self.mechanics_zpk();
+        let mut poles = m.poles().to_vec();
+        for w in [
+            corner_rad_s(self.amplifier.bandwidth_hz),
+            corner_rad_s(self.sensor.bandwidth_hz),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            poles.push(C64::new(-w, 0.0));
+        }
+        let dc = self.amplifier.gain_v_per_v
+            * hysteresis_slope_m_per_v
+            * self.mechanics.dc_gain
+            * self.sensor_v_per_m();
+        Zpk::with_dc_gain(m.zeros().to_vec(), poles, dc).expect("validated chain")
+    }
+
+    /// Continuous model from free stroke (m) to `[true displacement (m); sensor output (V)]`.
+    /// The first output row is the mechanics, the second adds the sensor's low-pass and gain.
+    pub fn mechanics_and_sensor(&self) -> StateSpace {
+        let mech = self.mechanics_zpk().realise().expect("validated mechanics");
+        let sensor = match corner_rad_s(self.sensor.bandwidth_hz) {
+            Some(ws) => Section {
+                num: [0.0, 0.0, self.sensor_v_per_m() * ws],
+                den: [0.0, 1.0, ws],
+            }
+            .realise()
+            .expect("first-order section"),
+            None => StateSpace::gain(self.sensor_v_per_m()),
+        };
+        let chain = mech.series(&sensor).expect("SISO series");
+        // stack the true displacement as a second output
+        let n = chain.order();
+        let mut c = nalgebra::DMatrix::zeros(2, n);
+        c.view_mut((0, 0), (1, mech.order())).copy_from(&mech.c);
+        c.view_mut((1, 0), (1, n)).copy_from(&chain.c);
+        StateSpace {
+            c,
+            d: nalgebra::DMatrix::zeros(2, 1),
+            ..chain
+        }
+    }
+
+    /// Small-signal model from the amplifier input (V) to the sensor output (V), with the
+    /// hysteresis replaced by the local slope `dw/dv` (m/V) of its output against stack voltage.
+    pub fn linearised(&self, hysteresis_slope_m_per_v: f64) -> StateSpace {
+        let k = self.amplifier.gain_v_per_v * hysteresis_slope_m_per_v;
+        let amp = match corner_rad_s(self.amplifier.bandwidth_hz) {
+            Some(wa) => Section {
+                num: [0.0, 0.0, k * wa],
+                den: [0.0, 1.0, wa],
+            }
+            .realise()
+            .expect("first-order section"),
+            None => StateSpace::gain(k),
+        };
+        let ms = self.mechanics_and_sensor();
+        let sensor_only = StateSpace {
+            c: ms.c.rows(1, 1).into_owned(),
+            d: nalgebra::DMatrix::zeros(1, 1),
+            ..ms
+        };
+        amp.series(&sensor_only).expect("SISO series")
+    }
+
+    /// Range of the hysteresis slope `dw/dv = d - dh/dv` over the bounded state set (m/V):
+    /// `(d - 2 α1 α2/(α2+α3), d)`, and its value `d - α1` at `h = 0`.
+    pub fn hysteresis_slopes(&self) -> (f64, f64, f64) {
+        let p = self.bouc_wen_params().expect("validated");
+        let lo = p.min_slope();
+        (lo, p.d() - p.alpha1(), p.d())
+    }
+
+    /// Its sections, to change and validate again ([`StageSections::validate`]).
+    pub fn sections(&self) -> StageSections {
+        self.sections.clone()
+    }
+
+    /// This stage with `change` made to its sections, validated again; `origin` names the
+    /// result in errors (`"the stage without sensor noise"`).
+    ///
+    /// ```
+    /// use nanoservo::stage::StageConfig;
+    ///
+    /// let quiet = StageConfig::reference().with("the quiet stage", |s| s.sensor.noise_rms_nm = 0.0)?;
+    /// assert_eq!(quiet.sensor.noise_rms_nm, 0.0);
+    /// let bad = StageConfig::reference().with("the broken stage", |s| s.timing.sample_rate_hz = -1.0);
+    /// assert!(bad.unwrap_err().to_string().contains("timing.sample_rate_hz"));
+    /// # Ok::<(), nanoservo::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// The changed sections are not a valid stage, as [`StageSections::validate`].
+    pub fn with(&self, origin: &str, change: impl FnOnce(&mut StageSections)) -> Result<Self> {
+        let mut s = self.sections();
+        change(&mut s);
+        s.validate(origin)
+    }
+}
+
+impl StageSections {
+    /// These sections as a validated stage; `file` names them in errors.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] naming the file, the dotted field and the value.
+    pub fn validate(self, file: &str) -> Result<StageConfig> {
+        self.check(file)?;
+        Ok(StageConfig { sections: self })
+    }
+
     /// Check every value; errors name the field.
-    pub fn validate(&self, file: &str) -> Result<()> {
+    ///
+    /// # Errors
+    /// As [`StageSections::validate`].
+    pub fn check(&self, file: &str) -> Result<()> {
         self.validate_timing(file)?;
         self.validate_converters(file)?;
         self.validate_amplifier(file)?;
@@ -471,21 +654,6 @@ impl StageConfig {
         check_range(file, "sensor.noise_rms_nm", s.noise_rms_nm, 0.0, 1e6)
     }
 
-    /// The timing of ideal sensing: the same stage with its loop fast enough to stand for the
-    /// continuous-time setting of the paper's analysis (controller and converters at
-    /// [`IDEAL_SENSING_RATE_HZ`], no computational delay). At 20 kHz the paper's order-10 law
-    /// (nine surface poles at `1/β = 28.6 krad/s`, `ω T = 1.4`) holds on its design model with
-    /// exact states only with the computational delay compensated, barely damped (a pair near
-    /// 900 Hz at `ζ ≈ 0.02`), and is unstable with one sample of delay (spectral radius 1.18)
-    /// or a first mode 5 % stiffer: `nanoservo analyze`, [`crate::analysis::sampled_law`].
-    pub fn idealised_timing(&self) -> StageConfig {
-        let mut s = self.clone();
-        s.timing.sample_rate_hz = IDEAL_SENSING_RATE_HZ;
-        s.timing.computational_delay_samples = 0;
-        s.timing.substeps = 1;
-        s
-    }
-
     /// Sample period (s).
     pub fn sample_period_s(&self) -> f64 {
         1.0 / self.timing.sample_rate_hz
@@ -546,38 +714,6 @@ impl StageConfig {
             .unwrap_or(0)
     }
 
-    /// The paper's robustness "disturbance increment" (section 5.4): the first mode's frequency
-    /// and damping both multiplied by `1 + pct/100`, `-50 < pct <= 50`. The static gain is kept.
-    pub fn with_mode1_shift(&self, pct: f64) -> Result<Self> {
-        if !(pct.is_finite() && pct > -50.0 && pct <= 50.0) {
-            return Err(Error::Argument {
-                setting: Setting::Mode1Shift,
-                value: crate::error::show(pct),
-                reason: "must satisfy -50 < PCT <= 50".into(),
-            });
-        }
-        let mut out = self.clone();
-        let i = self.first_mode_index();
-        let f = 1.0 + pct / 100.0;
-        out.mechanics.modes[i].freq_hz *= f;
-        out.mechanics.modes[i].zeta *= f;
-        if out.mechanics.modes[i].zeta >= 1.0 {
-            return Err(Error::Argument {
-                setting: Setting::Mode1Shift,
-                value: crate::error::show(pct),
-                reason: "the shifted first-mode damping would reach 1".into(),
-            });
-        }
-        out.validate("the stage with its first mode shifted")?;
-        Ok(out)
-    }
-
-    /// Mechanics as zeros/poles/gain (rad/s), from free stroke (m) to displacement (m).
-    pub fn mechanics_zpk(&self) -> Zpk {
-        self.try_mechanics_zpk()
-            .expect("validated mechanics form a proper model with finite DC gain")
-    }
-
     fn try_mechanics_zpk(&self) -> std::result::Result<Zpk, crate::lti::LtiError> {
         let pairs = |modes: &[Mode]| -> Vec<C64> {
             modes
@@ -596,82 +732,5 @@ impl StageConfig {
         let mut poles = pairs(&m.modes);
         poles.extend(real(&m.real_poles_hz));
         Zpk::with_dc_gain(zeros, poles, m.dc_gain)
-    }
-
-    /// The whole linear chain from amplifier input (V) to sensor output (V) with the hysteresis
-    /// replaced by slope `d` (m/V), as zeros/poles/gain: amplifier pole, mechanics, sensor pole.
-    pub fn chain_zpk(&self, hysteresis_slope_m_per_v: f64) -> Zpk {
-        let m = self.mechanics_zpk();
-        let mut poles = m.poles().to_vec();
-        for w in [
-            corner_rad_s(self.amplifier.bandwidth_hz),
-            corner_rad_s(self.sensor.bandwidth_hz),
-        ]
-        .into_iter()
-        .flatten()
-        {
-            poles.push(C64::new(-w, 0.0));
-        }
-        let dc = self.amplifier.gain_v_per_v
-            * hysteresis_slope_m_per_v
-            * self.mechanics.dc_gain
-            * self.sensor_v_per_m();
-        Zpk::with_dc_gain(m.zeros().to_vec(), poles, dc).expect("validated chain")
-    }
-
-    /// Continuous model from free stroke (m) to `[true displacement (m); sensor output (V)]`.
-    /// The first output row is the mechanics, the second adds the sensor's low-pass and gain.
-    pub fn mechanics_and_sensor(&self) -> StateSpace {
-        let mech = self.mechanics_zpk().realise().expect("validated mechanics");
-        let sensor = match corner_rad_s(self.sensor.bandwidth_hz) {
-            Some(ws) => Section {
-                num: [0.0, 0.0, self.sensor_v_per_m() * ws],
-                den: [0.0, 1.0, ws],
-            }
-            .realise()
-            .expect("first-order section"),
-            None => StateSpace::gain(self.sensor_v_per_m()),
-        };
-        let chain = mech.series(&sensor).expect("SISO series");
-        // stack the true displacement as a second output
-        let n = chain.order();
-        let mut c = nalgebra::DMatrix::zeros(2, n);
-        c.view_mut((0, 0), (1, mech.order())).copy_from(&mech.c);
-        c.view_mut((1, 0), (1, n)).copy_from(&chain.c);
-        StateSpace {
-            c,
-            d: nalgebra::DMatrix::zeros(2, 1),
-            ..chain
-        }
-    }
-
-    /// Small-signal model from the amplifier input (V) to the sensor output (V), with the
-    /// hysteresis replaced by the local slope `dw/dv` (m/V) of its output against stack voltage.
-    pub fn linearised(&self, hysteresis_slope_m_per_v: f64) -> StateSpace {
-        let k = self.amplifier.gain_v_per_v * hysteresis_slope_m_per_v;
-        let amp = match corner_rad_s(self.amplifier.bandwidth_hz) {
-            Some(wa) => Section {
-                num: [0.0, 0.0, k * wa],
-                den: [0.0, 1.0, wa],
-            }
-            .realise()
-            .expect("first-order section"),
-            None => StateSpace::gain(k),
-        };
-        let ms = self.mechanics_and_sensor();
-        let sensor_only = StateSpace {
-            c: ms.c.rows(1, 1).into_owned(),
-            d: nalgebra::DMatrix::zeros(1, 1),
-            ..ms
-        };
-        amp.series(&sensor_only).expect("SISO series")
-    }
-
-    /// Range of the hysteresis slope `dw/dv = d - dh/dv` over the bounded state set (m/V):
-    /// `(d - 2 α1 α2/(α2+α3), d)`, and its value `d - α1` at `h = 0`.
-    pub fn hysteresis_slopes(&self) -> (f64, f64, f64) {
-        let p = self.bouc_wen_params().expect("validated");
-        let lo = p.min_slope();
-        (lo, p.d() - p.alpha1(), p.d())
     }
 }

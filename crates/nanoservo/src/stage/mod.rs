@@ -12,6 +12,6 @@ mod virtual_stage;
 
 pub use config::{
     Amplifier, Converter, EXAMPLE_STAGES_TOML, Hysteresis, IDEAL_SENSING_RATE_HZ, Mechanics, Mode,
-    OperatingPointConfig, REFERENCE_STAGE_TOML, Sensor, StageConfig, Timing,
+    OperatingPointConfig, REFERENCE_STAGE_TOML, Sensor, StageConfig, StageSections, Timing,
 };
 pub use virtual_stage::{Faults, LinearPart, Quantizer, VirtualStage};

@@ -274,7 +274,7 @@ pub fn tune(
         .map(|(k, v0)| (k.name, *v0, (k.get)(&params)))
         .collect();
     let variants = if spec.hold_on_variants {
-        variant_figures(spec, &params, setup)
+        variant_figures(spec, &params, setup)?
     } else {
         vec![]
     };

@@ -58,7 +58,7 @@ pub(super) struct ScorePlants {
 impl ScorePlants {
     pub(super) fn new(spec: &TuneSpec, plant: &StageConfig) -> Result<Self> {
         let variants = if spec.hold_on_variants {
-            robust_variants(plant)
+            robust_variants(plant)?
                 .into_iter()
                 .map(|v| SlopePlants::new(&v).map(|p| (v, p)))
                 .collect::<Result<_>>()?

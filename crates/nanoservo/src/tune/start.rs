@@ -3,6 +3,7 @@
 
 use super::variants::robust_variants;
 use crate::control::{ControllerKind, LoopBuilder, Params};
+use crate::error::Result;
 use crate::sim::RunSpec;
 use crate::stage::StageConfig;
 /// Triangle frequencies (Hz) at which a scaled sliding-mode start must hold.
@@ -23,12 +24,15 @@ pub struct StartingPoint {
 
 /// The parameters to design from `design` with when no parameter file is given: the paper's
 /// for the reference stage, else [`starting_params`] (and how they were made).
-pub fn default_params(design: &StageConfig) -> (Params, Option<StartingPoint>) {
+///
+/// # Errors
+/// As [`starting_params`].
+pub fn default_params(design: &StageConfig) -> Result<(Params, Option<StartingPoint>)> {
     if *design == StageConfig::reference() {
-        (Params::paper(), None)
+        Ok((Params::paper(), None))
     } else {
-        let s = starting_params(&Params::paper(), design);
-        (s.params.clone(), Some(s))
+        let s = starting_params(&Params::paper(), design)?;
+        Ok((s.params.clone(), Some(s)))
     }
 }
 
@@ -41,20 +45,24 @@ pub fn default_params(design: &StageConfig) -> (Params, Option<StartingPoint>) {
 /// circle at every hysteresis slope, a sliding-mode controller until triangles at
 /// [`HOLD_CHECK_FREQS_HZ`] run without diverging. A loop that still does not hold
 /// is left as scaled and said so.
-pub fn starting_params(base: &Params, design: &StageConfig) -> StartingPoint {
+///
+/// # Errors
+/// A variant of `design` is not a valid stage ([`robust_variants`]).
+pub fn starting_params(base: &Params, design: &StageConfig) -> Result<StartingPoint> {
     let (mut params, scale) = base.scaled_for(design);
     let mut notes = Vec::new();
     if *design == StageConfig::reference() {
-        return StartingPoint {
+        return Ok(StartingPoint {
             params,
             scale,
             notes,
-        };
+        });
     }
+    let variants = robust_variants(design)?;
     for kind in ControllerKind::ALL {
         // the design stage and its robustness variants: a start that a robust tuning accepts
         let plants: Vec<StageConfig> = std::iter::once(design.clone())
-            .chain(robust_variants(design))
+            .chain(variants.iter().cloned())
             .collect();
         let holds = |p: &Params| -> bool {
             match kind.spec().feedback(p, design) {
@@ -94,9 +102,9 @@ pub fn starting_params(base: &Params, design: &StageConfig) -> StartingPoint {
             ));
         }
     }
-    StartingPoint {
+    Ok(StartingPoint {
         params,
         scale,
         notes,
-    }
+    })
 }

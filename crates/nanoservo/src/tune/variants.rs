@@ -4,6 +4,7 @@
 
 use super::{Objective, TuneSpec};
 use crate::control::{LoopBuilder, Params, Setup};
+use crate::error::Result;
 use crate::sim::RunSpec;
 use crate::stage::StageConfig;
 use crate::stage::twin::{BAND_OVER_FIRST_MODE, band_short_of_first_mode};
@@ -35,17 +36,24 @@ pub const PROBE_ANTIRESONANCE_RATIO: f64 = 0.9;
 /// [`PROBE_ANTIRESONANCE_RATIO`] below it and the damping of the stage's least damped mode.
 /// This is a probe, not a proof: a mode between the probes, or of a larger residue, is only
 /// seen by a chirp that covers it.
-pub fn robust_variants(stage: &StageConfig) -> Vec<StageConfig> {
-    labelled_variants(stage)
+///
+/// # Errors
+/// A variant is not a valid stage (a value of the stage at the edge of its range): the loop
+/// cannot be checked on it, which is said rather than skipped.
+pub fn robust_variants(stage: &StageConfig) -> Result<Vec<StageConfig>> {
+    Ok(labelled_variants(stage)?
         .into_iter()
         .map(|(_, s)| s)
-        .collect()
+        .collect())
 }
 
 /// [`robust_variants`] with what each one is (`mode at 3000 Hz`, `gain x 1.25`, `gain /
 /// 1.25`, `lag at Nyquist`), in the same order.
-pub fn labelled_variants(stage: &StageConfig) -> Vec<(String, StageConfig)> {
-    let mut out: Vec<(String, StageConfig)> = probe_mode_variants(stage)
+///
+/// # Errors
+/// As [`robust_variants`].
+pub fn labelled_variants(stage: &StageConfig) -> Result<Vec<(String, StageConfig)>> {
+    let mut out: Vec<(String, StageConfig)> = probe_mode_variants(stage)?
         .into_iter()
         .map(|(f, s)| (format!("mode at {f:.0} Hz"), s))
         .collect();
@@ -53,22 +61,24 @@ pub fn labelled_variants(stage: &StageConfig) -> Vec<(String, StageConfig)> {
         (ROBUST_GAIN, format!("gain x {ROBUST_GAIN}")),
         (1.0 / ROBUST_GAIN, format!("gain / {ROBUST_GAIN}")),
     ] {
-        let mut s = stage.clone();
-        s.mechanics.dc_gain *= f;
+        let s = stage.with(&format!("the stage's variant with its {what}"), |s| {
+            s.mechanics.dc_gain *= f
+        })?;
         out.push((what, s));
     }
-    let mut s = stage.clone();
     let nyquist = 0.5 * stage.timing.sample_rate_hz;
-    let bw = s.amplifier.bandwidth_hz;
-    // two first-order lags as one with the sum of their time constants
-    s.amplifier.bandwidth_hz = 1.0 / (1.0 / bw + 1.0 / nyquist);
+    let s = stage.with("the stage's variant with a lag at Nyquist", |s| {
+        let bw = s.amplifier.bandwidth_hz;
+        // two first-order lags as one with the sum of their time constants
+        s.amplifier.bandwidth_hz = 1.0 / (1.0 / bw + 1.0 / nyquist);
+    })?;
     out.push(("lag at Nyquist".to_string(), s));
-    out
+    Ok(out)
 }
 
 /// The probe-mode variants of [`robust_variants`] with their probe's frequency (Hz; none for
 /// a stage whose file lists every mode), at [`probe_mode_frequencies_hz`].
-fn probe_mode_variants(stage: &StageConfig) -> Vec<(f64, StageConfig)> {
+fn probe_mode_variants(stage: &StageConfig) -> Result<Vec<(f64, StageConfig)>> {
     let zeta = stage
         .mechanics
         .modes
@@ -78,15 +88,19 @@ fn probe_mode_variants(stage: &StageConfig) -> Vec<(f64, StageConfig)> {
     probe_mode_frequencies_hz(stage)
         .into_iter()
         .map(|f| {
-            let mut s = stage.clone();
-            let m = &mut s.mechanics;
-            m.modes.push(crate::stage::Mode { freq_hz: f, zeta });
-            m.antiresonances.push(crate::stage::Mode {
-                freq_hz: PROBE_ANTIRESONANCE_RATIO * f,
-                zeta,
-            });
-            m.known_to_hz = None;
-            (f, s)
+            let s = stage.with(
+                &format!("the stage's variant with a mode at {f:.0} Hz"),
+                |s| {
+                    let m = &mut s.mechanics;
+                    m.modes.push(crate::stage::Mode { freq_hz: f, zeta });
+                    m.antiresonances.push(crate::stage::Mode {
+                        freq_hz: PROBE_ANTIRESONANCE_RATIO * f,
+                        zeta,
+                    });
+                    m.known_to_hz = None;
+                },
+            )?;
+            Ok((f, s))
         })
         .collect()
 }
@@ -175,9 +189,16 @@ pub struct VariantFigure {
 pub const SENSITIVITY_FACTOR: f64 = 1.5;
 
 /// The tuned loop's figures on each of `setup.plant`'s [`labelled_variants`].
-pub fn variant_figures(spec: &TuneSpec, params: &Params, setup: Setup<'_>) -> Vec<VariantFigure> {
+///
+/// # Errors
+/// As [`labelled_variants`].
+pub fn variant_figures(
+    spec: &TuneSpec,
+    params: &Params,
+    setup: Setup<'_>,
+) -> Result<Vec<VariantFigure>> {
     let metric = |rms: f64, max: f64| spec.objective.pick(rms, max);
-    labelled_variants(setup.plant)
+    Ok(labelled_variants(setup.plant)?
         .into_par_iter()
         .map(|(variant, v)| {
             let cost =
@@ -194,7 +215,7 @@ pub fn variant_figures(spec: &TuneSpec, params: &Params, setup: Setup<'_>) -> Ve
                     });
             VariantFigure { variant, cost }
         })
-        .collect()
+        .collect())
 }
 
 /// What the variants say of a tuned figure: a variant on which the loop does not hold, or
