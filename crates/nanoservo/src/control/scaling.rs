@@ -65,11 +65,6 @@ impl StageScale {
 
 /// Factor on a linear controller's gains per back-off step.
 pub const GAIN_BACK_OFF: f64 = 0.7;
-/// Factor on a sliding-mode controller's observer disturbance step per back-off step (the
-/// observer's bandwidth is what an unmodelled in-band mode destabilises first).
-pub const OBSERVER_BACK_OFF: f64 = 0.4;
-/// Factor on a sliding-mode controller's `β` every third back-off step.
-pub const BETA_BACK_OFF: f64 = 1.5;
 
 /// The back-off rule of a linear controller's gains, for the notes.
 pub(super) fn gain_back_off_rule() -> String {
@@ -105,7 +100,7 @@ impl Params {
         for kind in super::ControllerKind::ALL {
             kind.spec().scale(&mut p, &sc, stage);
         }
-        super::smc::scale(&mut p.smc, &sc);
+        super::smc::scale(&mut p.smc, sc.first_mode_ratio);
         (p, sc)
     }
 }

@@ -13,7 +13,6 @@ pub use design_model::{
 };
 pub use observer::{ObserverMatrices, ObserverTuning, observer, observer_matrices};
 
-use super::scaling::{BETA_BACK_OFF, OBSERVER_BACK_OFF, StageScale};
 use super::{Params, SensingMode, knob, output_limits, param_err};
 use crate::error::Result;
 use crate::stage::StageConfig;
@@ -126,10 +125,16 @@ impl SmcConfig {
 
 /// The shared `[smc]` section scaled for another stage, once for both sliding-mode
 /// controllers: the measured-sensing surface's `β / r_f` (its bandwidth follows the first
-/// mode).
-pub fn scale(choices: &mut SmcConfig, sc: &StageScale) {
-    choices.measured_beta /= sc.first_mode_ratio;
+/// mode; `first_mode_ratio` is `r_f`, the stage's first mode over the reference's).
+pub fn scale(choices: &mut SmcConfig, first_mode_ratio: f64) {
+    choices.measured_beta /= first_mode_ratio;
 }
+
+/// Factor on a sliding-mode controller's observer disturbance step per back-off step (the
+/// observer's bandwidth is what an unmodelled in-band mode destabilises first).
+pub const OBSERVER_BACK_OFF: f64 = 0.4;
+/// Factor on a sliding-mode controller's `β` every third back-off step.
+pub const BETA_BACK_OFF: f64 = 1.5;
 
 /// Back-off step `step` (from 1) of a sliding-mode controller: the observer's disturbance
 /// step times [`OBSERVER_BACK_OFF`], and every third step `β` times [`BETA_BACK_OFF`];
