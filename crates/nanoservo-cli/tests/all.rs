@@ -24,20 +24,9 @@ mod smc;
 mod stage;
 mod structure;
 
-/// Median of a non-empty slice (0 for an empty one; the mean of the middle two for an even
-/// length).
+/// Median (the 50th percentile with the library's interpolation; 0 for no value).
 pub fn median(v: &[f64]) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let n = s.len();
-    if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        0.5 * (s[n / 2 - 1] + s[n / 2])
-    }
+    nanoservo::analysis::quantile(v, 0.5).unwrap_or(0.0)
 }
 
 /// The integration tests' scratch directory: one per process under the system temp dir (each

@@ -12,24 +12,13 @@ use nanoservo::lti::C64;
 use nanoservo::stage::StageConfig;
 use std::f64::consts::PI;
 
-/// (median, max) relative error (%) of the sampled model against the exact discrete plant,
-/// and of `G` against the continuous plant, at the nominal slope, 3000 log-spaced points.
-/// Median of a non-empty slice (0 for an empty one; the mean of the middle two for an even
-/// length).
+/// Median (the 50th percentile with the library's interpolation; 0 for no value).
 fn median(v: &[f64]) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let n = s.len();
-    if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        0.5 * (s[n / 2 - 1] + s[n / 2])
-    }
+    nanoservo::analysis::quantile(v, 0.5).unwrap_or(0.0)
 }
 
+/// (median, max) relative error (%) of the sampled model against the exact discrete plant,
+/// and of `G` against the continuous plant, at the nominal slope, 3000 log-spaced points.
 fn frf_errors(stage: &StageConfig, m: &IdentifiedModel) -> [(f64, f64); 2] {
     let slope = stage.hysteresis_slopes().1;
     let truth = discrete_plant(stage, slope).unwrap();
