@@ -746,10 +746,17 @@ fn a_twin_from_a_chirp_that_stops_near_the_first_mode_says_so_and_its_loops_hold
         "50",
         "--json",
     ]));
-    // the loop holds on the true stage (measured 1.31 %), at several times the twin's figure
-    // (0.29 %): what the warning says
+    // the loop holds on the true stage, at several times the twin's figure: what the warning
+    // says (measured 2.30 % on the truth, more than three times the twin's; 1.31 % before the loop's
+    // reference took its phase from the sample index, when the corner artefact weighed in the
+    // tuning's objective and pulled the search elsewhere)
     let actual = r["max_pct"].as_f64().unwrap();
-    assert!(actual < 2.0, "{actual}");
+    let predicted = t["tuned"]["cells"][0][2].as_f64().unwrap();
+    assert!(actual < 3.0, "{actual}");
+    assert!(
+        actual > 3.0 * predicted,
+        "{actual} against the twin's {predicted}"
+    );
 }
 
 #[test]

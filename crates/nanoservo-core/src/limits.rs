@@ -127,3 +127,10 @@ const _: () = {
         i += 1;
     }
 };
+
+/// Largest denominator of the exact phase of a [`ReferenceClock`](crate::reference::ReferenceClock), `2^24`: a period of up to
+/// 1.6e7 samples (25, 37.5, 50 and 100 Hz at 20 kHz are 800, 1600, 400 and 200 samples for 1,
+/// 3, 1 and 1 periods), while a frequency that is no such fraction (`50 sqrt 2` Hz) finds none
+/// this close by accident (a denominator near `2^30` would be within four rounding units of
+/// almost any ratio). `4 num + den` then fits in 64 bits with room.
+pub const MAX_PHASE_DENOMINATOR: u64 = 1 << 24;

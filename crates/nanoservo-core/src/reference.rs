@@ -9,10 +9,72 @@ use core::f64::consts::{FRAC_PI_2, PI};
 
 /// A reference trajectory.
 pub trait Reference {
-    /// Fill `out[k] = d^k y_d / dt^k (t)`.
-    fn eval(&self, t: f64, out: &mut [f64]);
+    /// Fill `out[k] = d^k y_d / dt^k` at `cycles` periods after `t = 0`.
+    fn eval_cycles(&self, cycles: Cycles, out: &mut [f64]);
+    /// Fundamental frequency (Hz).
+    fn freq_hz(&self) -> f64;
+    /// Fill `out[k] = d^k y_d / dt^k (t)` (the phase in floating point: a loop takes its
+    /// references from a [`ReferenceClock`], exact at every sample).
+    fn eval(&self, t: f64, out: &mut [f64]) {
+        self.eval_cycles(Cycles::Float(self.freq_hz() * t), out);
+    }
     /// Fundamental period (s).
-    fn period(&self) -> f64;
+    fn period(&self) -> f64 {
+        1.0 / self.freq_hz()
+    }
+}
+
+/// How many periods of a reference have passed since `t = 0`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Cycles {
+    /// `whole + num / den` periods, `num < den`, exactly: a sample index times a rational
+    /// frequency-to-rate ratio (see [`ReferenceClock`]). Only the fraction matters.
+    Exact {
+        /// Numerator of the fraction of a period.
+        num: u32,
+        /// Its denominator (`0 < den <=` [`MAX_PHASE_DENOMINATOR`]).
+        den: u32,
+    },
+    /// `f t` in floating point.
+    Float(f64),
+}
+
+impl Cycles {
+    /// The fraction of a period after a quarter period more (`frac(c + 1/4)`, the triangles'
+    /// phase: zero at the trough, `t = 0` mid-rise), and whether it is in the rising half
+    /// (`[0, 1/2)`). Exact for [`Cycles::Exact`]: a turn-around that falls on a sample is at
+    /// `1/2` or `0` to the bit, and the half is decided on integers.
+    fn shifted_quarter(self) -> (f64, bool) {
+        match self {
+            Cycles::Exact { num, den } => {
+                // frac(num/den + 1/4) = ((4 num + den) mod 4 den) / (4 den); with num < den
+                // the sum is below twice 4 den, so one subtraction reduces it
+                let d4 = 4 * den;
+                let mut r = 4 * num + den;
+                if r >= d4 {
+                    r -= d4;
+                }
+                (f64::from(r) / f64::from(d4), 2 * r < d4)
+            }
+            Cycles::Float(x) => {
+                let ph = phase_of(x + 0.25);
+                (ph, ph < 0.5)
+            }
+        }
+    }
+
+    /// The fraction of a period, `frac(c)`.
+    fn fraction(self) -> f64 {
+        match self {
+            Cycles::Exact { num, den } => f64::from(num) / f64::from(den),
+            Cycles::Float(x) => phase_of(x),
+        }
+    }
+}
+
+/// `frac(x)`.
+fn phase_of(x: f64) -> f64 {
+    x - libm::floor(x)
 }
 
 pub use crate::limits::REFERENCE_DERIVATIVES;
@@ -56,12 +118,6 @@ impl From<Wave> for WaveShape {
     }
 }
 
-/// Phase in `[0, 1)`, zero at the trough; `t = 0` maps to 1/4 (mid-rise).
-fn phase(freq_hz: f64, t: f64) -> f64 {
-    let x = freq_hz * t + 0.25;
-    x - libm::floor(x)
-}
-
 /// The paper's triangle (section 5.3). Derivatives: the slope `±4 A f`, then zeros; at the
 /// turn-arounds the derivative does not exist and the one-sided value of the segment being
 /// entered is returned.
@@ -99,10 +155,10 @@ impl Triangle {
 }
 
 impl Reference for Triangle {
-    fn eval(&self, t: f64, out: &mut [f64]) {
+    fn eval_cycles(&self, cycles: Cycles, out: &mut [f64]) {
         let w = self.0;
-        let ph = phase(w.freq_hz, t);
-        let (y, v) = if ph < 0.5 {
+        let (ph, rising) = cycles.shifted_quarter();
+        let (y, v) = if rising {
             (-1.0 + 4.0 * ph, 4.0)
         } else {
             (3.0 - 4.0 * ph, -4.0)
@@ -115,8 +171,8 @@ impl Reference for Triangle {
             };
         }
     }
-    fn period(&self) -> f64 {
-        1.0 / self.0.freq_hz
+    fn freq_hz(&self) -> f64 {
+        self.0.freq_hz
     }
 }
 
@@ -154,12 +210,11 @@ impl Sine {
 }
 
 impl Reference for Sine {
-    fn eval(&self, t: f64, out: &mut [f64]) {
+    fn eval_cycles(&self, cycles: Cycles, out: &mut [f64]) {
         let w = self.0;
         let om = 2.0 * PI * w.freq_hz;
-        // reduce the phase first so that long runs keep full precision
-        let x = w.freq_hz * t;
-        let th = 2.0 * PI * (x - libm::floor(x));
+        // the phase reduced first, so that long runs keep full precision
+        let th = 2.0 * PI * cycles.fraction();
         let mut scale = w.amplitude;
         for (k, o) in out.iter_mut().enumerate() {
             let s = libm::sin(th + k as f64 * FRAC_PI_2);
@@ -171,8 +226,8 @@ impl Reference for Sine {
             scale *= om;
         }
     }
-    fn period(&self) -> f64 {
-        1.0 / self.0.freq_hz
+    fn freq_hz(&self) -> f64 {
+        self.0.freq_hz
     }
 }
 
@@ -254,10 +309,11 @@ impl RoundedTriangle {
 }
 
 impl Reference for RoundedTriangle {
-    fn eval(&self, t: f64, out: &mut [f64]) {
+    fn eval_cycles(&self, cycles: Cycles, out: &mut [f64]) {
         let w = self.wave;
-        let ph = phase(w.freq_hz, t);
-        // Rising half on [0, 1/2]; the falling half mirrors it: y(ph) = g(1 - ph).
+        let (ph, _) = cycles.shifted_quarter();
+        // Rising half on [0, 1/2]; the falling half mirrors it: y(ph) = g(1 - ph) (the peak
+        // itself, where both halves meet at rest, belongs to either).
         let (x, mirror) = if ph <= 0.5 {
             (ph, false)
         } else {
@@ -305,8 +361,8 @@ impl Reference for RoundedTriangle {
             }
         }
     }
-    fn period(&self) -> f64 {
-        1.0 / self.wave.freq_hz
+    fn freq_hz(&self) -> f64 {
+        self.wave.freq_hz
     }
 }
 
@@ -333,32 +389,111 @@ impl AnyReference {
 }
 
 impl Reference for AnyReference {
-    fn eval(&self, t: f64, out: &mut [f64]) {
+    fn eval_cycles(&self, cycles: Cycles, out: &mut [f64]) {
         match self {
-            AnyReference::Triangle(r) => r.eval(t, out),
-            AnyReference::Sine(r) => r.eval(t, out),
-            AnyReference::Rounded(r) => r.eval(t, out),
+            AnyReference::Triangle(r) => r.eval_cycles(cycles, out),
+            AnyReference::Sine(r) => r.eval_cycles(cycles, out),
+            AnyReference::Rounded(r) => r.eval_cycles(cycles, out),
         }
     }
-    fn period(&self) -> f64 {
+    fn freq_hz(&self) -> f64 {
         match self {
-            AnyReference::Triangle(r) => r.period(),
-            AnyReference::Sine(r) => r.period(),
-            AnyReference::Rounded(r) => r.period(),
+            AnyReference::Triangle(r) => r.freq_hz(),
+            AnyReference::Sine(r) => r.freq_hz(),
+            AnyReference::Rounded(r) => r.freq_hz(),
         }
     }
 }
 
 /// A reference on the loop's clock: at sample `k` (`t = k T`) the reference and its
-/// derivatives now, and at the instant the command takes effect (`t + d T`, `d` the
+/// derivatives now, and at the instant the command takes effect (sample `k + d`, `d` the
 /// computational delay). The simulator and a deployed controller both take their references
 /// from here, so they see the same numbers to the last bit.
+///
+/// The phase comes from the integer sample index: when the frequency is a rational multiple
+/// `p/q` of the sample rate (`f T = p/q`, `q <= `[`MAX_PHASE_DENOMINATOR`], to within four
+/// rounding units of `f T`),
+/// sample `k` is `(k p mod q)/q` of a period, exactly. Every period of a long run is then the
+/// same to the bit, and a turn-around that falls on a sample takes the entering segment's
+/// one-sided values (the floating-point `f k T` put a few of them on the old segment, a
+/// one-sample jump of the fed-forward slope). Any other frequency keeps `f k T`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReferenceClock {
     wave: AnyReference,
     sample_period_s: f64,
     ahead_samples: usize,
-    ahead_s: f64,
+    /// `(p, q)`: `f T = p/q`, when it is rational (`p < q <= MAX_PHASE_DENOMINATOR`).
+    ratio: Option<(u32, u32)>,
+}
+
+pub use crate::limits::MAX_PHASE_DENOMINATOR;
+
+// The phase's integer arithmetic is 32-bit wherever it can be: a Cortex-M divides and
+// converts 32-bit integers in hardware and 64-bit ones in library calls (a hundred
+// instructions each).
+
+/// `k mod q`, in 32 bits while `k` fits (2.5 days of samples at 20 kHz).
+#[inline]
+fn index_mod(k: u64, q: u32) -> u32 {
+    match u32::try_from(k) {
+        Ok(k) => k % q,
+        Err(_) => (k % u64::from(q)) as u32,
+    }
+}
+
+/// `a b mod m` for `a, b < m <=` [`MAX_PHASE_DENOMINATOR`] without a 64-bit division: the
+/// product (below `2^48`) is exact in `u64` and in `f64`, the quotient from the floating-point
+/// division is the true one or one off, and one correction either way makes the remainder
+/// exact.
+#[inline]
+fn mul_mod(a: u32, b: u32, m: u32) -> u32 {
+    let prod = u64::from(a) * u64::from(b);
+    let quot = (f64::from(a) * f64::from(b) / f64::from(m)) as u32;
+    let r = prod as i64 - (u64::from(quot) * u64::from(m)) as i64;
+    if r < 0 {
+        (r + i64::from(m)) as u32
+    } else if r >= i64::from(m) {
+        (r - i64::from(m)) as u32
+    } else {
+        r as u32
+    }
+}
+
+/// `x = p/q` with `q <= MAX_PHASE_DENOMINATOR`, to within four rounding units of `x`, from
+/// the continued fraction of `x` (`0 < x`); `None` when no such fraction is that close.
+fn rational(x: f64) -> Option<(u32, u32)> {
+    if !(x.is_finite() && x > 0.0) {
+        return None;
+    }
+    let tol = 4.0 * f64::EPSILON * x;
+    // convergents h/k of the continued fraction [a0; a1, a2, ...]
+    let (mut h0, mut h1, mut k0, mut k1) = (1u64, 0u64, 0u64, 1u64);
+    let mut y = x;
+    for _ in 0..64 {
+        let a = libm::floor(y);
+        if a > (MAX_PHASE_DENOMINATOR as f64) * 4.0 {
+            return None;
+        }
+        let a = a as u64;
+        let (h, k) = (
+            a.checked_mul(h0)?.checked_add(h1)?,
+            a.checked_mul(k0)?.checked_add(k1)?,
+        );
+        (h1, h0, k1, k0) = (h0, h, k0, k);
+        if k > MAX_PHASE_DENOMINATOR {
+            return None;
+        }
+        if k > 0 && libm::fabs(h as f64 / k as f64 - x) <= tol {
+            // k <= MAX_PHASE_DENOMINATOR < 2^32
+            return Some(((h % k) as u32, k as u32));
+        }
+        let rest = y - libm::floor(y);
+        if rest == 0.0 {
+            return None;
+        }
+        y = 1.0 / rest;
+    }
+    None
 }
 
 impl ReferenceClock {
@@ -371,17 +506,22 @@ impl ReferenceClock {
     ///
     /// ```
     /// use nanoservo_core::ParamError;
-    /// use nanoservo_core::reference::{AnyReference, Reference, ReferenceClock, Triangle};
+    /// use nanoservo_core::reference::{AnyReference, Cycles, Reference, ReferenceClock, Triangle};
     ///
     /// let tri = Triangle::new(1.4e-5, 2e-6, 50.0)?;
     /// let clock = ReferenceClock::new(AnyReference::Triangle(tri), 5e-5, 1)?;
+    /// // 50 Hz at 20 kHz: f T = 1/400, a period of 400 samples
+    /// assert_eq!(clock.repeat_samples(), Some(400));
     /// let (mut now, mut ahead) = ([0.0; 2], [0.0; 2]);
     /// clock.fill(7, &mut now, &mut ahead);
-    /// // sample 7 and one sample later, on the clock's arithmetic t = k T
+    /// // sample 7 and one sample later: 7/400 and 8/400 of a period, exactly
     /// let (mut want_now, mut want_ahead) = ([0.0; 2], [0.0; 2]);
-    /// tri.eval(7.0 * 5e-5, &mut want_now);
-    /// tri.eval(7.0 * 5e-5 + 5e-5, &mut want_ahead);
+    /// tri.eval_cycles(Cycles::Exact { num: 7, den: 400 }, &mut want_now);
+    /// tri.eval_cycles(Cycles::Exact { num: 8, den: 400 }, &mut want_ahead);
     /// assert_eq!((now, ahead), (want_now, want_ahead));
+    /// // the peak, a quarter period in (sample 100), is the falling segment's
+    /// clock.fill(100, &mut now, &mut ahead);
+    /// assert_eq!(now, [1.4e-5 + 2e-6, -4.0 * 2e-6 * 50.0]);
     /// assert!(matches!(
     ///     ReferenceClock::new(AnyReference::Triangle(tri), 0.0, 1),
     ///     Err(ParamError::NonPositive { name: "sample_period_s", .. })
@@ -398,7 +538,7 @@ impl ReferenceClock {
             wave,
             sample_period_s: t,
             ahead_samples,
-            ahead_s: ahead_samples as f64 * t,
+            ratio: rational(wave.freq_hz() * t),
         })
     }
 
@@ -415,19 +555,72 @@ impl ReferenceClock {
         self.ahead_samples
     }
 
+    /// The samples of one period of the sampled reference, when it repeats: `q` of
+    /// `f T = p/q` (`q` samples hold `p` periods of the waveform); `None` for a frequency the
+    /// clock keeps in floating point.
+    pub fn repeat_samples(&self) -> Option<u64> {
+        self.ratio.map(|(_, q)| u64::from(q))
+    }
+
+    /// Sample `k`'s phase.
+    #[inline]
+    fn cycles(&self, k: u64) -> Cycles {
+        match self.ratio {
+            Some((p, q)) => Cycles::Exact {
+                num: mul_mod(index_mod(k, q), p, q),
+                den: q,
+            },
+            None => Cycles::Float(self.wave.freq_hz() * (k as f64 * self.sample_period_s)),
+        }
+    }
+
     /// The reference at sample `k` into `now` and `d` samples ahead into `ahead` (each
     /// `out[j] = d^j y_d/dt^j`, as many as the slices hold).
     #[inline]
     pub fn fill(&self, k: u64, now: &mut [f64], ahead: &mut [f64]) {
-        let t = k as f64 * self.sample_period_s;
-        self.wave.eval(t, now);
-        self.wave.eval(t + self.ahead_s, ahead);
+        self.wave.eval_cycles(self.cycles(k), now);
+        let later = k.saturating_add(self.ahead_samples as u64);
+        self.wave.eval_cycles(self.cycles(later), ahead);
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_modular_arithmetic_is_exact_to_the_largest_denominator() {
+        let m = MAX_PHASE_DENOMINATOR as u32;
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let edges = [0, 1, 2, m / 2, m - 2, m - 1];
+        for &a in &edges {
+            for &b in &edges {
+                for q in [m, m - 1, 400, 3] {
+                    let (a, b) = (a % q, b % q);
+                    let want = (u64::from(a) * u64::from(b) % u64::from(q)) as u32;
+                    assert_eq!(mul_mod(a, b, q), want, "{a} {b} {q}");
+                }
+            }
+        }
+        for _ in 0..100_000 {
+            let q = 1 + (next() % u64::from(m)) as u32;
+            let (a, b, k) = (
+                (next() % u64::from(q)) as u32,
+                (next() % u64::from(q)) as u32,
+                next(),
+            );
+            let want = (u64::from(a) * u64::from(b) % u64::from(q)) as u32;
+            assert_eq!(mul_mod(a, b, q), want, "{a} {b} {q}");
+            assert_eq!(u64::from(index_mod(k, q)), k % u64::from(q));
+            assert_eq!(u64::from(index_mod(k >> 32, q)), (k >> 32) % u64::from(q));
+        }
+    }
 
     /// Central difference of derivative k-1 against derivative k, with an error budget
     /// `tol * mag(k)` where `mag(k)` is the scale of the k-th derivative.

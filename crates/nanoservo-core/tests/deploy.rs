@@ -13,23 +13,25 @@ use nanoservo_core::controller::{Controller, Fault, OperatingPoint, StepInput};
 use nanoservo_core::deploy::{Deployment, LoadError, LoopSpec, Signal, crc32};
 use nanoservo_core::linear::Pid;
 use nanoservo_core::recorder::Recorder;
-use nanoservo_core::reference::{AnyReference, REFERENCE_DERIVATIVES, Reference};
+use nanoservo_core::reference::{AnyReference, Cycles, REFERENCE_DERIVATIVES, Reference};
 
 fn derivatives(k: usize) -> [f64; 3] {
     [wobble(k), 1e-4 * (0.2 * k as f64).cos(), 0.3]
 }
 
 /// The reference derivatives a loop hands over at sample `k` and one sample ahead: the
-/// triangle's own evaluation at `kT` and `kT + T` (the clock's arithmetic, to the bit), checked
-/// against the triangle written out.
+/// triangle at `k/400` and `(k + 1)/400` of its period exactly (50 Hz at 20 kHz: 400 samples a
+/// period; the clock's exact phase, to the bit), checked against the triangle written out.
 fn reference(k: usize) -> [[f64; REFERENCE_DERIVATIVES]; 2] {
     let AnyReference::Triangle(tri) = loop_spec().reference else {
         unreachable!()
     };
-    let t = k as f64 * T;
+    assert_eq!(T * 50.0, 1.0 / 400.0);
     let mut out = [[0.0; REFERENCE_DERIVATIVES]; 2];
-    tri.eval(t, &mut out[0]);
-    tri.eval(t + T, &mut out[1]);
+    for (j, o) in out.iter_mut().enumerate() {
+        let num = ((k + j) % 400) as u32;
+        tri.eval_cycles(Cycles::Exact { num, den: 400 }, o);
+    }
     for (j, r) in out.iter().enumerate() {
         let want = triangle_at(k + j);
         assert!((r[0] - want[0]).abs() < 1e-15 * want[0] && (r[1] - want[1]).abs() < 1e-15);

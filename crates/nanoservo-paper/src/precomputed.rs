@@ -36,8 +36,9 @@ use std::path::{Path, PathBuf};
 
 /// Version of what the shipped results compute: bump it when a change alters the searches or
 /// the ensembles in a way the inputs do not show (the tests' re-runs catch a changed
-/// simulator or controller).
-pub const RESULTS_VERSION: u32 = 2;
+/// simulator or controller). 3: the loop's reference from the exact phase of the sample index
+/// (`nanoservo_core::reference::ReferenceClock`), every corner on its entering segment.
+pub const RESULTS_VERSION: u32 = 3;
 
 /// The shipped files, embedded.
 const SHIPPED: [(&str, &str); 4] = [
