@@ -75,10 +75,7 @@ pub fn run(a: &IdentifyArgs) -> CliResult {
     let read = a.record.read()?;
     let origin = a.record.origin();
     let mut m = ident::identify(&read.record, &settings, &origin)?;
-    // how the record was read comes first
-    let mut warnings = read.source.warnings.clone();
-    warnings.append(&mut m.warnings);
-    m.warnings = warnings;
+    super::reader_warnings_first(&read, &mut m.warnings);
     check_finite(&m, &origin)?;
     if let Some(out) = &a.out {
         m.to_file(&origin).write(out)?;

@@ -28,9 +28,7 @@ pub fn run(a: &IdentifyHysteresisArgs) -> CliResult {
     let read = a.record.read()?;
     let origin = a.record.origin();
     let mut m = fit(&read.record, a.seed, &origin, !a.json)?;
-    let mut warnings = read.source.warnings.clone();
-    warnings.append(&mut m.warnings);
-    m.warnings = warnings;
+    super::reader_warnings_first(&read, &mut m.warnings);
     check_usable(&m, &origin)?;
     if let Some(out) = &a.out {
         m.to_file(&origin).write(out)?;

@@ -190,6 +190,13 @@ impl RecordArgs {
     }
 }
 
+/// The reader's warnings (how the record was read) put before a fit's own.
+pub fn reader_warnings_first(read: &nanoservo::ident::ReadRecord, warnings: &mut Vec<String>) {
+    let fit = std::mem::take(warnings);
+    warnings.extend(read.source.warnings.iter().cloned());
+    warnings.extend(fit);
+}
+
 /// One line saying how a record was read.
 pub fn describe_source(r: &nanoservo::ident::ReadRecord) -> String {
     let s = &r.source;
